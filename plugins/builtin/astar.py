@@ -1,0 +1,33 @@
+"""A* (Hart, Nilsson, Raphael 1968): optimal with an admissible, consistent heuristic."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from plugins.kernels.best_first import best_first_search, plan_result
+from plugins.kernels.space import SearchSpace
+
+__all__ = ["AStarPlanner"]
+
+
+class AStarPlanner(Planner):
+    """A* over the padded grid with an indexed binary heap, ties broken toward low h.
+
+    Parameters
+    ----------
+    None: A* takes no parameters; the heuristic comes with the problem.
+    """
+
+    name: ClassVar[str] = "astar"
+    version: ClassVar[str] = "1.0.0"
+    family: ClassVar[Family] = Family.OPTIMAL
+    description: ClassVar[str] = "A*: optimal best-first search guided by the heuristic"
+
+    class Params(Planner.Params):
+        pass
+
+    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        problem.check()
+        space = SearchSpace.from_problem(problem)
+        return plan_result(space, best_first_search(space, budget, weight=1.0))

@@ -1,0 +1,33 @@
+"""Dijkstra's algorithm (1959): uniform-cost search, the heuristic-free reference."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from plugins.kernels.best_first import best_first_search, plan_result
+from plugins.kernels.space import SearchSpace
+
+__all__ = ["DijkstraPlanner"]
+
+
+class DijkstraPlanner(Planner):
+    """Uniform-cost search from the start, stopping when the goal is popped.
+
+    Parameters
+    ----------
+    None: Dijkstra ignores the problem's heuristic.
+    """
+
+    name: ClassVar[str] = "dijkstra"
+    version: ClassVar[str] = "1.0.0"
+    family: ClassVar[Family] = Family.OPTIMAL
+    description: ClassVar[str] = "Dijkstra: uniform-cost search, no heuristic"
+
+    class Params(Planner.Params):
+        pass
+
+    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        problem.check()
+        space = SearchSpace.from_problem(problem)
+        return plan_result(space, best_first_search(space, budget, weight=1.0, use_heuristic=False))

@@ -1,0 +1,185 @@
+"""The planner contract: what a planner receives, what it returns, what it must be.
+
+A planner is a :class:`Planner` subclass registered under the entry-point group
+``gridpilot.planners`` with its :attr:`Planner.name` as the entry-point name.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any, ClassVar, Protocol
+
+import numpy as np
+import pydantic
+from numpy.typing import NDArray
+
+from plugins.errors import BadParametersError, BlockedEndpointError, OutOfBoundsError
+from plugins.grid import Cell, Grid, Heuristic, Movement
+
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "Budget",
+    "CellChange",
+    "Family",
+    "PlanResult",
+    "Planner",
+    "PlannerSession",
+    "Problem",
+    "Solution",
+    "Status",
+]
+
+ENTRY_POINT_GROUP = "gridpilot.planners"
+EMPTY_PATH: NDArray[np.int64] = np.zeros((0, 2), dtype=np.int64)
+EMPTY_PATH.flags.writeable = False
+
+
+class Family(StrEnum):
+    """What a planner guarantees; the conformance suite checks each family's promise."""
+
+    OPTIMAL = "optimal"  #: cost equals the optimum
+    BOUNDED_SUBOPTIMAL = "bounded-suboptimal"  #: cost <= bound * optimum
+    ANYTIME = "anytime"  #: improving solutions, each within its epsilon
+    REAL_TIME = "real-time"  #: bounded lookahead per move; path is the trajectory
+    INCREMENTAL = "incremental"  #: optimal, and replans by reusing search state
+
+
+class Status(StrEnum):
+    """How a plan ended."""
+
+    FOUND = "found"
+    NO_PATH = "no_path"  #: the start's whole reachable region holds no goal
+    BUDGET_EXHAUSTED = "budget_exhausted"  #: time or expansion limit ran out first
+
+
+@dataclass(frozen=True, slots=True)
+class Problem:
+    """A query: reach ``goal`` from ``start`` on ``grid`` under ``movement``."""
+
+    grid: Grid
+    start: Cell
+    goal: Cell
+    movement: Movement = Movement.OCTILE
+    heuristic: Heuristic = Heuristic.OCTILE
+
+    def check(self) -> None:
+        """Raise :class:`OutOfBoundsError` or :class:`BlockedEndpointError` if unusable."""
+        for which, cell in (("start", self.start), ("goal", self.goal)):
+            if not self.grid.in_bounds(cell):
+                raise OutOfBoundsError(which, cell, self.grid.width, self.grid.height)
+            if not self.grid.is_free(cell):
+                raise BlockedEndpointError(which, cell)
+
+
+@dataclass(frozen=True, slots=True)
+class Budget:
+    """Limits on one ``plan()`` call; ``None`` means unlimited.
+
+    ``cancelled`` is polled between slices of work; returning ``True`` stops the
+    planner, which then reports :attr:`Status.BUDGET_EXHAUSTED`.
+    """
+
+    time_limit_ms: float | None = None
+    max_expansions: int | None = None
+    cancelled: Callable[[], bool] | None = None
+
+    def deadline_ns(self) -> int | None:
+        """Absolute ``perf_counter_ns`` deadline, counted from now."""
+        if self.time_limit_ms is None:
+            return None
+        return time.perf_counter_ns() + int(self.time_limit_ms * 1e6)
+
+
+@dataclass(frozen=True, slots=True)
+class Solution:
+    """One solution of an anytime planner."""
+
+    epsilon: float
+    cost: float
+    elapsed_ms: float
+    expansions: int
+
+
+@dataclass(frozen=True, slots=True)
+class PlanResult:
+    """What a planner returns. The harness re-checks the path and recomputes its cost.
+
+    ``path`` is a ``(k, 2)`` int array of ``(x, y)`` cells from start to goal; empty
+    unless ``status`` is ``FOUND`` (a real-time planner that ran out of budget may
+    return the trajectory executed so far). ``extras`` holds family-specific figures
+    (e.g. ``bound`` for ARA*, ``max_iteration_ms`` for real-time planners).
+    """
+
+    status: Status
+    path: NDArray[np.int64] = field(default_factory=lambda: EMPTY_PATH)
+    expansions: int = 0
+    generated: int = 0
+    touched: int = 0
+    peak_open: int = 0
+    lookahead_iterations: int = 0
+    replans: int = 0
+    solutions: tuple[Solution, ...] = ()
+    extras: Mapping[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True)
+class CellChange:
+    """Set ``cell`` to blocked (``True``) or free (``False``)."""
+
+    cell: Cell
+    blocked: bool
+
+
+class PlannerSession(Protocol):
+    """Search state kept between replans by an incremental planner."""
+
+    def replan(
+        self,
+        changes: Sequence[CellChange] = (),
+        start: Cell | None = None,
+        budget: Budget = Budget(),
+    ) -> PlanResult:
+        """Apply cell changes (and a moved start, if supported), replan, reuse state."""
+        ...
+
+    @property
+    def problem(self) -> Problem:
+        """The problem as it stands after the changes applied so far."""
+        ...
+
+
+class Planner:
+    """Base class of every planner.
+
+    Subclasses set the class attributes and implement :meth:`plan`. One instance
+    serves concurrent calls: search state lives in the call (or in a session).
+    """
+
+    name: ClassVar[str]  #: short lower-case id, equal to the entry-point name
+    version: ClassVar[str] = "0"
+    family: ClassVar[Family]
+    description: ClassVar[str] = ""
+
+    class Params(pydantic.BaseModel):
+        """Planner parameters; subclasses extend it with the paper's defaults."""
+
+        model_config = pydantic.ConfigDict(frozen=True, extra="forbid")
+
+    def parse_params(self, raw: Mapping[str, Any] | None = None) -> pydantic.BaseModel:
+        """Validate raw parameters, raising :class:`BadParametersError` with field errors."""
+        try:
+            return self.Params.model_validate(dict(raw or {}))
+        except pydantic.ValidationError as exc:
+            errors = exc.errors(include_url=False, include_context=False, include_input=False)
+            raise BadParametersError(self.name, [dict(e) for e in errors]) from None
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        """Solve ``problem``; must call ``problem.check()`` before any search."""
+        raise NotImplementedError
+
+    def open_session(self, problem: Problem, params: Any) -> PlannerSession:
+        """Start an incremental session; only incremental planners implement it."""
+        raise NotImplementedError(f"{self.name} has no incremental sessions")

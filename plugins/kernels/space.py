@@ -1,0 +1,163 @@
+"""The padded flat grid every kernel searches, its neighbour table and heuristics.
+
+A ``W x H`` grid becomes a flat ``uint8`` array of ``(W + 2) * (H + 2)`` cells with a
+blocked border, so a neighbour is ``p + offset`` with no bounds check. Cell
+``(x, y)`` has index ``(y + 1) * wp + x + 1`` where ``wp = W + 2``.
+
+Neighbour ``k`` of ``p`` is legal when ``free[p + offsets[k]]``,
+``free[p + side_a[k]]`` and ``free[p + side_b[k]]`` all hold. For a diagonal without
+corner cutting the two side offsets are the straight moves it passes between;
+otherwise they are 0 (``p`` itself, always free). The graph is symmetric, so the
+same table serves forward and backward searches.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from plugins.contract import Problem
+from plugins.grid import Cell, Heuristic, Movement
+
+__all__ = [
+    "H_EUCLIDEAN",
+    "H_OCTILE",
+    "H_ZERO",
+    "SearchSpace",
+    "count_path",
+    "fill_path",
+    "heuristic",
+]
+
+H_ZERO, H_OCTILE, H_EUCLIDEAN = 0, 1, 2
+_H_KIND = {Heuristic.OCTILE: H_OCTILE, Heuristic.EUCLIDEAN: H_EUCLIDEAN}
+SQRT2 = math.sqrt(2.0)
+
+
+@njit(cache=True, inline="always")
+def heuristic(p, q, wp, kind):
+    """Distance estimate between flat indices ``p`` and ``q``."""
+    if kind == 0:
+        return 0.0
+    dx = abs(p % wp - q % wp)
+    dy = abs(p // wp - q // wp)
+    if kind == 1:
+        if dx > dy:
+            return dx + (SQRT2 - 1.0) * dy
+        return dy + (SQRT2 - 1.0) * dx
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def count_path(parent, goal):
+    """Cells on the parent chain from ``goal`` back to the root (``parent == -1``)."""
+    n = 0
+    p = goal
+    while p >= 0:
+        n += 1
+        p = parent[p]
+    return n
+
+
+@njit(cache=True)
+def fill_path(parent, goal, wp, out):
+    """Write the chain ending at ``goal`` into ``out`` as ``(x, y)``, root first."""
+    p = goal
+    i = out.shape[0] - 1
+    while p >= 0:
+        out[i, 0] = p % wp - 1
+        out[i, 1] = p // wp - 1
+        i -= 1
+        p = parent[p]
+
+
+def _neighbour_table(wp: int, movement: Movement) -> tuple[NDArray[np.int64], ...]:
+    straight = [(1, 0), (-1, 0), (0, 1), (0, -1)]
+    diagonal = [(1, 1), (1, -1), (-1, 1), (-1, -1)]
+    offsets, costs, side_a, side_b = [], [], [], []
+    for dx, dy in straight:
+        offsets.append(dy * wp + dx)
+        costs.append(1.0)
+        side_a.append(0)
+        side_b.append(0)
+    if movement is not Movement.FOUR:
+        cut = movement is Movement.OCTILE_CORNER_CUTTING
+        for dx, dy in diagonal:
+            offsets.append(dy * wp + dx)
+            costs.append(SQRT2)
+            side_a.append(0 if cut else dx)
+            side_b.append(0 if cut else dy * wp)
+    return (
+        np.array(offsets, dtype=np.int64),
+        np.array(costs, dtype=np.float64),
+        np.array(side_a, dtype=np.int64),
+        np.array(side_b, dtype=np.int64),
+    )
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class SearchSpace:
+    """A problem laid out for the kernels (see the module docstring)."""
+
+    free: NDArray[np.uint8]
+    width: int
+    height: int
+    wp: int
+    offsets: NDArray[np.int64]
+    costs: NDArray[np.float64]
+    side_a: NDArray[np.int64]
+    side_b: NDArray[np.int64]
+    start: int
+    goal: int
+    hkind: int
+
+    @classmethod
+    def from_problem(cls, problem: Problem) -> SearchSpace:
+        """Pad the grid and build the neighbour table; allocations count to the caller."""
+        grid = problem.grid
+        wp = grid.width + 2
+        padded = np.zeros((grid.height + 2, wp), dtype=np.uint8)
+        padded[1:-1, 1:-1] = ~grid.blocked
+        offsets, costs, side_a, side_b = _neighbour_table(wp, problem.movement)
+        return cls(
+            free=padded.reshape(-1),
+            width=grid.width,
+            height=grid.height,
+            wp=wp,
+            offsets=offsets,
+            costs=costs,
+            side_a=side_a,
+            side_b=side_b,
+            start=cls._index(problem.start, wp),
+            goal=cls._index(problem.goal, wp),
+            hkind=_H_KIND[problem.heuristic],
+        )
+
+    @staticmethod
+    def _index(cell: Cell, wp: int) -> int:
+        return (cell[1] + 1) * wp + cell[0] + 1
+
+    @property
+    def size(self) -> int:
+        """Number of flat (padded) cells."""
+        return int(self.free.shape[0])
+
+    def index(self, cell: Cell) -> int:
+        return self._index(cell, self.wp)
+
+    def cell(self, p: int) -> Cell:
+        return (p % self.wp - 1, p // self.wp - 1)
+
+    def path(self, parent: NDArray[np.int32], goal: int) -> NDArray[np.int64]:
+        """The ``(k, 2)`` path along ``parent`` from its root to ``goal``."""
+        out = np.empty((count_path(parent, goal), 2), dtype=np.int64)
+        fill_path(parent, goal, self.wp, out)
+        return out
+
+    def set_blocked(self, cell: Cell, blocked: bool) -> None:
+        """Change one cell in place (sessions only: the space is theirs alone)."""
+        self.free[self.index(cell)] = 0 if blocked else 1
