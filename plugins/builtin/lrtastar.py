@@ -1,0 +1,46 @@
+"""LSS-LRTA* (Koenig and Sun 2009): LRTA* with an A* lookahead and Dijkstra learning."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import pydantic
+
+from plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from plugins.kernels.realtime import LEARN_DIJKSTRA, realtime_search
+from plugins.kernels.space import SearchSpace
+
+__all__ = ["LRTAStarPlanner"]
+
+
+class LRTAStarPlanner(Planner):
+    """Real-time search: A* lookahead, Dijkstra update of h over the closed states.
+
+    Each iteration runs A* from the agent's cell for at most ``lookahead``
+    expansions, sets the h of every expanded state to its cheapest estimated way out
+    of the local search space (a Dijkstra sweep from the open list), and moves the
+    agent along the A* tree to the open state with the smallest f. The returned
+    path is the executed trajectory, revisits included.
+
+    Parameters
+    ----------
+    lookahead : int
+        Most expansions of one lookahead (250, as in the paper).
+    """
+
+    name: ClassVar[str] = "lrtastar"
+    version: ClassVar[str] = "1.0.0"
+    family: ClassVar[Family] = Family.REAL_TIME
+    description: ClassVar[str] = "LSS-LRTA*: real-time search, A* lookahead, Dijkstra learning"
+
+    class Params(Planner.Params):
+        lookahead: int = pydantic.Field(
+            250, ge=1, le=1_000_000, description="most A* expansions per lookahead iteration"
+        )
+
+    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        problem.check()
+        space = SearchSpace.from_problem(problem)
+        return realtime_search(
+            space, rule=LEARN_DIJKSTRA, lookahead=params.lookahead, budget=budget
+        )

@@ -1,0 +1,460 @@
+"""Real-time search with an A* lookahead: the shared core of LSS-LRTA* and RTAA*.
+
+One *lookahead iteration* runs A* from the agent's cell for at most ``lookahead``
+expansions (stopping early when the goal is the best open state), learns new h
+values for the states it expanded (the local search space), and moves the agent
+along the A* tree to the open state with the smallest ``f = g + h``. Two learning
+rules share everything else:
+
+* :data:`LEARN_DIJKSTRA` (LSS-LRTA*, Koenig and Sun 2009): a Dijkstra sweep from
+  the open list inward sets every closed ``h(s)`` to the smallest
+  ``c(s, s') + h(s')`` over paths through the local search space to an open ``s'``.
+* :data:`LEARN_RTAA` (RTAA*, Koenig and Likhachev 2006): every closed
+  ``h(s) := f(s_best) - g(s)``, where ``s_best`` is the open state with smallest f.
+
+Both keep h consistent, so the learned h is admissible and never decreases; each
+update is also clamped at the old value so that floating-point rounding cannot
+lower it.
+
+Cost per iteration is O(lookahead): the learned h is one dense array that starts
+as NaN ("not yet seen: use the heuristic") and is filled in lazily, and the
+per-iteration arrays (``g``, parents, open/closed flags, heap positions) are reset
+only at the states the iteration touched. The kernel does one iteration per call,
+so Python reads the clock (time limit, cancellation, the per-iteration planning
+time) between iterations.
+
+Unreachable goals: when a lookahead's open list empties without the goal, the
+agent's whole component has been expanded. For components larger than one
+lookahead, two breadth-first floods (one from the start, one from the goal, a
+quarter lookahead of pops each per iteration) run beside the search; a flood that
+runs dry before meeting the other proves there is no path, in time proportional to
+the smaller of the two components.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from plugins.contract import Budget, PlanResult, Status
+from plugins.kernels.heap import heap_pop, heap_push
+from plugins.kernels.space import SQRT2, SearchSpace, heuristic
+
+__all__ = [
+    "LEARN_DIJKSTRA",
+    "LEARN_RTAA",
+    "IterationView",
+    "effective_h",
+    "realtime_search",
+]
+
+LEARN_DIJKSTRA, LEARN_RTAA = 0, 1
+
+# Annotations for the kernels (numba ignores them; mypy reads them).
+F64 = NDArray[np.float64]
+I64 = NDArray[np.int64]
+I32 = NDArray[np.int32]
+U8 = NDArray[np.uint8]
+
+# Kernel return codes.
+_REACHED, _MOVED, _NO_PATH = 0, 1, 2
+# Per-iteration state flags.
+_NEW, _OPEN, _CLOSED, _LEARNED = 0, 1, 2, 3
+# Flood marks (bits) and verdicts.
+_FROM_START, _FROM_GOAL = 1, 2
+_UNDECIDED, _CONNECTED, _DISCONNECTED = 0, 1, 2
+
+# Slots of the int64 ``counters`` array shared with Python.
+AGENT, TRAJ_LEN, EXPANSIONS, GENERATED, TOUCHED, PEAK_OPEN, ITER_EXPANSIONS = range(7)
+N_COUNTERS = 7
+# Slots of the int64 ``flood`` array: queue heads/tails per side, verdict, visits.
+F_HEAD_S, F_TAIL_S, F_HEAD_G, F_TAIL_G, F_VERDICT, F_VISITS = range(6)
+
+
+@njit(cache=True, inline="always")
+def _h(h: F64, q: int, goal: int, wp: int, hkind: int, counters: I64) -> float:
+    # NaN means "never seen": fill in the heuristic the first time a state is met.
+    v: float = h[q]
+    if v != v:
+        v = heuristic(q, goal, wp, hkind)
+        h[q] = v
+        counters[TOUCHED] += 1
+    return v
+
+
+@njit(cache=True)
+def _flood_side(
+    free: U8,
+    offsets: I64,
+    side_a: I64,
+    side_b: I64,
+    mark: U8,
+    queue: I32,
+    flood: I64,
+    own: int,
+    other: int,
+    limit: int,
+) -> int:
+    # One side of the meet-in-the-middle flood; the start side fills ``queue`` from
+    # the front, the goal side from the back (the two sides are disjoint until they
+    # meet, so one array of n slots holds both).
+    n = queue.shape[0]
+    if own == _FROM_START:
+        head, tail = flood[F_HEAD_S], flood[F_TAIL_S]
+    else:
+        head, tail = flood[F_HEAD_G], flood[F_TAIL_G]
+    verdict = _UNDECIDED
+    done = 0
+    while head < tail and done < limit:
+        p = queue[head] if own == _FROM_START else queue[n - 1 - head]
+        head += 1
+        done += 1
+        for k in range(offsets.shape[0]):
+            q = p + offsets[k]
+            if free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
+                continue
+            m = mark[q]
+            if m & other:
+                verdict = _CONNECTED
+                break
+            if m & own:
+                continue
+            mark[q] = m | own
+            if own == _FROM_START:
+                queue[tail] = q
+            else:
+                queue[n - 1 - tail] = q
+            tail += 1
+        if verdict != _UNDECIDED:
+            break
+    if verdict == _UNDECIDED and head >= tail:
+        verdict = _DISCONNECTED
+    if own == _FROM_START:
+        flood[F_HEAD_S], flood[F_TAIL_S] = head, tail
+    else:
+        flood[F_HEAD_G], flood[F_TAIL_G] = head, tail
+    flood[F_VISITS] += done
+    return verdict
+
+
+@njit(cache=True)
+def _learn_dijkstra(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, h: F64, state: U8,
+    k1: F64, k2: F64, items: I32, pos: I32, size: int, touched: I32, n_touched: int,
+    closed: I32, n_closed: int, saved: F64,
+) -> int:  # fmt: skip
+    # Koenig and Sun's update: closed h := infinity, then Dijkstra outward from the
+    # open list (keyed by h) assigns each closed state its cheapest way out.
+    for i in range(n_closed):
+        c = closed[i]
+        saved[i] = h[c]
+        h[c] = np.inf
+    for i in range(n_touched):
+        t = touched[i]
+        if state[t] == _OPEN:
+            size = heap_push(k1, k2, items, pos, size, t, h[t], 0.0)
+    pending = n_closed
+    while size > 0 and pending > 0:
+        p, size = heap_pop(k1, k2, items, pos, size)
+        if state[p] == _CLOSED:
+            state[p] = _LEARNED
+            pending -= 1
+        hp = h[p]
+        for k in range(offsets.shape[0]):
+            q = p + offsets[k]
+            if state[q] != _CLOSED:
+                continue
+            if free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
+                continue
+            v = hp + costs[k]
+            if v < h[q]:
+                h[q] = v
+                size = heap_push(k1, k2, items, pos, size, q, v, 0.0)
+    for i in range(n_closed):
+        c = closed[i]
+        if saved[i] > h[c]:
+            h[c] = saved[i]
+    return size
+
+
+@njit(cache=True)
+def _iterate(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, goal: int,
+    hkind: int, rule: int, limit: int, h: F64, g: F64, parent: I32, state: U8, k1: F64,
+    k2: F64, items: I32, pos: I32, touched: I32, closed: I32, saved: F64, trajectory: I64,
+    counters: I64, mark: U8, queue: I32, flood: I64, flood_limit: int,
+) -> int:  # fmt: skip
+    """One lookahead iteration: A* of at most ``limit`` expansions, learn, move."""
+    s = counters[AGENT]
+    g[s] = 0.0
+    parent[s] = -1
+    state[s] = _OPEN
+    touched[0] = s
+    n_touched = 1
+    hs = _h(h, s, goal, wp, hkind, counters)
+    size = heap_push(k1, k2, items, pos, 0, s, hs, hs)
+    n_closed = 0
+    n_moves = offsets.shape[0]
+    peak = 1
+    # A* lookahead. Ties on f go to the deeper state (smaller h), as in best_first.
+    while size > 0:
+        if items[0] == goal or n_closed >= limit:
+            break
+        p, size = heap_pop(k1, k2, items, pos, size)
+        state[p] = _CLOSED
+        closed[n_closed] = p
+        n_closed += 1
+        gp = g[p]
+        for k in range(n_moves):
+            q = p + offsets[k]
+            if free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
+                continue
+            sq = state[q]
+            if sq == _CLOSED:
+                continue
+            gq = gp + costs[k]
+            if sq == _NEW:
+                state[q] = _OPEN
+                touched[n_touched] = q
+                n_touched += 1
+            elif gq >= g[q]:
+                continue
+            g[q] = gq
+            parent[q] = p
+            hq = _h(h, q, goal, wp, hkind, counters)
+            size = heap_push(k1, k2, items, pos, size, q, gq + hq, hq)
+            counters[GENERATED] += 1
+        if size > peak:
+            peak = size
+    counters[EXPANSIONS] += n_closed
+    counters[ITER_EXPANSIONS] = n_closed
+    if peak > counters[PEAK_OPEN]:
+        counters[PEAK_OPEN] = peak
+
+    code = _MOVED
+    if size == 0:
+        # Open list empty and the goal never generated: the component is exhausted.
+        code = _NO_PATH
+    else:
+        best = items[0]
+        if rule == LEARN_RTAA:
+            f_best = g[best] + h[best]
+            for i in range(n_closed):
+                c = closed[i]
+                v = f_best - g[c]
+                if v > h[c]:
+                    h[c] = v
+        else:
+            size = _learn_dijkstra(free, offsets, costs, side_a, side_b, h, state,
+                                   k1, k2, items, pos, size, touched, n_touched,
+                                   closed, n_closed, saved)  # fmt: skip
+        # Move along the lookahead tree from s to best (every state but best is
+        # closed, so the path has at most n_closed moves and at least one).
+        length = 0
+        p = best
+        while p != s:
+            length += 1
+            p = parent[p]
+        t = counters[TRAJ_LEN]
+        i = t + length - 1
+        p = best
+        while p != s:
+            trajectory[i] = p
+            i -= 1
+            p = parent[p]
+        counters[TRAJ_LEN] = t + length
+        counters[AGENT] = best
+        if best == goal:
+            code = _REACHED
+
+    # Reset only what this iteration touched.
+    for i in range(n_touched):
+        t = touched[i]
+        g[t] = np.inf
+        parent[t] = -1
+        state[t] = _NEW
+        pos[t] = -1
+
+    if code == _MOVED and flood[F_VERDICT] == _UNDECIDED:
+        verdict = _flood_side(free, offsets, side_a, side_b, mark, queue, flood,
+                              _FROM_GOAL, _FROM_START, flood_limit)  # fmt: skip
+        if verdict == _UNDECIDED:
+            verdict = _flood_side(free, offsets, side_a, side_b, mark, queue, flood,
+                                  _FROM_START, _FROM_GOAL, flood_limit)  # fmt: skip
+        flood[F_VERDICT] = verdict
+        if verdict == _DISCONNECTED:
+            code = _NO_PATH
+    return code
+
+
+@dataclass(frozen=True, slots=True)
+class IterationView:
+    """What the debug hook of :func:`realtime_search` sees after each iteration.
+
+    ``learned_h`` is the live flat (padded) array of learned h values, NaN where a
+    state has not been seen yet (its h is then the heuristic); copy it to keep it.
+    ``agent`` is the agent's cell after the iteration's moves.
+    """
+
+    iteration: int
+    agent: tuple[int, int]
+    expansions: int
+    learned_h: NDArray[np.float64]
+
+
+def effective_h(space: SearchSpace, learned_h: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The h in use for every cell, as a ``(height, width)`` array indexed ``[y, x]``.
+
+    Learned values where there are any, the problem's heuristic elsewhere (blocked
+    cells included, where it means nothing).
+    """
+    padded = learned_h.reshape(space.height + 2, space.wp)[1:-1, 1:-1]
+    gx, gy = space.cell(space.goal)
+    ys, xs = np.mgrid[0 : space.height, 0 : space.width]
+    dx = np.abs(xs - gx).astype(np.float64)
+    dy = np.abs(ys - gy).astype(np.float64)
+    if space.hkind == 1:
+        base = np.maximum(dx, dy) + (SQRT2 - 1.0) * np.minimum(dx, dy)
+    elif space.hkind == 2:
+        base = np.hypot(dx, dy)
+    else:
+        base = np.zeros_like(dx)
+    return np.where(np.isnan(padded), base, padded)
+
+
+def realtime_search(
+    space: SearchSpace,
+    *,
+    rule: int,
+    lookahead: int,
+    budget: Budget,
+    on_iteration: Callable[[IterationView], None] | None = None,
+) -> PlanResult:
+    """Run lookahead iterations from ``space.start`` until the agent is at the goal.
+
+    Parameters
+    ----------
+    rule
+        :data:`LEARN_DIJKSTRA` (LSS-LRTA*) or :data:`LEARN_RTAA` (RTAA*).
+    lookahead
+        Most expansions of one A* lookahead.
+    budget
+        Time limit, total expansion limit and cancellation, checked between
+        iterations; when one ends the result is ``budget_exhausted`` with the
+        trajectory executed so far.
+    on_iteration
+        Debug hook, called after every iteration with an :class:`IterationView`
+        (tests use it to watch the learned h); ``None`` in normal use.
+
+    Returns
+    -------
+    PlanResult
+        ``path`` is the executed trajectory, revisits included. ``extras`` holds
+        ``max_iteration_expansions``, ``max_iteration_ms`` (wall time of the
+        slowest iteration, call overhead included), ``trajectory_moves`` and
+        ``flood_visits`` (states popped by the unreachability floods).
+    """
+    if lookahead < 1:
+        raise ValueError("lookahead must be at least 1")
+    start_ns = time.perf_counter_ns()
+    deadline_ns = (
+        None if budget.time_limit_ms is None else start_ns + int(budget.time_limit_ms * 1e6)
+    )
+    n = space.size
+    cap = min(n, 8 * lookahead + 1)
+    h = np.full(n, np.nan, dtype=np.float64)
+    g = np.full(n, np.inf, dtype=np.float64)
+    parent = np.full(n, -1, dtype=np.int32)
+    state = np.zeros(n, dtype=np.uint8)
+    pos = np.full(n, -1, dtype=np.int32)
+    k1 = np.empty(cap, dtype=np.float64)
+    k2 = np.empty(cap, dtype=np.float64)
+    items = np.empty(cap, dtype=np.int32)
+    touched = np.empty(cap, dtype=np.int32)
+    closed = np.empty(min(n, lookahead), dtype=np.int32)
+    saved = np.empty(min(n, lookahead), dtype=np.float64)
+    trajectory = np.empty(max(256, 4 * lookahead), dtype=np.int64)
+    trajectory[0] = space.start
+    counters = np.zeros(N_COUNTERS, dtype=np.int64)
+    counters[AGENT] = space.start
+    counters[TRAJ_LEN] = 1
+    mark = np.zeros(n, dtype=np.uint8)
+    queue = np.empty(n, dtype=np.int32)
+    flood = np.zeros(6, dtype=np.int64)
+    if space.start != space.goal:
+        mark[space.start] = _FROM_START
+        mark[space.goal] = _FROM_GOAL
+        queue[0] = space.start
+        queue[n - 1] = space.goal
+        flood[F_TAIL_S] = flood[F_TAIL_G] = 1
+    flood_limit = max(1, lookahead // 4)
+
+    status = Status.FOUND if space.start == space.goal else None
+    iterations = 0
+    max_iter_exp = 0
+    max_iter_ns = 0
+    while status is None:
+        limit = lookahead
+        if budget.max_expansions is not None:
+            limit = min(limit, budget.max_expansions - int(counters[EXPANSIONS]))
+            if limit <= 0:
+                status = Status.BUDGET_EXHAUSTED
+                break
+        t = int(counters[TRAJ_LEN])
+        if t + lookahead + 1 > trajectory.shape[0]:
+            trajectory = np.concatenate([trajectory, np.empty_like(trajectory)])
+        t0 = time.perf_counter_ns()
+        code = _iterate(
+            space.free, space.offsets, space.costs, space.side_a, space.side_b,
+            space.wp, space.goal, space.hkind, rule, limit,
+            h, g, parent, state, k1, k2, items, pos, touched, closed, saved,
+            trajectory, counters, mark, queue, flood, flood_limit,
+        )  # fmt: skip
+        t1 = time.perf_counter_ns()
+        iterations += 1
+        max_iter_ns = max(max_iter_ns, t1 - t0)
+        max_iter_exp = max(max_iter_exp, int(counters[ITER_EXPANSIONS]))
+        if on_iteration is not None:
+            on_iteration(
+                IterationView(
+                    iteration=iterations,
+                    agent=space.cell(int(counters[AGENT])),
+                    expansions=int(counters[ITER_EXPANSIONS]),
+                    learned_h=h,
+                )
+            )
+        if code == _REACHED:
+            status = Status.FOUND
+        elif code == _NO_PATH:
+            status = Status.NO_PATH
+        elif (deadline_ns is not None and t1 >= deadline_ns) or (
+            budget.cancelled is not None and budget.cancelled()
+        ):
+            status = Status.BUDGET_EXHAUSTED
+
+    length = int(counters[TRAJ_LEN])
+    if status is Status.NO_PATH:
+        path = np.zeros((0, 2), dtype=np.int64)
+    else:
+        flat = trajectory[:length]
+        path = np.stack([flat % space.wp - 1, flat // space.wp - 1], axis=1)
+    return PlanResult(
+        status=status,
+        path=path,
+        expansions=int(counters[EXPANSIONS]),
+        generated=int(counters[GENERATED]),
+        touched=int(counters[TOUCHED]),
+        peak_open=int(counters[PEAK_OPEN]),
+        lookahead_iterations=iterations,
+        extras={
+            "max_iteration_expansions": float(max_iter_exp),
+            "max_iteration_ms": max_iter_ns / 1e6,
+            "trajectory_moves": float(length - 1),
+            "flood_visits": float(flood[F_VISITS]),
+        },
+    )
