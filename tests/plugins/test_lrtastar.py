@@ -1,0 +1,19 @@
+"""LSS-LRTA* (`lrtastar`): the real-time family's guarantees (see realtime_cases)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from conftest import movingai_maps
+from realtime_cases import realtime_checks
+
+from plugins.builtin.lrtastar import LRTAStarPlanner
+from plugins.kernels.realtime import LEARN_DIJKSTRA
+
+
+class TestLRTAStarPlanner(realtime_checks(LRTAStarPlanner, LEARN_DIJKSTRA)):  # type: ignore[misc]
+    @pytest.mark.movingai
+    @pytest.mark.parametrize("map_path", movingai_maps(), ids=lambda p: p.stem)
+    def test_movingai_scenarios(self, movingai: Path, map_path: Path) -> None:
+        self.check_movingai_map(map_path)
