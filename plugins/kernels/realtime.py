@@ -378,7 +378,9 @@ def realtime_search(
     touched = np.empty(cap, dtype=np.int32)
     closed = np.empty(min(n, lookahead), dtype=np.int32)
     saved = np.empty(min(n, lookahead), dtype=np.float64)
-    trajectory = np.empty(max(256, 4 * lookahead), dtype=np.int64)
+    # One iteration adds at most min(lookahead, n) moves; grow before a call if needed.
+    step = min(lookahead, n) + 1
+    trajectory = np.empty(max(1024, 2 * step), dtype=np.int64)
     trajectory[0] = space.start
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
     counters[AGENT] = space.start
@@ -406,7 +408,7 @@ def realtime_search(
                 status = Status.BUDGET_EXHAUSTED
                 break
         t = int(counters[TRAJ_LEN])
-        if t + lookahead + 1 > trajectory.shape[0]:
+        if t + step > trajectory.shape[0]:
             trajectory = np.concatenate([trajectory, np.empty_like(trajectory)])
         t0 = time.perf_counter_ns()
         code = _iterate(
