@@ -78,7 +78,8 @@ def main() -> None:
     ]
     header = (
         f"{'planner':<9} {'grid':>8} {'dist':>5} {'median ms':>10} {'cost/opt':>9} "
-        f"{'iters':>6} {'expansions':>10} {'max iter ms':>11}"
+        f"{'worst c/o':>9} {'iters':>6} {'expansions':>10} {'iter ms med':>11} "
+        f"{'iter ms max':>11}"
     )
     print(header)
     print("-" * len(header))
@@ -89,7 +90,7 @@ def main() -> None:
             ref = DijkstraPlanner().plan(p, DijkstraPlanner.Params(), Budget())
             optimum.append(validate_path(p, ref))
         for planner, params in planners:
-            times, ratios, iters, exps, worst = [], [], [], [], 0.0
+            times, ratios, iters, exps, iter_ms = [], [], [], [], []
             for problem, opt in zip(problems, optimum, strict=True):
                 m = measure(planner, problem, params, repeats=args.repeats, memory=False,
                             optimal_cost=opt).metrics  # fmt: skip
@@ -98,12 +99,20 @@ def main() -> None:
                 ratios.append(m.path_cost / opt)
                 iters.append(m.lookahead_iterations)
                 exps.append(m.expansions)
-                worst = max(worst, float(m.extras.get("max_iteration_ms", math.nan)))
+                iter_ms.append(float(m.extras.get("max_iteration_ms", math.nan)))
             print(
                 f"{planner.name:<9} {size:>4}x{size:<3} {distance:>5.0f} "
                 f"{statistics.median(times):>10.3f} {statistics.median(ratios):>9.3f} "
-                f"{statistics.median(iters):>6.0f} {statistics.median(exps):>10.0f} {worst:>11.3f}"
+                f"{max(ratios):>9.3f} {statistics.median(iters):>6.0f} "
+                f"{statistics.median(exps):>10.0f} {statistics.median(iter_ms):>11.3f} "
+                f"{max(iter_ms):>11.3f}"
             )
+    print(
+        "\nmedian ms: median over instances of the harness's median solving time; "
+        "cost/opt: trajectory cost / Dijkstra optimum;\n"
+        "iter ms: the slowest lookahead iteration of a run (median and max over instances; "
+        "A* has none)."
+    )
 
 
 if __name__ == "__main__":

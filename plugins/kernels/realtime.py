@@ -16,10 +16,16 @@ Both keep h consistent, so the learned h is admissible and never decreases; each
 update is also clamped at the old value so that floating-point rounding cannot
 lower it.
 
-Cost per iteration is O(lookahead): the learned h is one dense array that starts
-as NaN ("not yet seen: use the heuristic") and is filled in lazily, and the
-per-iteration arrays (``g``, parents, open/closed flags, heap positions) are reset
-only at the states the iteration touched. The kernel does one iteration per call,
+Cost per iteration is O(lookahead), and a run pays nothing per cell up front: the
+learned h is one dense array that starts as 0.0, meaning "not yet seen: use the
+heuristic" (no other state can hold 0: learned values never drop below a
+heuristic that is positive away from the goal, and the goal's h stays 0), and is
+filled in lazily. ``g``, parents and heap positions are only read at states the
+current iteration has touched (a state's heap position is cleared when the
+iteration first meets it), so they start uninitialised; the open/closed flags
+start zeroed and are reset only at touched states. Zeroed and uninitialised numpy
+buffers are mapped lazily, so a short query touches only the pages it uses.
+The kernel does one iteration per call,
 so Python reads the clock (time limit, cancellation, the per-iteration planning
 time) between iterations.
 
@@ -78,9 +84,9 @@ F_HEAD_S, F_TAIL_S, F_HEAD_G, F_TAIL_G, F_VERDICT, F_VISITS = range(6)
 
 @njit(cache=True, inline="always")
 def _h(h: F64, q: int, goal: int, wp: int, hkind: int, counters: I64) -> float:
-    # NaN means "never seen": fill in the heuristic the first time a state is met.
+    # 0.0 means "never seen" (see the module docstring): fill in the heuristic.
     v: float = h[q]
-    if v != v:
+    if v == 0.0 and q != goal:
         v = heuristic(q, goal, wp, hkind)
         h[q] = v
         counters[TOUCHED] += 1
@@ -194,6 +200,7 @@ def _iterate(
     g[s] = 0.0
     parent[s] = -1
     state[s] = _OPEN
+    pos[s] = -1
     touched[0] = s
     n_touched = 1
     hs = _h(h, s, goal, wp, hkind, counters)
@@ -220,6 +227,7 @@ def _iterate(
             gq = gp + costs[k]
             if sq == _NEW:
                 state[q] = _OPEN
+                pos[q] = -1
                 touched[n_touched] = q
                 n_touched += 1
             elif gq >= g[q]:
@@ -272,13 +280,10 @@ def _iterate(
         if best == goal:
             code = _REACHED
 
-    # Reset only what this iteration touched.
+    # Reset only what this iteration touched (g, parent and pos are rewritten
+    # when the next iteration first meets a state).
     for i in range(n_touched):
-        t = touched[i]
-        g[t] = np.inf
-        parent[t] = -1
-        state[t] = _NEW
-        pos[t] = -1
+        state[touched[i]] = _NEW
 
     if code == _MOVED and flood[F_VERDICT] == _UNDECIDED:
         verdict = _flood_side(free, offsets, side_a, side_b, mark, queue, flood,
@@ -296,7 +301,7 @@ def _iterate(
 class IterationView:
     """What the debug hook of :func:`realtime_search` sees after each iteration.
 
-    ``learned_h`` is the live flat (padded) array of learned h values, NaN where a
+    ``learned_h`` is the live flat (padded) array of learned h values, 0.0 where a
     state has not been seen yet (its h is then the heuristic); copy it to keep it.
     ``agent`` is the agent's cell after the iteration's moves.
     """
@@ -324,7 +329,7 @@ def effective_h(space: SearchSpace, learned_h: NDArray[np.float64]) -> NDArray[n
         base = np.hypot(dx, dy)
     else:
         base = np.zeros_like(dx)
-    return np.where(np.isnan(padded), base, padded)
+    return np.where(padded == 0.0, base, padded)
 
 
 def realtime_search(
@@ -367,11 +372,11 @@ def realtime_search(
     )
     n = space.size
     cap = min(n, 8 * lookahead + 1)
-    h = np.full(n, np.nan, dtype=np.float64)
-    g = np.full(n, np.inf, dtype=np.float64)
-    parent = np.full(n, -1, dtype=np.int32)
+    h = np.zeros(n, dtype=np.float64)
+    g = np.empty(n, dtype=np.float64)
+    parent = np.empty(n, dtype=np.int32)
     state = np.zeros(n, dtype=np.uint8)
-    pos = np.full(n, -1, dtype=np.int32)
+    pos = np.empty(n, dtype=np.int32)
     k1 = np.empty(cap, dtype=np.float64)
     k2 = np.empty(cap, dtype=np.float64)
     items = np.empty(cap, dtype=np.int32)

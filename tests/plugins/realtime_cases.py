@@ -169,7 +169,7 @@ def realtime_checks(planner: type[Planner], learning_rule: int) -> type:
             free = ~problem.grid.blocked
             dist = true_distances(problem)
             finite = free & np.isfinite(dist)
-            previous = effective_h(space, np.full(space.size, np.nan))
+            previous = effective_h(space, np.zeros(space.size))
             views: list[IterationView] = []
             last_agent = problem.start
 
