@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
-from plugins.contract import Budget, Planner, PlanResult, Problem, Status
+from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
 from plugins.errors import BadParametersError
 from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
 from plugins.grid import SQRT2, Grid, Heuristic, Movement
@@ -28,6 +28,7 @@ from plugins.harness import validate_path
 from plugins.kernels.flood import reachable
 from plugins.kernels.realtime import IterationView, effective_h, realtime_search
 from plugins.kernels.space import SearchSpace
+from plugins.registry import load_registry
 
 __all__ = ["grid_graph", "realtime_checks", "true_distances"]
 
@@ -334,6 +335,11 @@ def realtime_checks(planner: type[Planner], learning_rule: int) -> type:
             for bad in ({"lookahead": 0}, {"lookahead": -3}, {"lookahead": "many"}, {"depth": 3}):
                 with pytest.raises(BadParametersError):
                     planner.parse_params(bad)
+
+        def test_registered_under_its_name(self) -> None:
+            planner = load_registry(strict=True).get(self.planner_cls.name)
+            assert type(planner) is self.planner_cls
+            assert planner.family is Family.REAL_TIME
 
         def test_start_is_goal(self) -> None:
             problem = Problem(Grid.empty(5, 5), (2, 2), (2, 2))
