@@ -16,18 +16,16 @@ Both keep h consistent, so the learned h is admissible and never decreases; each
 update is also clamped at the old value so that floating-point rounding cannot
 lower it.
 
-Cost per iteration is O(lookahead), and a run pays nothing per cell up front: the
-learned h is one dense array that starts as 0.0, meaning "not yet seen: use the
-heuristic" (no other state can hold 0: learned values never drop below a
-heuristic that is positive away from the goal, and the goal's h stays 0), and is
-filled in lazily. ``g``, parents and heap positions are only read at states the
-current iteration has touched (a state's heap position is cleared when the
+Cost per iteration is O(lookahead), and a run does no per-cell work of its own
+up front. The learned h is one dense array that starts as 0.0, meaning "not yet
+seen: use the heuristic" (no other state can hold 0: learned values never drop
+below a heuristic that is positive away from the goal, and the goal's h stays 0),
+and is filled in lazily. ``g``, parents and heap positions are only read at states
+the current iteration has touched (a state's heap position is cleared when the
 iteration first meets it), so they start uninitialised; the open/closed flags
-start zeroed and are reset only at touched states. Zeroed and uninitialised numpy
-buffers are mapped lazily, so a short query touches only the pages it uses.
-The kernel does one iteration per call,
-so Python reads the clock (time limit, cancellation, the per-iteration planning
-time) between iterations.
+start zeroed and are reset only at the states an iteration touched. The kernel
+does one iteration per call, so Python reads the clock (time limit, cancellation,
+the per-iteration planning time) between iterations.
 
 Unreachable goals: when a lookahead's open list empties without the goal, the
 agent's whole component has been expanded. For components larger than one
