@@ -1,0 +1,37 @@
+"""gridpilot's database: SQLAlchemy 2.0 models, store functions and migrations.
+
+Import the models through this package so that every table is registered on
+:data:`Base.metadata` (the migrations compare against it).
+"""
+
+from benchmarks.db.base import (
+    DATABASE_URL_ENV,
+    Base,
+    default_database_url,
+    make_engine,
+    make_session_factory,
+)
+from benchmarks.db.grids import (
+    GridRecord,
+    count_grids,
+    delete_grid,
+    get_grid,
+    list_grids,
+    put_grid,
+    to_grid,
+)
+
+__all__ = [
+    "DATABASE_URL_ENV",
+    "Base",
+    "GridRecord",
+    "count_grids",
+    "default_database_url",
+    "delete_grid",
+    "get_grid",
+    "list_grids",
+    "make_engine",
+    "make_session_factory",
+    "put_grid",
+    "to_grid",
+]

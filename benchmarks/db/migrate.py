@@ -1,0 +1,60 @@
+"""Apply and inspect the Alembic migrations programmatically.
+
+The script location is the installed :mod:`migrations` package, so this works from
+any working directory and from a wheel, with no ``alembic.ini``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from alembic import command
+from alembic.config import Config
+from alembic.runtime.migration import MigrationContext
+from alembic.script import ScriptDirectory
+from sqlalchemy.engine import URL, Engine
+
+import migrations
+from benchmarks.db.base import make_engine
+
+__all__ = ["alembic_config", "current_revision", "head_revision", "is_at_head", "upgrade"]
+
+
+def alembic_config(url: str | None = None) -> Config:
+    """An Alembic config pointing at the installed migrations (and ``url``, if given)."""
+    config = Config()
+    config.set_main_option("script_location", str(Path(migrations.__file__).resolve().parent))
+    if url is not None:
+        # ConfigParser interpolates '%', which URL-encoded passwords contain.
+        config.set_main_option("sqlalchemy.url", url.replace("%", "%%"))
+    return config
+
+
+def upgrade(url_or_engine: str | URL | Engine, revision: str = "head") -> None:
+    """Migrate the database to ``revision`` (default: the newest)."""
+    owned = not isinstance(url_or_engine, Engine)
+    engine = make_engine(url_or_engine) if not isinstance(url_or_engine, Engine) else url_or_engine
+    try:
+        with engine.begin() as connection:
+            config = alembic_config()
+            config.attributes["connection"] = connection
+            command.upgrade(config, revision)
+    finally:
+        if owned:
+            engine.dispose()
+
+
+def current_revision(engine: Engine) -> str | None:
+    """The revision the database is at, ``None`` for an unmigrated database."""
+    with engine.connect() as connection:
+        return MigrationContext.configure(connection).get_current_revision()
+
+
+def head_revision() -> str | None:
+    """The newest revision shipped with this version of gridpilot."""
+    return ScriptDirectory.from_config(alembic_config()).get_current_head()
+
+
+def is_at_head(engine: Engine) -> bool:
+    """Whether the database is migrated to :func:`head_revision`."""
+    return current_revision(engine) == head_revision()
