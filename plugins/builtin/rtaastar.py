@@ -25,7 +25,9 @@ class RTAAStarPlanner(Planner):
     Parameters
     ----------
     lookahead : int
-        Most expansions of one lookahead (250, as in the paper).
+        Most expansions of one lookahead (250, as in the paper). The budget's time
+        limit and cancellation are checked between iterations, so one iteration is
+        the granularity of both.
     """
 
     name: ClassVar[str] = "rtaastar"
