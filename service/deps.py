@@ -1,0 +1,44 @@
+"""``Annotated`` dependency aliases: what a route can ask for."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Annotated
+
+from fastapi import Depends, Request
+from sqlalchemy.orm import Session
+
+from plugins.registry import Registry
+from service.problems import ServiceUnavailableError
+from service.settings import Settings
+from service.state import ServiceState
+
+__all__ = ["RegistryDep", "SessionDep", "SettingsDep", "StateDep"]
+
+
+def get_state(request: Request) -> ServiceState:
+    state: ServiceState | None = getattr(request.app.state, "gridpilot", None)
+    if state is None:
+        raise ServiceUnavailableError("the service is starting; retry shortly")
+    return state
+
+
+StateDep = Annotated[ServiceState, Depends(get_state)]
+
+
+def get_settings(state: StateDep) -> Settings:
+    return state.settings
+
+
+def get_registry(state: StateDep) -> Registry:
+    return state.registry
+
+
+def get_session(state: StateDep) -> Iterator[Session]:
+    with state.sessions() as session:
+        yield session
+
+
+SettingsDep = Annotated[Settings, Depends(get_settings)]
+RegistryDep = Annotated[Registry, Depends(get_registry)]
+SessionDep = Annotated[Session, Depends(get_session)]

@@ -1,0 +1,154 @@
+"""From a plan request to a reply: resolve the grid, check the problem, choose the
+planner, hand the job to the worker pool, shape the outcome. No algorithm logic."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from starlette.concurrency import run_in_threadpool
+
+from benchmarks.db.grids import get_grid, to_grid
+from plugins.contract import Problem
+from plugins.formats import grid_from_rows
+from plugins.grid import Grid
+from selector import Decision
+from service.problems import MapNotFoundError, TimeLimitError
+from service.schemas import BitsGrid, MapRef, PlanRequest, RowsGrid, Selection
+from service.state import ServiceState
+from service.worker import PlanJob, pack_grid
+
+__all__ = ["decode_grid", "load_map", "plan", "resolve_problem", "select"]
+
+# Grids above this many cells are decoded off the event loop.
+_OFFLOAD_CELLS = 250_000
+
+
+def decode_grid(spec: RowsGrid | BitsGrid, *, max_cells: int) -> Grid:
+    """The grid an inline spec describes (typed errors on bad input)."""
+    if isinstance(spec, RowsGrid):
+        return grid_from_rows(spec.rows, max_cells=max_cells)
+    return Grid.from_bits(spec.width, spec.height, spec.bits, max_cells=max_cells)
+
+
+def _spec_cells(spec: RowsGrid | BitsGrid) -> int:
+    if isinstance(spec, RowsGrid):
+        return len(spec.rows) * (len(spec.rows[0]) if spec.rows else 0)
+    return max(spec.width, 0) * max(spec.height, 0)
+
+
+def _load_map_sync(state: ServiceState, map_id: str) -> tuple[Grid, bytes]:
+    with state.sessions() as session:
+        record = get_grid(session, grid_id=map_id)
+        if record is None:
+            raise MapNotFoundError(map_id)
+        grid, packed = to_grid(record), bytes(record.data)
+    state.maps.put(map_id, grid, packed)
+    return grid, packed
+
+
+async def load_map(state: ServiceState, map_id: str) -> tuple[Grid, bytes]:
+    """A stored map, decoded (cached by id)."""
+    cached = state.maps.get(map_id)
+    if cached is not None:
+        return cached
+    return await run_in_threadpool(_load_map_sync, state, map_id)
+
+
+async def resolve_problem(
+    state: ServiceState, request: PlanRequest
+) -> tuple[Problem, bytes | None, MapRef | None]:
+    """The checked problem, the packed cells if already known, and the map used."""
+    max_cells = state.settings.max_cells
+    packed: bytes | None = None
+    ref = None
+    if request.map_id is not None:
+        grid, packed = await load_map(state, request.map_id)
+        ref = MapRef(id=request.map_id, content_hash=grid.content_hash)
+    else:
+        assert request.grid is not None
+        if _spec_cells(request.grid) > _OFFLOAD_CELLS:
+            grid = await run_in_threadpool(decode_grid, request.grid, max_cells=max_cells)
+        else:
+            grid = decode_grid(request.grid, max_cells=max_cells)
+    problem = Problem(
+        grid,
+        (request.start.x, request.start.y),
+        (request.goal.x, request.goal.y),
+        request.movement,
+        request.heuristic,
+    )
+    problem.check()
+    return problem, packed, ref
+
+
+def _selection(decision: Decision | None) -> Selection:
+    if decision is None:
+        return Selection(method="explicit")
+    return Selection(
+        method="selector",
+        selector=decision.selector,
+        priority=decision.priority,
+        rule=decision.rule,
+        features=dict(decision.features),
+        thresholds=dict(decision.thresholds),
+        alternatives=list(decision.alternatives),
+    )
+
+
+def select(state: ServiceState, request: PlanRequest, problem: Problem) -> tuple[str, Selection]:
+    """The planner to run and how it was chosen."""
+    if request.planner is not None:
+        return request.planner, _selection(None)
+    assert request.priority is not None
+    decision = state.selector.select(problem, request.priority)
+    return decision.planner, _selection(decision)
+
+
+def _time_limit(state: ServiceState, request: PlanRequest) -> float:
+    settings = state.settings
+    if request.time_limit_ms is None:
+        return min(settings.default_time_limit_ms, settings.max_time_limit_ms)
+    if request.time_limit_ms > settings.max_time_limit_ms:
+        raise TimeLimitError(request.time_limit_ms, settings.max_time_limit_ms)
+    return request.time_limit_ms
+
+
+async def plan(state: ServiceState, request: PlanRequest) -> dict[str, Any]:
+    """Run the request; returns the JSON-ready reply (see ``PlanResponse``)."""
+    limit_ms = _time_limit(state, request)
+    problem, packed, ref = await resolve_problem(state, request)
+    name, selection = select(state, request, problem)
+    planner = state.registry.get(name)  # UnknownPlannerError lists the installed ones
+    params = planner.parse_params(request.params)  # BadParametersError before any search
+    grid = problem.grid
+    job = PlanJob(
+        planner=name,
+        params=params.model_dump(mode="json"),
+        width=grid.width,
+        height=grid.height,
+        packed=packed if packed is not None else pack_grid(grid),
+        start=problem.start,
+        goal=problem.goal,
+        movement=str(problem.movement),
+        heuristic=str(problem.heuristic),
+        time_limit_ms=limit_ms,
+        max_expansions=request.max_expansions,
+        measure_memory=request.measure_memory,
+    )
+    settings = state.settings
+    outcome = await state.pool.submit(
+        job,
+        timeout_s=(limit_ms + settings.kill_grace_ms) / 1000.0,
+        queue_timeout_s=settings.queue_timeout_ms / 1000.0,
+    )
+    state.telemetry.plans.labels(name, outcome.status).inc()
+    path: np.ndarray = outcome.path
+    return {
+        "status": outcome.status,
+        "planner": name,
+        "path": path.tolist(),
+        "metrics": outcome.metrics,
+        "selection": selection.model_dump(mode="json"),
+        "map": ref.model_dump() if ref is not None else None,
+    }

@@ -1,0 +1,214 @@
+"""A pool of planning worker processes with a hard backstop.
+
+Each worker has the registry loaded and the kernels warm (:mod:`service.worker`).
+A request borrows an idle worker, sends it the job and waits at most
+``time limit + grace``; a worker still busy after that is killed and replaced in
+the background, and the request ends as :class:`BudgetExceededError` (504). The
+waiting happens in a small thread pool (pipes polled with a timeout), so the event
+loop never blocks and the pool works under any event loop (uvicorn, test clients).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import multiprocessing
+import queue
+import threading
+import time
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
+from typing import Any
+
+from plugins.errors import BudgetExceededError, GridpilotError, PlannerFault
+from service.problems import ServiceUnavailableError, WorkerLostError
+from service.worker import PlanJob, PlanOutcome, worker_main
+
+__all__ = ["WorkerPool"]
+
+log = logging.getLogger("gridpilot.pool")
+
+
+@dataclass(eq=False)
+class _Worker:
+    process: BaseProcess
+    conn: Connection
+    pid: int = 0
+    warm_report: dict[str, str] = field(default_factory=dict)
+
+
+class WorkerPool:
+    """``size`` planning processes; :meth:`submit` runs a job on one of them."""
+
+    def __init__(
+        self,
+        size: int,
+        *,
+        extra_planners: Sequence[str] = (),
+        warm: bool = True,
+        start_timeout_s: float = 600.0,
+    ) -> None:
+        self.size = size
+        self._extra = tuple(extra_planners)
+        self._warm = warm
+        self._start_timeout_s = start_timeout_s
+        # spawn, not fork: the service process runs threads and an event loop.
+        self._ctx = multiprocessing.get_context("spawn")
+        self._idle: queue.SimpleQueue[_Worker] = queue.SimpleQueue()
+        self._workers: set[_Worker] = set()
+        self._lock = threading.Lock()
+        self._threads = ThreadPoolExecutor(max_workers=4 * size + 4, thread_name_prefix="plan")
+        self._closed = False
+        self.restarts = 0
+        self.warm_report: dict[str, str] = {}
+
+    # -- lifecycle ---------------------------------------------------------------
+
+    def _spawn(self) -> _Worker:
+        parent, child = self._ctx.Pipe(duplex=True)
+        process = self._ctx.Process(
+            target=worker_main,
+            args=(child, self._extra, self._warm),
+            name="gridpilot-worker",
+            daemon=True,
+        )
+        process.start()
+        child.close()
+        return _Worker(process, parent)
+
+    def _await_ready(self, worker: _Worker) -> None:
+        try:
+            if not worker.conn.poll(self._start_timeout_s):
+                raise TimeoutError("worker did not become ready")
+            message = worker.conn.recv()
+        except (EOFError, OSError, TimeoutError) as exc:
+            self._kill(worker)
+            raise ServiceUnavailableError(f"a planning worker failed to start: {exc}") from exc
+        _, worker.pid, worker.warm_report = message
+        self.warm_report = dict(worker.warm_report)
+
+    def start(self) -> None:
+        """Start every worker and wait until each is warm (blocking)."""
+        fresh = [self._spawn() for _ in range(self.size)]
+        for worker in fresh:
+            self._await_ready(worker)
+            with self._lock:
+                self._workers.add(worker)
+            self._idle.put(worker)
+
+    def _kill(self, worker: _Worker) -> None:
+        if worker.process.is_alive():
+            worker.process.kill()
+        worker.process.join(timeout=5)
+        worker.conn.close()
+        with self._lock:
+            self._workers.discard(worker)
+
+    def _replace_later(self) -> None:
+        def replace() -> None:
+            for attempt in range(5):
+                if self._closed:
+                    return
+                try:
+                    worker = self._spawn()
+                    self._await_ready(worker)
+                except Exception:
+                    log.exception("replacing a planning worker failed (attempt %d)", attempt + 1)
+                    time.sleep(1.0 + attempt)
+                    continue
+                with self._lock:
+                    if self._closed:
+                        self._kill(worker)
+                        return
+                    self._workers.add(worker)
+                    self.restarts += 1
+                self._idle.put(worker)
+                return
+
+        threading.Thread(target=replace, name="gridpilot-respawn", daemon=True).start()
+
+    def close(self) -> None:
+        """Stop every worker (politely, then by force)."""
+        with self._lock:
+            self._closed = True
+            workers = list(self._workers)
+        for worker in workers:
+            with contextlib.suppress(OSError):
+                worker.conn.send(None)
+        deadline = time.monotonic() + 3.0
+        for worker in workers:
+            worker.process.join(timeout=max(0.0, deadline - time.monotonic()))
+            self._kill(worker)
+        self._threads.shutdown(wait=False, cancel_futures=True)
+
+    # -- state -------------------------------------------------------------------
+
+    @property
+    def alive(self) -> int:
+        with self._lock:
+            return sum(1 for w in self._workers if w.process.is_alive())
+
+    @property
+    def pids(self) -> list[int]:
+        with self._lock:
+            return sorted(w.pid for w in self._workers)
+
+    # -- work --------------------------------------------------------------------
+
+    def run(self, job: PlanJob, *, timeout_s: float, queue_timeout_s: float) -> PlanOutcome:
+        """Run ``job`` on an idle worker (blocking); see the module docstring."""
+        if self._closed:
+            raise ServiceUnavailableError("the service is shutting down")
+        try:
+            worker = self._idle.get(timeout=queue_timeout_s)
+        except queue.Empty:
+            raise ServiceUnavailableError(
+                f"every planning worker stayed busy for {queue_timeout_s:g} s; retry later"
+            ) from None
+        try:
+            worker.conn.send(job)
+            if not worker.conn.poll(timeout_s):
+                log.warning("worker %d overran %.3f s: killed", worker.pid, timeout_s)
+                self._kill(worker)
+                self._replace_later()
+                raise BudgetExceededError(
+                    f"planner {job.planner!r} ignored its time limit of {job.time_limit_ms:g} ms "
+                    f"and was stopped after {timeout_s:.3f} s; its worker was replaced"
+                )
+            reply: tuple[Any, ...] = worker.conn.recv()
+        except (EOFError, OSError) as exc:
+            self._kill(worker)
+            self._replace_later()
+            raise WorkerLostError(
+                f"the planning worker died while running {job.planner!r} ({exc or 'no reply'}); "
+                "it is being replaced, retry the request"
+            ) from None
+        self._idle.put(worker)
+        kind = reply[0]
+        if kind == "ok":
+            outcome: PlanOutcome = reply[1]
+            return outcome
+        if kind == "error":
+            _, name, message, planner = reply
+            error: GridpilotError
+            if name == "PlannerFault":
+                error = PlannerFault(planner or job.planner, "")
+                error.args = (message,)
+            else:
+                error = GridpilotError(message)
+            raise error
+        raise PlannerFault(job.planner, f"raised an unexpected exception:\n{reply[1]}")
+
+    async def submit(
+        self, job: PlanJob, *, timeout_s: float, queue_timeout_s: float
+    ) -> PlanOutcome:
+        """:meth:`run` off the event loop."""
+        loop = asyncio.get_running_loop()
+        return await loop.run_in_executor(
+            self._threads,
+            lambda: self.run(job, timeout_s=timeout_s, queue_timeout_s=queue_timeout_s),
+        )

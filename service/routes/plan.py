@@ -1,0 +1,48 @@
+"""Planning and selection."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+from fastapi.responses import JSONResponse
+
+from service import planning
+from service.deps import StateDep
+from service.routes.responses import problems
+from service.schemas import PlanRequest, PlanResponse, SelectResponse
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/v1", tags=["plan"])
+
+
+@router.post(
+    "/plan",
+    response_model=PlanResponse,
+    summary="Plan a path",
+    responses=problems(404, 413, 422, 500, 503, 504),
+)
+async def plan(body: PlanRequest, state: StateDep) -> JSONResponse:
+    """Plan from start to goal with the named planner, or the selector's pick for the
+    priority. Unreachable goals are a normal reply with ``status: no_path``."""
+    reply = await planning.plan(state, body)
+    # Shaped and checked by the service already: skip a second validation pass.
+    return JSONResponse(reply)
+
+
+@router.post(
+    "/select",
+    response_model=SelectResponse,
+    summary="Which planner would run, and why",
+    responses=problems(404, 413, 422, 503),
+)
+async def select(body: PlanRequest, state: StateDep) -> dict[str, Any]:
+    """A dry run of the selection: the pick, the rule that fired, the features read."""
+    problem, _, _ = await planning.resolve_problem(state, body)
+    name, selection = planning.select(state, body, problem)
+    return {
+        "planner": name,
+        "installed": name in state.registry.planners,
+        "selection": selection.model_dump(mode="json"),
+    }

@@ -1,0 +1,205 @@
+"""The planning worker: a process with the registry loaded and the kernels warm.
+
+It reads :class:`PlanJob` values from its pipe, runs them through the measuring
+harness and writes back :class:`PlanOutcome` values. It imports no web or database
+code, so that spawning a replacement is quick. Grids travel bit-packed (bytes) and
+paths come back as int32 arrays: no per-cell Python objects cross the pipe.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import os
+import signal
+import time
+import traceback
+import tracemalloc
+from collections.abc import Sequence
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from plugins.contract import Budget, Planner, Problem, Status
+from plugins.errors import GridpilotError, PlannerFault
+from plugins.grid import Grid, Heuristic, Movement
+from plugins.harness import measure
+from plugins.registry import BrokenPlugin, PlannerInfo, Registry, load_registry
+
+__all__ = [
+    "PlanJob",
+    "PlanOutcome",
+    "load_planners",
+    "pack_grid",
+    "run_job",
+    "unpack_grid",
+    "warm_up",
+    "worker_main",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class PlanJob:
+    """One plan request as the worker receives it (already validated by the service)."""
+
+    planner: str
+    params: dict[str, Any]
+    width: int
+    height: int
+    packed: bytes  #: ``np.packbits`` of the cells, row-major
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    movement: str
+    heuristic: str
+    time_limit_ms: float
+    max_expansions: int | None
+    measure_memory: bool
+
+
+@dataclass(frozen=True, slots=True)
+class PlanOutcome:
+    """What the worker sends back."""
+
+    status: str
+    path: NDArray[np.int32]
+    metrics: dict[str, Any]
+
+
+def pack_grid(grid: Grid) -> bytes:
+    return np.packbits(grid.blocked, axis=None).tobytes()
+
+
+def unpack_grid(width: int, height: int, packed: bytes) -> Grid:
+    flat = np.unpackbits(np.frombuffer(packed, dtype=np.uint8), count=width * height)
+    return Grid(flat.reshape(height, width).view(np.bool_))
+
+
+def load_planners(extra: Sequence[str] = ()) -> Registry:
+    """The entry-point registry plus ``module:Class`` planners named in ``extra``.
+
+    An extra planner that fails to import or is not a planner is listed as broken,
+    as a bad entry point would be.
+    """
+    registry = load_registry()
+    if not extra:
+        return registry
+    planners = dict(registry.planners)
+    broken = list(registry.broken)
+    for spec in extra:
+        module_name, _, attr = spec.partition(":")
+        try:
+            cls = getattr(importlib.import_module(module_name), attr)
+            if not (isinstance(cls, type) and issubclass(cls, Planner)):
+                raise TypeError(f"{spec} is not a plugins.contract.Planner subclass")
+            cls.Params()
+            planners[cls.name] = PlannerInfo(cls.name, cls(), "(extra)", "0", spec)
+        except Exception as exc:
+            broken.append(BrokenPlugin(spec, "(extra)", "0", spec, f"{type(exc).__name__}: {exc}"))
+    return Registry(planners, tuple(broken))
+
+
+def _warm_problems() -> list[Problem]:
+    # A tiny maze with a reachable goal, and one whose goal is walled in: between
+    # them every kernel a plan can reach (search, path extraction, flood fill) compiles.
+    rows = np.zeros((8, 8), dtype=np.bool_)
+    rows[3, 1:7] = True
+    walled = rows.copy()
+    walled[5:8, 5] = True
+    walled[5, 5:8] = True
+    return [
+        Problem(Grid(rows), (0, 0), (7, 7)),
+        Problem(Grid(rows), (0, 0), (7, 7), Movement.FOUR, Heuristic.EUCLIDEAN),
+        Problem(Grid(walled), (0, 0), (7, 7)),
+    ]
+
+
+def warm_up(registry: Registry) -> dict[str, str]:
+    """Run every planner on tiny problems; ``{name: "ok" | error}``."""
+    report: dict[str, str] = {}
+    for info in registry:
+        try:
+            params = info.planner.Params()
+            for problem in _warm_problems():
+                measure(info.planner, problem, params, Budget(time_limit_ms=60_000), warmup=False)
+            report[info.name] = "ok"
+        except Exception as exc:
+            report[info.name] = f"{type(exc).__name__}: {exc}"
+    return report
+
+
+def _memory_kb(planner: Planner, problem: Problem, params: Any, budget: Budget) -> float | None:
+    # Measured in a call of its own (tracemalloc slows the call it watches); a run
+    # that ends differently from the timed one measured something else: no figure.
+    tracemalloc.start()
+    try:
+        before = tracemalloc.get_traced_memory()[0]
+        result = planner.plan(problem, params, budget)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    if result.status is Status.BUDGET_EXHAUSTED:
+        return None
+    return max(peak - before, 0) / 1024.0
+
+
+_DROPPED = {
+    "solving_time_ms_mean",
+    "solving_time_ms_std",
+    "solving_time_ms_min",
+    "solving_time_ms_max",
+    "repeats",
+    "optimal_cost",
+    "suboptimality",
+    "status",
+}
+
+
+def run_job(registry: Registry, job: PlanJob) -> PlanOutcome:
+    """Plan ``job`` within its time limit and measure it."""
+    started = time.perf_counter_ns()
+    planner = registry.get(job.planner)
+    params = planner.parse_params(job.params)
+    grid = unpack_grid(job.width, job.height, job.packed)
+    problem = Problem(grid, job.start, job.goal, Movement(job.movement), Heuristic(job.heuristic))
+    budget = Budget(time_limit_ms=job.time_limit_ms, max_expansions=job.max_expansions)
+    measured = measure(planner, problem, params, budget, warmup=False, memory=False)
+    metrics = {k: v for k, v in measured.metrics.as_dict().items() if k not in _DROPPED}
+    status = measured.metrics.status
+    if job.measure_memory and status is not Status.BUDGET_EXHAUSTED:
+        remaining = job.time_limit_ms - (time.perf_counter_ns() - started) / 1e6
+        if remaining > 0:
+            memory_budget = Budget(time_limit_ms=remaining, max_expansions=job.max_expansions)
+            metrics["memory_kb"] = _memory_kb(planner, problem, params, memory_budget)
+    for key, value in list(metrics.items()):
+        if isinstance(value, float) and not math.isfinite(value):
+            metrics[key] = None
+    path = np.ascontiguousarray(measured.result.path, dtype=np.int32)
+    return PlanOutcome(str(status), path, metrics)
+
+
+def worker_main(conn: Connection, extra_planners: Sequence[str], warm: bool) -> None:
+    """Process entry point: load, warm, say ready, then serve jobs until told to stop."""
+    # Ctrl-C reaches the whole process group; the service stops its workers itself.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    registry = load_planners(extra_planners)
+    report = warm_up(registry) if warm else {}
+    conn.send(("ready", os.getpid(), report))
+    while True:
+        try:
+            job = conn.recv()
+        except (EOFError, OSError):
+            return  # the service went away
+        if job is None:
+            return
+        reply: tuple[Any, ...]
+        try:
+            reply = ("ok", run_job(registry, job))
+        except GridpilotError as exc:
+            planner = exc.planner if isinstance(exc, PlannerFault) else None
+            reply = ("error", type(exc).__name__, str(exc), planner)
+        except Exception:
+            reply = ("crash", traceback.format_exc(limit=8))
+        conn.send(reply)
