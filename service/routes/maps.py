@@ -106,13 +106,14 @@ async def _grid_from_request(request: Request, state: ServiceState) -> tuple[Gri
         grid = await run_in_threadpool(decode_grid, spec, max_cells=max_cells)
         return grid, spec.name
     if kind == "multipart/form-data":
-        form = await request.form(max_files=1, max_fields=4)
-        upload, name = form.get("file"), form.get("name")
-        if not isinstance(upload, UploadFile):
-            raise GridFormatError("multipart upload needs a 'file' part holding the map")
-        text = _decode_text(await upload.read())
+        async with request.form(max_files=1, max_fields=4) as form:
+            upload, name = form.get("file"), form.get("name")
+            if not isinstance(upload, UploadFile):
+                raise GridFormatError("multipart upload needs a 'file' part holding the map")
+            text = _decode_text(await upload.read())
+            filename = upload.filename
         grid = await run_in_threadpool(_parse_text, text, max_cells)
-        return grid, (name if isinstance(name, str) and name else upload.filename)
+        return grid, (name if isinstance(name, str) and name else filename)
     if kind in ("text/plain", "application/octet-stream", ""):
         text = _decode_text(await request.body())
         return await run_in_threadpool(_parse_text, text, max_cells), None
