@@ -47,22 +47,25 @@ def start_server(
         }
     )
     full_env.update(env or {})
+    log = (workdir / "serve.log").open("wb")
     process = subprocess.Popen(
         [sys.executable, "-m", "service.cli", "serve", "--port", str(port),
          "--workers", str(workers), "--log-level", "warning"],
         cwd=workdir,
         env=full_env,
-        stdout=subprocess.PIPE,
+        stdout=log,
         stderr=subprocess.STDOUT,
     )  # fmt: skip
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 600
     while time.monotonic() < deadline:
         if process.poll() is not None:
-            out = process.stdout.read().decode() if process.stdout else ""
+            log.close()
+            out = (workdir / "serve.log").read_text()
             raise RuntimeError(f"gridpilot serve exited with {process.returncode}:\n{out}")
         try:
             if httpx.get(url + "/readyz", timeout=2).status_code == 200:
+                log.close()  # the child keeps its own descriptor
                 return process, url
         except httpx.HTTPError:
             pass
