@@ -3,6 +3,7 @@ fetch, list, delete. A map is a row of the content-addressed ``grids`` table."""
 
 from __future__ import annotations
 
+from datetime import UTC
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Query, Request, Response
@@ -69,7 +70,12 @@ def _out(record: GridRecord, grid: Literal["rows", "bits"] | None = None) -> dic
         "density": record.density,
         "name": record.name,
         "source": record.source,
-        "created_at": record.created_at,
+        # SQLite hands back naive datetimes; they were written in UTC.
+        "created_at": (
+            record.created_at
+            if record.created_at.tzinfo is not None
+            else record.created_at.replace(tzinfo=UTC)
+        ),
     }
     if grid is not None:
         cells = to_grid(record)
