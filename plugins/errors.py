@@ -10,6 +10,7 @@
     │   │   ├── OutOfBoundsError    outside the grid
     │   │   └── BlockedEndpointError  on a blocked cell
     │   ├── BadParametersError      planner parameters fail their model
+    │   ├── UnsupportedMovementError  the planner does not handle this movement model
     │   └── UnknownPlannerError     no installed planner has that name
     ├── PluginLoadError             a plugin failed to import or breaks the contract
     ├── PlannerFault                a planner returned something illegal
@@ -36,6 +37,7 @@ __all__ = [
     "PlannerFault",
     "PluginLoadError",
     "UnknownPlannerError",
+    "UnsupportedMovementError",
 ]
 
 
@@ -116,6 +118,19 @@ class BadParametersError(InputError):
         super().__init__(f"bad parameters for planner {planner!r}: {details}")
         self.planner = planner
         self.errors = list(errors)
+
+
+class UnsupportedMovementError(InputError):
+    """The planner does not handle the problem's movement model; ``supported`` lists its own."""
+
+    def __init__(self, planner: str, movement: str, supported: Sequence[str]):
+        super().__init__(
+            f"planner {planner!r} does not support movement {movement!r}; "
+            f"it supports: {', '.join(supported)}"
+        )
+        self.planner = planner
+        self.movement = movement
+        self.supported = list(supported)
 
 
 class UnknownPlannerError(InputError):

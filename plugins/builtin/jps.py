@@ -1,0 +1,93 @@
+"""Jump Point Search (Harabor & Grastien) for 8-connected grids without corner cutting."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
+from plugins.errors import UnsupportedMovementError
+from plugins.grid import Movement
+from plugins.kernels.heap import heap_arrays, heap_push
+from plugins.kernels.jps import count_jump_path, fill_jump_path, jps_search
+from plugins.kernels.slicing import BUDGET, FOUND, run_in_slices
+from plugins.kernels.space import SearchSpace, heuristic
+
+__all__ = ["JPSPlanner"]
+
+
+class JPSPlanner(Planner):
+    """Jump Point Search: A* over jump points, optimal, with a cell-by-cell path.
+
+    Symmetric paths are pruned by the canonical (diagonal-first) ordering; the rules
+    used are those for the no-corner-cutting model (see :mod:`plugins.kernels.jps`).
+    Only the default movement model is supported, as :attr:`supported_movements`
+    says; any other raises :class:`~plugins.errors.UnsupportedMovementError` before
+    any search.
+
+    ``expansions`` counts expanded jump points; ``extras['scanned']`` the cells the
+    jumps stepped over (JPS's real work).
+
+    Parameters
+    ----------
+    None: the heuristic comes with the problem.
+    """
+
+    name: ClassVar[str] = "jps"
+    version: ClassVar[str] = "1.0.0"
+    family: ClassVar[Family] = Family.OPTIMAL
+    description: ClassVar[str] = "JPS: jump point search, optimal A* without symmetric paths"
+    #: Movement models this planner handles (no corner cutting, 8-connected).
+    supported_movements: ClassVar[frozenset[Movement]] = frozenset({Movement.OCTILE})
+
+    class Params(Planner.Params):
+        pass
+
+    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        if problem.movement not in self.supported_movements:
+            raise UnsupportedMovementError(
+                self.name, str(problem.movement), sorted(str(m) for m in self.supported_movements)
+            )
+        problem.check()
+        space = SearchSpace.from_problem(problem)
+        n = space.size
+        g = np.full(n, np.inf, dtype=np.float64)
+        parent = np.full(n, -1, dtype=np.int32)
+        closed = np.zeros(n, dtype=np.uint8)
+        k1, k2, items, pos = heap_arrays(n, n)
+        heap_size = np.zeros(1, dtype=np.int64)
+        counters = np.zeros(4, dtype=np.int64)  # expansions, generated, peak open, scanned
+        wp, goal, hkind = space.wp, space.goal, space.hkind
+        g[space.start] = 0.0
+        h0 = heuristic(space.start, goal, wp, hkind)
+        heap_size[0] = heap_push(k1, k2, items, pos, 0, space.start, h0, h0)
+        counters[1] = counters[2] = 1
+
+        def step(limit: int) -> int:
+            return int(
+                jps_search(
+                    space.free, wp, goal, hkind,
+                    g, parent, closed, k1, k2, items, pos, heap_size, counters, limit,
+                )
+            )  # fmt: skip
+
+        code = run_in_slices(step, lambda: int(counters[0]), budget)
+        path = np.zeros((0, 2), dtype=np.int64)
+        if code == FOUND:
+            status = Status.FOUND
+            path = np.empty((count_jump_path(parent, goal, wp), 2), dtype=np.int64)
+            fill_jump_path(parent, goal, wp, path)
+        elif code == BUDGET:
+            status = Status.BUDGET_EXHAUSTED
+        else:
+            status = Status.NO_PATH
+        return PlanResult(
+            status=status,
+            path=path,
+            expansions=int(counters[0]),
+            generated=int(counters[1]),
+            touched=int(np.count_nonzero(np.isfinite(g))),
+            peak_open=int(counters[2]),
+            extras={"scanned": float(counters[3])},
+        )

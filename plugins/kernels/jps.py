@@ -1,0 +1,235 @@
+"""Jump Point Search for 8-connected grids without corner cutting.
+
+The rules for this movement model (Harabor & Grastien 2012/2014; they differ from
+the 2011 corner-cutting rules):
+
+* A diagonal step needs both side cells free (the movement model itself).
+* Canonical successors of a state reached diagonally by ``(dx, dy)`` are the
+  diagonal ``(dx, dy)`` and the straights ``(dx, 0)`` and ``(0, dy)``. A diagonal
+  move never has forced neighbours here: every cell beside it is free, so any other
+  neighbour has an equally short path that does not pass through it.
+* A state reached straight by ``(dx, 0)`` has the natural successor ``(dx, 0)``;
+  for each side ``s`` where the cell beside it, ``(x, y + s)``, is free but the
+  cell beside its predecessor, ``(x - dx, y + s)``, is blocked, the straight
+  ``(0, s)`` and the diagonal ``(dx, s)`` are forced (the blocked cell removed the
+  shorter diagonal route around this state). The same holds with x and y swapped.
+* A straight jump stops on the goal or on a cell with a forced neighbour; a
+  diagonal jump stops on the goal or on a cell from which one of its two straight
+  jumps stops somewhere.
+
+The search is A* over the jump points: the edge between a jump point and its
+parent is a straight or diagonal segment, so its cost is their octile distance and
+the path is interpolated cell by cell afterwards. Arrays come from the caller
+(``g``, ``parent``, ``closed``, the heap arrays, ``heap_size``, and ``counters``:
+expansions, generated, peak OPEN size, cells scanned by jumps).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from plugins.kernels.heap import heap_pop, heap_push
+from plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
+from plugins.kernels.space import SQRT2, heuristic
+
+__all__ = ["count_jump_path", "fill_jump_path", "jps_search"]
+
+F64 = NDArray[np.float64]
+I32 = NDArray[np.int32]
+I64 = NDArray[np.int64]
+U8 = NDArray[np.uint8]
+
+
+@njit(cache=True)
+def _jump_straight(free: U8, p: int, d: int, side: int, goal: int, counters: I64) -> int:
+    """Jump from ``p`` along offset ``d``; ``side`` is the perpendicular offset."""
+    while True:
+        n = p + d
+        counters[3] += 1
+        if free[n] == 0:
+            return -1
+        if n == goal:
+            return n
+        if (free[n + side] != 0 and free[p + side] == 0) or (
+            free[n - side] != 0 and free[p - side] == 0
+        ):
+            return n
+        p = n
+
+
+@njit(cache=True)
+def _jump_diagonal(free: U8, p: int, dx: int, dyw: int, wp: int, goal: int, counters: I64) -> int:
+    """Jump from ``p`` along ``dx + dyw`` (``dx`` = +-1, ``dyw`` = +-wp)."""
+    while True:
+        if free[p + dx] == 0 or free[p + dyw] == 0:
+            return -1
+        n = p + dx + dyw
+        counters[3] += 1
+        if free[n] == 0:
+            return -1
+        if n == goal:
+            return n
+        if _jump_straight(free, n, dx, wp, goal, counters) >= 0:
+            return n
+        if _jump_straight(free, n, dyw, 1, goal, counters) >= 0:
+            return n
+        p = n
+
+
+@njit(cache=True, inline="always")
+def _sign(v: int) -> int:
+    if v > 0:
+        return 1
+    if v < 0:
+        return -1
+    return 0
+
+
+@njit(cache=True)
+def _relax(
+    p: int, j: int, wp: int, goal: int, hkind: int,
+    g: F64, parent: I32, closed: U8, k1: F64, k2: F64, items: I32, pos: I32,
+    size: int, counters: I64,
+) -> int:  # fmt: skip
+    if j < 0 or closed[j] != 0:
+        return size
+    ax = abs(j % wp - p % wp)
+    ay = abs(j // wp - p // wp)
+    step = (ax - ay) + SQRT2 * ay if ax > ay else (ay - ax) + SQRT2 * ax
+    gj = g[p] + step
+    if gj < g[j]:
+        g[j] = gj
+        parent[j] = p
+        h = heuristic(j, goal, wp, hkind)
+        size = heap_push(k1, k2, items, pos, size, j, gj + h, h)
+        counters[1] += 1
+        if size > counters[2]:
+            counters[2] = size
+    return size
+
+
+@njit(cache=True)
+def jps_search(
+    free: U8, wp: int, goal: int, hkind: int,
+    g: F64, parent: I32, closed: U8, k1: F64, k2: F64, items: I32, pos: I32,
+    heap_size: I64, counters: I64, limit: int,
+) -> int:  # fmt: skip
+    """Run A* over jump points for at most ``limit`` expansions (then PAUSED)."""
+    size = heap_size[0]
+    done = 0
+    while size > 0:
+        if done >= limit:
+            heap_size[0] = size
+            return PAUSED
+        p, size = heap_pop(k1, k2, items, pos, size)
+        if p == goal:
+            heap_size[0] = size
+            return FOUND
+        closed[p] = 1
+        done += 1
+        counters[0] += 1
+        q = parent[p]
+        if q < 0:  # the start: every direction
+            for dx in (-1, 1):
+                j = _jump_straight(free, p, dx, wp, goal, counters)
+                size = _relax(
+                    p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
+                )
+                j = _jump_straight(free, p, dx * wp, 1, goal, counters)
+                size = _relax(
+                    p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
+                )
+                for dy in (-1, 1):
+                    j = _jump_diagonal(free, p, dx, dy * wp, wp, goal, counters)
+                    size = _relax(
+                        p,
+                        j,
+                        wp,
+                        goal,
+                        hkind,
+                        g,
+                        parent,
+                        closed,
+                        k1,
+                        k2,
+                        items,
+                        pos,
+                        size,
+                        counters,
+                    )
+            continue
+        dx = _sign(p % wp - q % wp)
+        dy = _sign(p // wp - q // wp)
+        if dx != 0 and dy != 0:
+            j = _jump_diagonal(free, p, dx, dy * wp, wp, goal, counters)
+            size = _relax(
+                p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
+            )
+            j = _jump_straight(free, p, dx, wp, goal, counters)
+            size = _relax(
+                p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
+            )
+            j = _jump_straight(free, p, dy * wp, 1, goal, counters)
+            size = _relax(
+                p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
+            )
+            continue
+        # Straight arrival along d; the sides are perpendicular to it.
+        if dx != 0:
+            d, side = dx, wp
+        else:
+            d, side = dy * wp, 1
+        j = _jump_straight(free, p, d, side, goal, counters)
+        size = _relax(p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters)
+        for s in (side, -side):
+            if free[p + s] != 0 and free[p - d + s] == 0:
+                j = _jump_straight(free, p, s, 1 if side == wp else wp, goal, counters)
+                size = _relax(
+                    p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
+                )
+                # The diagonal d + s, written as (x offset, y offset) for the jump.
+                if side == wp:
+                    j = _jump_diagonal(free, p, d, s, wp, goal, counters)
+                else:
+                    j = _jump_diagonal(free, p, s, d, wp, goal, counters)
+                size = _relax(
+                    p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
+                )
+    heap_size[0] = size
+    return EXHAUSTED
+
+
+@njit(cache=True)
+def count_jump_path(parent: I32, goal: int, wp: int) -> int:
+    """Cells on the interpolated path from the root to ``goal``."""
+    n = 1
+    p = goal
+    while parent[p] >= 0:
+        q = parent[p]
+        n += max(abs(p % wp - q % wp), abs(p // wp - q // wp))
+        p = q
+    return n
+
+
+@njit(cache=True)
+def fill_jump_path(parent: I32, goal: int, wp: int, out: I64) -> None:
+    """Write the interpolated path into ``out`` as ``(x, y)``, root first."""
+    i = out.shape[0] - 1
+    p = goal
+    out[i, 0] = p % wp - 1
+    out[i, 1] = p // wp - 1
+    while parent[p] >= 0:
+        q = parent[p]
+        sx = _sign(q % wp - p % wp)
+        sy = _sign(q // wp - p // wp)
+        x = p % wp
+        y = p // wp
+        while x != q % wp or y != q // wp:
+            x += sx
+            y += sy
+            i -= 1
+            out[i, 0] = x - 1
+            out[i, 1] = y - 1
+        p = q
