@@ -22,9 +22,11 @@ from plugins.contract import Problem
 __all__ = [
     "PAPER_THRESHOLD",
     "Decision",
+    "FeatureSelector",
     "PaperSelector",
     "Priority",
     "Selector",
+    "decide_paper",
     "select_paper",
 ]
 
@@ -63,7 +65,9 @@ class Decision:
     thresholds
         The thresholds the rule compared against (e.g. ``D``).
     alternatives
-        The other planners the rule could have picked.
+        The other planners the rule could have picked, most promising first.
+    features_ms
+        Time spent computing the features, when the selector computed them.
     """
 
     planner: str
@@ -73,10 +77,28 @@ class Decision:
     features: Mapping[str, float] = field(default_factory=dict)
     thresholds: Mapping[str, float] = field(default_factory=dict)
     alternatives: tuple[str, ...] = ()
+    features_ms: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "features", _frozen(self.features))
         object.__setattr__(self, "thresholds", _frozen(self.thresholds))
+
+
+class FeatureSelector(Protocol):
+    """A selector that can also decide from precomputed features (for evaluation)."""
+
+    @property
+    def name(self) -> str:
+        """Short id reported in :attr:`Decision.selector`."""
+        ...
+
+    def select(self, problem: Problem, priority: Priority) -> Decision:
+        """The planner for ``problem`` under ``priority``; pure, no I/O."""
+        ...
+
+    def decide(self, features: Mapping[str, float], priority: Priority) -> Decision:
+        """The planner for a problem with these features under ``priority``."""
+        ...
 
 
 class Selector(Protocol):
@@ -92,21 +114,28 @@ class Selector(Protocol):
         ...
 
 
-def select_paper(
-    problem: Problem, priority: Priority | str, *, threshold: float = PAPER_THRESHOLD
-) -> Decision:
-    """Algorithm 1 of the paper (see the module docstring)."""
-    priority = Priority(priority)
+def _euclidean(problem: Problem) -> float:
     (sx, sy), (gx, gy) = problem.start, problem.goal
-    distance = math.hypot(gx - sx, gy - sy)
-    features = {"sg_distance_euclidean": distance}
+    return math.hypot(gx - sx, gy - sy)
+
+
+def decide_paper(
+    features: Mapping[str, float],
+    priority: Priority | str,
+    *,
+    threshold: float = PAPER_THRESHOLD,
+) -> Decision:
+    """Algorithm 1 on precomputed features (reads ``sg_distance_euclidean`` only)."""
+    priority = Priority(priority)
+    distance = float(features["sg_distance_euclidean"])
+    read = {"sg_distance_euclidean": distance}
     if priority in (Priority.MEMORY, Priority.PATH_COST):
         return Decision(
             planner="dstar_lite",
             priority=priority,
             selector="paper",
             rule=f"priority {priority} -> dstar_lite",
-            features=features,
+            features=read,
             alternatives=("rtaastar", "arastar"),
         )
     if distance >= threshold:
@@ -121,9 +150,18 @@ def select_paper(
             f"priority solving_time and Euclidean start-goal distance "
             f"{distance:.3f} {op} D={threshold:g} -> {planner}"
         ),
-        features=features,
+        features=read,
         thresholds={"D": threshold},
         alternatives=(other, "dstar_lite"),
+    )
+
+
+def select_paper(
+    problem: Problem, priority: Priority | str, *, threshold: float = PAPER_THRESHOLD
+) -> Decision:
+    """Algorithm 1 of the paper (see the module docstring)."""
+    return decide_paper(
+        {"sg_distance_euclidean": _euclidean(problem)}, priority, threshold=threshold
     )
 
 
@@ -139,3 +177,6 @@ class PaperSelector:
 
     def select(self, problem: Problem, priority: Priority) -> Decision:
         return select_paper(problem, priority, threshold=self.threshold)
+
+    def decide(self, features: Mapping[str, float], priority: Priority) -> Decision:
+        return decide_paper(features, priority, threshold=self.threshold)
