@@ -1,16 +1,39 @@
 """gridpilot's planner selector: a priority and a problem in, a reasoned pick out.
 
-Pure: no HTTP, no SQL. :class:`PaperSelector` is the paper's Algorithm 1; calibrated
-selectors implement the same :class:`Selector` interface.
+Pure: no HTTP, no SQL. :class:`PaperSelector` is the paper's Algorithm 1;
+:class:`CalibratedSelector` runs a :class:`CalibrationModel` fitted from benchmark
+observations (:mod:`selector.calibrated`), scored by :mod:`selector.evaluation`.
 """
 
+from selector.calibrated import CalibratedSelector, CalibrationModel, fit, fit_threshold, fit_tree
+from selector.features import Features, compute_features
 from selector.paper import (
     PAPER_THRESHOLD,
     Decision,
+    FeatureSelector,
     PaperSelector,
     Priority,
     Selector,
+    decide_paper,
     select_paper,
 )
+from selector.rows import Observation
 
-__all__ = ["PAPER_THRESHOLD", "Decision", "PaperSelector", "Priority", "Selector", "select_paper"]
+__all__ = [
+    "PAPER_THRESHOLD",
+    "CalibratedSelector",
+    "CalibrationModel",
+    "Decision",
+    "FeatureSelector",
+    "Features",
+    "Observation",
+    "PaperSelector",
+    "Priority",
+    "Selector",
+    "compute_features",
+    "decide_paper",
+    "fit",
+    "fit_threshold",
+    "fit_tree",
+    "select_paper",
+]
