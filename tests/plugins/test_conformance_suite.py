@@ -1,0 +1,438 @@
+"""The conformance suite itself: each check fails on a planner that breaks its rule,
+and passes on honest planners of every family (positive controls built on A*)."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+import pydantic
+import pytest
+
+from plugins.builtin.astar import AStarPlanner
+from plugins.conformance import (
+    Check,
+    capabilities_for,
+    check_names,
+    checks_for,
+    parametrize_with_checks,
+    reference_cost,
+)
+from plugins.contract import (
+    Budget,
+    CellChange,
+    Family,
+    Planner,
+    PlanResult,
+    Problem,
+    Solution,
+    Status,
+)
+from plugins.grid import Cell, Grid, Movement
+from plugins.harness import path_cost
+from plugins.kernels.best_first import best_first_search, plan_result
+from plugins.kernels.space import SearchSpace
+
+UNLIMITED = Budget()
+COMMON = [
+    "metadata",
+    "params_defaults",
+    "params_rejected",
+    "result_types",
+    "legal_paths",
+    "endpoints",
+    "start_is_goal",
+    "no_path_walled_off",
+    "no_path_closed_room",
+    "out_of_bounds_endpoints",
+    "blocked_endpoints",
+    "budget_max_expansions",
+    "budget_time_limit",
+    "concurrent_calls",
+]
+
+
+def _weighted(problem: Problem, budget: Budget, weight: float) -> PlanResult:
+    space = SearchSpace.from_problem(problem)
+    return plan_result(space, best_first_search(space, budget, weight=weight))
+
+
+def _run(planner: Planner, name: str, **overrides: Any) -> None:
+    (check,) = [c for c in checks_for(planner, **overrides) if c.name == name]
+    check(planner)
+
+
+# --- positive controls: honest planners of each family -----------------------------
+
+
+class BoundedPlanner(Planner):
+    name: ClassVar[str] = "ctl_bounded"
+    version: ClassVar[str] = "1"
+    family: ClassVar[Family] = Family.BOUNDED_SUBOPTIMAL
+    description: ClassVar[str] = "weighted A*, bound = weight"
+
+    class Params(Planner.Params):
+        weight: float = pydantic.Field(default=3.0, ge=1.0)
+
+    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        problem.check()
+        return _weighted(problem, budget, params.weight)
+
+
+class AnytimePlanner(Planner):
+    """Weighted A* rerun from scratch for each epsilon of a schedule."""
+
+    name: ClassVar[str] = "ctl_anytime"
+    version: ClassVar[str] = "1"
+    family: ClassVar[Family] = Family.ANYTIME
+    description: ClassVar[str] = "restarting weighted A*"
+
+    class Params(Planner.Params):
+        schedule: tuple[float, ...] = (2.5, 1.5, 1.0)
+
+    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        problem.check()
+        solutions: list[Solution] = []
+        best: PlanResult | None = None
+        expansions = 0
+        for eps in params.schedule:
+            r = _weighted(problem, budget, eps)
+            expansions += r.expansions
+            if r.status is not Status.FOUND:
+                if best is None:
+                    return r
+                break
+            cost = path_cost(problem, r.path)
+            if best is None or cost <= solutions[-1].cost:
+                best = r
+                solutions.append(Solution(eps, cost, 0.0, expansions))
+        assert best is not None
+        return PlanResult(
+            Status.FOUND,
+            best.path,
+            expansions=expansions,
+            solutions=tuple(solutions),
+            extras={"bound": solutions[-1].epsilon},
+        )
+
+
+class RealTimePlanner(Planner):
+    """A* cut into pieces of ``lookahead`` expansions: the trajectory is the A* path.
+
+    Not a real real-time search; it only gives the real-time checks something honest
+    to accept.
+    """
+
+    name: ClassVar[str] = "ctl_realtime"
+    version: ClassVar[str] = "1"
+    family: ClassVar[Family] = Family.REAL_TIME
+    description: ClassVar[str] = "A* reported in lookahead-sized iterations"
+
+    class Params(Planner.Params):
+        lookahead: int = pydantic.Field(default=250, ge=1)
+
+    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        problem.check()
+        r = _weighted(problem, budget, 1.0)
+        iterations = max(1, math.ceil(r.expansions / params.lookahead))
+        most = min(r.expansions, params.lookahead)
+        return PlanResult(
+            r.status,
+            r.path,
+            expansions=r.expansions,
+            lookahead_iterations=iterations if problem.start != problem.goal else 0,
+            extras={"max_iteration_expansions": float(most), "max_iteration_ms": 0.0},
+        )
+
+
+class ScratchSession:
+    """A session that replans from scratch: correct, though it reuses nothing."""
+
+    def __init__(self, problem: Problem, ignore_changes: bool = False) -> None:
+        self._problem = self._first = problem
+        self._ignore = ignore_changes
+        self._replans = 0
+
+    @property
+    def problem(self) -> Problem:
+        return self._problem
+
+    def replan(
+        self,
+        changes: Sequence[CellChange] = (),
+        start: Cell | None = None,
+        budget: Budget = UNLIMITED,
+    ) -> PlanResult:
+        p = self._problem
+        grid = p.grid.with_cells({c.cell: c.blocked for c in changes})
+        self._problem = Problem(grid, start or p.start, p.goal, p.movement, p.heuristic)
+        solve = self._problem
+        if self._ignore:  # the stale variant keeps planning on the grid it started with
+            solve = Problem(self._first.grid, solve.start, p.goal, p.movement, p.heuristic)
+        if changes or start is not None:
+            self._replans += 1
+        r = _weighted(solve, budget, 1.0)
+        return PlanResult(r.status, r.path, expansions=r.expansions, replans=self._replans)
+
+
+class IncrementalPlanner(AStarPlanner):
+    name: ClassVar[str] = "ctl_incremental"
+    family: ClassVar[Family] = Family.INCREMENTAL
+
+    def open_session(self, problem: Problem, params: Any) -> ScratchSession:
+        problem.check()
+        return ScratchSession(problem)
+
+
+class SlowPurePlanner(Planner):
+    """Pure-Python Dijkstra that honours the clock: the suite's time checks accept it."""
+
+    name: ClassVar[str] = "ctl_pure"
+    version: ClassVar[str] = "1"
+    family: ClassVar[Family] = Family.OPTIMAL
+    description: ClassVar[str] = "pure-Python uniform-cost search"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        problem.check()
+        deadline = budget.deadline_ns()
+        for n in range(10**9):
+            if budget.max_expansions is not None and n >= budget.max_expansions:
+                return PlanResult(Status.BUDGET_EXHAUSTED, expansions=n)
+            if deadline is not None and time.perf_counter_ns() > deadline:
+                return PlanResult(Status.BUDGET_EXHAUSTED, expansions=n)
+            if problem.grid.cells < 5000:
+                return AStarPlanner().plan(problem, params, Budget())
+            time.sleep(0.0005)  # a slow search of a big grid, one "expansion" at a time
+        raise AssertionError("unreachable")
+
+
+CONTROLS = [
+    AStarPlanner,
+    BoundedPlanner,
+    AnytimePlanner,
+    RealTimePlanner,
+    IncrementalPlanner,
+    SlowPurePlanner,
+]
+
+
+@parametrize_with_checks(CONTROLS)
+def test_honest_planners_pass(planner: Planner, check: Check) -> None:
+    check(planner)
+
+
+def test_family_chooses_checks() -> None:
+    assert check_names(AStarPlanner) == [*COMMON, "optimal_cost"]
+    assert check_names(BoundedPlanner) == [*COMMON, "bounded_cost"]
+    assert check_names(AnytimePlanner) == [*COMMON, "anytime_solutions"]
+    assert check_names(RealTimePlanner) == [*COMMON, "real_time_trajectory"]
+    assert check_names(IncrementalPlanner) == [*COMMON, "optimal_cost", "incremental_sessions"]
+    # An override of the family re-derives the flags; single flags can be turned off.
+    assert capabilities_for(AStarPlanner, family=Family.ANYTIME).anytime
+    assert "optimal_cost" not in check_names(AStarPlanner, optimal=False)
+
+
+def test_reference_dijkstra_on_known_grids() -> None:
+    squeeze = Grid(np.array([[0, 1], [1, 0]], dtype=np.bool_))
+    assert reference_cost(squeeze, (0, 0), (1, 1), Movement.OCTILE) == math.inf
+    assert reference_cost(squeeze, (0, 0), (1, 1), Movement.OCTILE_CORNER_CUTTING) == math.sqrt(2)
+    assert reference_cost(squeeze, (0, 0), (1, 1), Movement.FOUR) == math.inf
+    empty = Grid.empty(5, 3)
+    assert reference_cost(empty, (0, 0), (4, 2), Movement.OCTILE) == pytest.approx(
+        2 + 2 * math.sqrt(2)
+    )
+    assert reference_cost(empty, (0, 0), (4, 2), Movement.FOUR) == 6.0
+
+
+# --- negative controls: each breaks one rule, and the matching check says so -------
+
+
+class SuboptimalClaimsOptimal(AStarPlanner):
+    name: ClassVar[str] = "bad_subopt"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        problem.check()
+        return _weighted(problem, budget, 4.0)
+
+
+class BoundTooTight(BoundedPlanner):
+    name: ClassVar[str] = "bad_bound"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        r = super().plan(problem, params, budget)
+        return PlanResult(r.status, r.path, expansions=r.expansions, extras={"bound": 1.0})
+
+
+class IgnoresBudget(AStarPlanner):
+    name: ClassVar[str] = "bad_budget"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        return super().plan(problem, params, Budget())
+
+
+class IgnoresClock(SlowPurePlanner):
+    name: ClassVar[str] = "bad_clock"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        return super().plan(problem, params, Budget(max_expansions=budget.max_expansions or 2000))
+
+
+class SharedState(AStarPlanner):
+    """Keeps the problem on the instance between two steps of a call."""
+
+    name: ClassVar[str] = "bad_shared"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        problem.check()
+        self.current = problem
+        time.sleep(0.002)  # another thread's call overwrites self.current meanwhile
+        return _weighted(self.current, budget, 1.0)
+
+
+class NoEndpointCheck(AStarPlanner):
+    name: ClassVar[str] = "bad_endpoints"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        if not problem.grid.in_bounds(problem.start) or not problem.grid.in_bounds(problem.goal):
+            return PlanResult(Status.NO_PATH)
+        return _weighted(problem, budget, 1.0)
+
+
+class BudgetBeforeInput(AStarPlanner):
+    name: ClassVar[str] = "bad_order"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        if budget.max_expansions == 0:
+            return PlanResult(Status.BUDGET_EXHAUSTED)
+        return super().plan(problem, params, budget)
+
+
+class CutsCorners(AStarPlanner):
+    name: ClassVar[str] = "bad_corners"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        problem.check()
+        cutting = Problem(
+            problem.grid, problem.start, problem.goal, Movement.OCTILE_CORNER_CUTTING
+        )
+        return _weighted(problem if problem.movement is Movement.FOUR else cutting, budget, 1.0)
+
+
+class GivesUpEarly(AStarPlanner):
+    name: ClassVar[str] = "bad_no_path"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        r = super().plan(problem, params, budget)
+        return PlanResult(Status.NO_PATH) if r.expansions > 40 else r
+
+
+class TwoCellStart(AStarPlanner):
+    name: ClassVar[str] = "bad_start_goal"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        r = super().plan(problem, params, budget)
+        if problem.start == problem.goal:
+            return PlanResult(Status.FOUND, np.array([problem.start, problem.start]))
+        return r
+
+
+class LoopsForever(AStarPlanner):
+    name: ClassVar[str] = "bad_loop"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        r = super().plan(problem, params, budget)
+        if r.status is Status.NO_PATH and problem.grid.cells > 1000:
+            threading.Event().wait(5.0)  # "never" returns, as far as a 1 s timeout knows
+        return r
+
+
+class LaxParams(AStarPlanner):
+    name: ClassVar[str] = "bad_params"
+
+    class Params(pydantic.BaseModel):
+        model_config = pydantic.ConfigDict(extra="allow")
+
+
+class FloatPath(AStarPlanner):
+    name: ClassVar[str] = "bad_types"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        r = super().plan(problem, params, budget)
+        return PlanResult(r.status, r.path.astype(np.float64), expansions=r.expansions)
+
+
+class RisingEpsilon(AnytimePlanner):
+    name: ClassVar[str] = "bad_anytime"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        r = super().plan(problem, params, budget)
+        flipped = tuple(Solution(s.epsilon + i, s.cost, 0.0, 0) for i, s in enumerate(r.solutions))
+        return PlanResult(r.status, r.path, solutions=flipped)
+
+
+class OverLookahead(RealTimePlanner):
+    name: ClassVar[str] = "bad_lookahead"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        r = super().plan(problem, params, budget)
+        return PlanResult(r.status, r.path, expansions=r.expansions, lookahead_iterations=1)
+
+
+class StaleSession(IncrementalPlanner):
+    name: ClassVar[str] = "bad_session"
+
+    def open_session(self, problem: Problem, params: Any) -> ScratchSession:
+        return ScratchSession(problem, ignore_changes=True)
+
+
+@pytest.mark.parametrize(
+    ("planner", "check", "message", "overrides"),
+    [
+        pytest.param(
+            SuboptimalClaimsOptimal(), "optimal_cost", "but the optimum is", {}, id="optimal"
+        ),
+        pytest.param(BoundTooTight(), "bounded_cost", "exceeds bound", {}, id="bounded"),
+        pytest.param(
+            IgnoresBudget(), "budget_max_expansions", "over the limit", {}, id="expansions"
+        ),
+        pytest.param(IgnoresClock(), "budget_time_limit", "returned after", {}, id="clock"),
+        pytest.param(SharedState(), "concurrent_calls", "concurrent", {}, id="threads"),
+        pytest.param(
+            NoEndpointCheck(), "out_of_bounds_endpoints", "OutOfBoundsError", {}, id="bounds"
+        ),
+        pytest.param(
+            NoEndpointCheck(), "blocked_endpoints", "BlockedEndpointError", {}, id="blocked"
+        ),
+        pytest.param(BudgetBeforeInput(), "blocked_endpoints", "zero expansions", {}, id="order"),
+        pytest.param(CutsCorners(), "legal_paths", "cuts a corner", {}, id="corners"),
+        pytest.param(GivesUpEarly(), "endpoints", "goal reachable", {}, id="gives-up"),
+        pytest.param(TwoCellStart(), "start_is_goal", "expected [", {}, id="start-goal"),
+        pytest.param(
+            LoopsForever(),
+            "no_path_closed_room",
+            "did not return",
+            {"call_timeout_s": 1.0},
+            id="hang",
+        ),
+        pytest.param(LaxParams(), "params_rejected", "was accepted", {}, id="params"),
+        pytest.param(FloatPath(), "result_types", "integer type", {}, id="types"),
+        pytest.param(RisingEpsilon(), "anytime_solutions", "epsilon rises", {}, id="anytime"),
+        pytest.param(OverLookahead(), "real_time_trajectory", "exceed the lookahead", {}, id="rt"),
+        pytest.param(
+            StaleSession(),
+            "incremental_sessions",
+            "fresh reference|blocked cell",
+            {},
+            id="session",
+        ),
+    ],
+)
+def test_broken_planner_fails_its_check(
+    planner: Planner, check: str, message: str, overrides: dict[str, Any]
+) -> None:
+    with pytest.raises(AssertionError, match=message.replace("[", r"\[")):
+        _run(planner, check, **overrides)
