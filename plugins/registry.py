@@ -120,11 +120,18 @@ def _load_one(ep: EntryPoint) -> Planner:
         raise PluginLoadError(f"breaks the planner contract: {type(exc).__name__}: {exc}") from exc
 
 
+def _load_order(ep: EntryPoint) -> tuple[bool, str, str]:
+    # gridpilot's own entry points load first, so a plugin that claims a built-in's
+    # name is the one recorded as clashing, whatever the two names sort to.
+    own = ep.dist is not None and ep.dist.metadata["Name"] == "gridpilot"
+    return (not own, ep.name, ep.value)
+
+
 def load_registry(*, strict: bool = False, group: str = ENTRY_POINT_GROUP) -> Registry:
     """Discover, import and check every planner registered under ``group``."""
     planners: dict[str, PlannerInfo] = {}
     broken: list[BrokenPlugin] = []
-    for ep in sorted(entry_points(group=group), key=lambda e: (e.name, e.value)):
+    for ep in sorted(entry_points(group=group), key=_load_order):
         dist = ep.dist
         dist_name = dist.metadata["Name"] if dist is not None else "?"
         dist_version = dist.version if dist is not None else "?"
