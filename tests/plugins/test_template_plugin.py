@@ -54,7 +54,7 @@ def test_template_installs_lists_and_passes_conformance(tmp_path: Path) -> None:
         template,
         ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__", ".*_cache"),
     )
-    pip = [python, "-m", "pip", "install", "-q", "--no-deps"]
+    pip: list[str | Path] = [python, "-m", "pip", "install", "-q", "--no-deps"]
     _run([*pip, "-e", REPO], tmp_path)
     _run([*pip, template], tmp_path)
 
