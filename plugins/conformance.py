@@ -168,8 +168,9 @@ class Capabilities:
         non-default model with a typed :class:`~plugins.errors.InputError`, which
         then drops that model. The default 8-connected model is always required.
     moves_start
-        Whether sessions accept ``replan(start=...)``; ``None`` probes (a
-        ``NotImplementedError`` on a start move means no).
+        Whether sessions accept ``replan(start=...)``; ``None`` probes: a
+        ``NotImplementedError`` or a typed ``InputError`` on a start move means no
+        (LPA*'s search is rooted at the start), and the sequences change cells only.
     params
         Raw parameters (through ``parse_params``) for every run.
     lookahead_param, bound_param
@@ -923,7 +924,9 @@ def _moves_start(planner: Planner, caps: Capabilities, params: Any) -> bool:
     session.replan()
     try:
         session.replan(start=(1, 1))
-    except NotImplementedError:
+    except EndpointError:
+        raise  # (1, 1) is a free cell inside the grid: this is a bug, not a refusal
+    except (NotImplementedError, InputError):
         return False
     return True
 
@@ -949,8 +952,17 @@ def check_incremental_sessions(planner: Planner, caps: Capabilities) -> None:
                 new_start = None
             grid = grid.with_cells({c.cell: c.blocked for c in changes})
             start = new_start or start
-            result = session.replan(changes=changes, start=new_start)
             label = f"session{seed}/step{step}"
+            try:
+                result = session.replan(changes=changes, start=new_start)
+            except Exception as exc:
+                what = f"{len(changes)} cell changes" + (
+                    f", start -> {new_start}" if new_start else ""
+                )
+                raise AssertionError(
+                    f"{label} ({side}x{side}, {movement.value}, {what}): replan raised "
+                    f"{type(exc).__name__}: {exc}"
+                ) from exc
             case = _case(label, grid, start, goal, movement, 0)
             if session.problem.grid != grid or tuple(session.problem.start) != start:
                 _fail(f"{label}: session.problem does not reflect the changes and start applied")
