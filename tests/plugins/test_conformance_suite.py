@@ -4,6 +4,8 @@ and passes on honest planners of every family (positive controls built on A*).""
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Sequence
@@ -436,3 +438,21 @@ def test_broken_planner_fails_its_check(
 ) -> None:
     with pytest.raises(AssertionError, match=message.replace("[", r"\[")):
         _run(planner, check, **overrides)
+
+
+@parametrize_with_checks([AStarPlanner], random_cases=2)
+class TestSuiteOnATestClass:
+    """The decorator parametrizes every method of a class, as in fsspec's test classes."""
+
+    def test_check(self, planner: Planner, check: Check) -> None:
+        check(planner)
+
+
+def test_pytest_is_no_runtime_dependency() -> None:
+    code = (
+        "import sys, plugins, plugins.registry, plugins.harness, plugins.builtin.astar\n"
+        "plugins.registry.load_registry(strict=True)\n"
+        "assert 'pytest' not in sys.modules, 'pytest was imported'\n"
+        "assert 'plugins.conformance' not in sys.modules, 'the suite was imported'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
