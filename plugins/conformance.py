@@ -108,7 +108,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 import pydantic
@@ -445,7 +445,7 @@ def _unreachable(kind: str, movements: Sequence[Movement]) -> list[Case]:
 # --- running a planner --------------------------------------------------------------
 
 
-def _fail(message: str) -> None:
+def _fail(message: str) -> NoReturn:
     raise AssertionError(message)
 
 
@@ -542,7 +542,6 @@ def _check_guarantee(
                 f"{case.name}: no bound: report extras['bound'] or name the bound "
                 "parameter with bound_param="
             )
-        assert bound is not None
         if cost > bound * opt + TOLERANCE * max(1.0, opt):
             _fail(f"{case.name}: cost {cost!r} exceeds bound {bound!r} * optimum {opt!r}")
     if caps.anytime:
@@ -582,7 +581,6 @@ def _check_real_time(case: Case, result: PlanResult, params: Any, caps: Capabili
     lookahead = _param_value(params, _LOOKAHEAD_NAMES, caps.lookahead_param)
     if lookahead is None:
         _fail("no lookahead parameter found: name it with lookahead_param=")
-    assert lookahead is not None
     most = result.extras.get("max_iteration_expansions")
     if most is not None and most > lookahead:
         _fail(f"{case.name}: an iteration expanded {most:g} states, lookahead is {lookahead:g}")
@@ -884,7 +882,6 @@ def check_real_time_trajectory(planner: Planner, caps: Capabilities) -> None:
     )
     if lookahead_field is None:
         _fail("no lookahead parameter found: name it with lookahead_param=")
-    assert lookahead_field is not None
     small = _params(planner, caps, **{lookahead_field: 4})
     for params in (default, small):
         for case, result in _solve_all(planner, caps, params):
