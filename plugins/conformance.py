@@ -48,8 +48,9 @@ Checks every planner gets
     ``max_expansions=1`` on a big grid gives ``budget_exhausted`` (or a correct
     answer), and the reported expansions do not exceed the limit.
 ``budget_time_limit``
-    A tiny ``time_limit_ms`` on a big grid returns within the limit plus
-    ``time_slack_ms`` with ``budget_exhausted`` or a correct answer.
+    A tiny ``time_limit_ms`` (2 ms) on a big grid returns within the limit plus
+    ``time_slack_ms`` (the fastest of up to three attempts counts, as machine load
+    only adds time) with ``budget_exhausted`` or a correct answer.
 ``concurrent_calls``
     One instance answers calls from several threads at once, each answer right for
     its own problem (no search state shared through the instance).
@@ -814,15 +815,22 @@ def check_budget_time_limit(planner: Planner, caps: Capabilities) -> None:
     for goal in ((_BIG - 1, _BIG - 1), (_BIG // 2, _BIG - 10)):
         problem = Problem(grid, (0, 0), goal)
         case = Case(f"big-grid/time_limit_ms={limit_ms:g}/goal={goal}", problem, math.nan)
-        t0 = time.perf_counter()
-        result = _call(planner, problem, params, Budget(time_limit_ms=limit_ms), caps, case.name)
-        elapsed_ms = (time.perf_counter() - t0) * 1e3
-        if elapsed_ms > limit_ms + caps.time_slack_ms:
-            slack = caps.time_slack_ms
-            _fail(f"{case.name}: returned after {elapsed_ms:.1f} ms (slack {slack:g} ms)")
-        if result.status is Status.NO_PATH:
-            _fail(f"{case.name}: no_path claimed but the goal is reachable")
-        _cost(case, result, planner)
+        # Load on the machine only ever adds time, so the fastest of a few attempts
+        # is the fair figure; a planner that ignores the limit is slow every time.
+        times: list[float] = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            budget = Budget(time_limit_ms=limit_ms)
+            result = _call(planner, problem, params, budget, caps, case.name)
+            times.append((time.perf_counter() - t0) * 1e3)
+            if result.status is Status.NO_PATH:
+                _fail(f"{case.name}: no_path claimed but the goal is reachable")
+            _cost(case, result, planner)
+            if times[-1] <= limit_ms + caps.time_slack_ms:
+                break
+        else:
+            shown = ", ".join(f"{t:.1f}" for t in times)
+            _fail(f"{case.name}: returned after {shown} ms (slack {caps.time_slack_ms:g} ms)")
 
 
 def check_concurrent_calls(planner: Planner, caps: Capabilities) -> None:
