@@ -61,8 +61,8 @@ def table1_markdown(
     best: dict[Priority, dict[str, str]] = {}
     for priority in _COLUMNS:
         table = performance_table(observations, priority)
-        picks = table.best_planner()
-        best[priority] = {i: table.planners[picks[r]] for r, i in enumerate(table.instances)}
+        vbs = table.best_planner()
+        best[priority] = {i: table.planners[vbs[r]] for r, i in enumerate(table.instances)}
     lines = [
         f"Selector: {selector.name}. Bold: its pick for the column's priority; "
         "✗: the pick was not the best on that grid (the best is named).",
