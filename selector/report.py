@@ -1,6 +1,6 @@
 """The paper's Table 1 layout: each planner on each grid, a selector's pick marked.
 
-One block per instance, one row per planner, the columns of the paper's table. In
+One block per instance (headed by its group and id), one row per planner, the columns of the paper's table. In
 each metric column the planner the selector picks for that priority is in bold; a
 pick that is not the best on the instance (the paper's red cell) carries ``✗`` and
 the planner that was best. Unsolved runs show their status instead of numbers.
@@ -79,6 +79,8 @@ def table1_markdown(
         info = extra.get(instance, {})
         picks = {p: selector.decide(features, p).planner for p in _COLUMNS}
         size = f"{int(features.get('width', 0))}x{int(features.get('height', 0))}"
+        group = next(iter(runs.values())).group
+        lines.append(f"| *{group}: {instance}* |" + " |" * (len(_HEADER) - 1))
         for planner in sorted(runs):
             o = runs[planner]
             row = [
