@@ -1,9 +1,10 @@
 """The paper's Table 1 layout: each planner on each grid, a selector's pick marked.
 
-One block per instance (headed by its group and id), one row per planner, the columns of the paper's table. In
-each metric column the planner the selector picks for that priority is in bold; a
-pick that is not the best on the instance (the paper's red cell) carries ``✗`` and
-the planner that was best. Unsolved runs show their status instead of numbers.
+One block per instance (headed by its group and id), one row per planner, the
+columns of the paper's table. In each metric column the planner the selector picks
+for that priority is in bold; a pick that is not the best on the instance (the
+paper's red cell) carries ``✗`` and the planner that was best. Unsolved runs show
+their status instead of numbers.
 """
 
 from __future__ import annotations

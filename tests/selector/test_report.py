@@ -40,7 +40,7 @@ def test_paper_table_marks_the_one_wrong_pick() -> None:
     assert lines[2].startswith("| Algorithm | Number of walls |")
     body = [line for line in lines[4:] if not line.startswith("| *")]
     assert len(body) == 3 * len(TABLE_1)
-    assert "| *walls-6-25: walls-6-25* |" in lines
+    assert "| *walls-6-25: walls-6-25* | | | | | | | | |" in lines
     wrong = [line for line in body if "✗" in line]
     assert wrong == [
         "| arastar | - | - | - | 31x71 | 36.069 | 97.426 | 825.953 "
