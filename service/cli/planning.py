@@ -1,0 +1,414 @@
+"""Planning commands: ``gridpilot planners``, ``gridpilot plan`` and ``gridpilot scen``.
+
+* ``planners`` lists every installed planner (and every broken plugin with its error).
+* ``plan`` runs one planner on one map through the measuring harness.
+* ``scen`` checks a planner against a MovingAI ``.scen`` file's optimal lengths and
+  exits non-zero on any disagreement; rows whose start or goal is not passable (the
+  legacy Warcraft III rows for other kinds of unit) are reported as skipped.
+
+Bad input raises a typed :class:`~plugins.errors.GridpilotError`, which the console
+script turns into one line on stderr and exit code 2; malformed arguments are
+rejected by argparse with a message naming the argument (also exit code 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from plugins.grid import DEFAULT_MAX_CELLS, Heuristic, Movement
+
+if TYPE_CHECKING:
+    from plugins.contract import Planner
+    from plugins.formats import Scenario
+    from plugins.grid import Grid
+
+__all__ = ["parse_cell", "parse_param", "register"]
+
+
+# --- argument types (argparse turns ArgumentTypeError into a clear usage error) ---
+
+
+def parse_cell(text: str) -> tuple[int, int]:
+    """``"X,Y"`` to ``(x, y)``."""
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        x, y = (int(p.strip()) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a cell as X,Y (two integers, e.g. 3,4), got {text!r}"
+        ) from None
+    return x, y
+
+
+def parse_param(text: str) -> tuple[str, Any]:
+    """``KEY=VALUE``; the value is read as JSON where it parses (``3``, ``2.5``,
+    ``true``, ``[1, 2]``), else kept as a string, and the planner's model decides."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    try:
+        value: Any = json.loads(raw)
+    except ValueError:
+        value = raw
+    return key, value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+# --- shared helpers ---
+
+
+def _planner(name: str) -> Planner:
+    from plugins.errors import PluginLoadError
+    from plugins.registry import default_registry
+
+    registry = default_registry()
+    for broken in registry.broken:
+        if broken.name == name and name not in registry.planners:
+            first = broken.error.splitlines()[0] if broken.error else "unknown error"
+            raise PluginLoadError(f"planner {name!r} is installed but failed to load: {first}")
+    return registry.get(name)
+
+
+def _params(planner: Planner, pairs: Sequence[tuple[str, Any]] | None) -> Any:
+    raw: dict[str, Any] = {}
+    for key, value in pairs or ():
+        raw[key] = value
+    return planner.parse_params(raw)
+
+
+def _budget(args: argparse.Namespace) -> Any:
+    from plugins.contract import Budget
+
+    return Budget(time_limit_ms=args.time_limit_ms, max_expansions=args.max_expansions)
+
+
+def _fmt(value: float | None, digits: int = 3) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    return f"{value:.{digits}f}"
+
+
+def _print_json(obj: Any) -> None:
+    print(json.dumps(obj, indent=2, allow_nan=False))
+
+
+def _add_planner_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--param",
+        action="append",
+        type=parse_param,
+        metavar="KEY=VALUE",
+        help="planner parameter (repeatable); VALUE is read as JSON where it parses",
+    )
+    p.add_argument(
+        "--time-limit-ms", type=_positive_float, metavar="T", help="time limit per plan"
+    )
+    p.add_argument(
+        "--max-expansions", type=_positive_int, metavar="N", help="expansion limit per plan"
+    )
+    p.add_argument(
+        "--max-cells",
+        type=_positive_int,
+        default=DEFAULT_MAX_CELLS,
+        metavar="N",
+        help=f"refuse grids with more cells (default {DEFAULT_MAX_CELLS})",
+    )
+
+
+# --- gridpilot planners ---
+
+
+def _cmd_planners(args: argparse.Namespace) -> int:
+    from plugins.registry import load_registry
+
+    registry = load_registry()
+    planners = [info.describe() for info in registry]
+    broken = [b.describe() for b in registry.broken]
+    if args.json:
+        _print_json({"planners": planners, "broken": broken})
+        return 0
+    for d in planners:
+        print(f"{d['name']}  {d['version']}  [{d['family']}]  from {d['distribution']} "
+              f"{d['distribution_version']}")  # fmt: skip
+        if d["description"]:
+            print(f"    {d['description']}")
+        defaults = d["params_defaults"]
+        props = d["params_schema"].get("properties", {})
+        if not props:
+            print("    params: none")
+        for key, prop in props.items():
+            kind = prop.get("type", "any")
+            print(f"    --param {key}={json.dumps(defaults.get(key))}  ({kind})"
+                  + (f"  {prop['description']}" if prop.get("description") else ""))  # fmt: skip
+    if not planners:
+        print("no planners installed")
+    for b in broken:
+        print(f"BROKEN {b['name']}  ({b['entry_point']}, from {b['distribution']} "
+              f"{b['distribution_version']})")  # fmt: skip
+        for line in b["error"].splitlines():
+            print(f"    {line}")
+    return 0
+
+
+# --- gridpilot plan ---
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from plugins.contract import Problem
+    from plugins.formats import load_grid_file
+    from plugins.harness import measure
+
+    planner = _planner(args.planner)
+    params = _params(planner, args.param)
+    grid = _load_map(args.map, load_grid_file, args.max_cells)
+    problem = Problem(
+        grid, args.start, args.goal, Movement(args.movement), Heuristic(args.heuristic)
+    )
+    problem.check()
+    m = measure(planner, problem, params, _budget(args), repeats=args.repeats, memory=args.memory)
+    metrics = m.metrics.as_dict()
+    path = [[int(x), int(y)] for x, y in m.result.path]
+    if args.json:
+        _print_json(
+            {
+                "status": str(m.metrics.status),
+                "planner": planner.name,
+                "params": params.model_dump(mode="json"),
+                "map": {"width": grid.width, "height": grid.height, "density": grid.density},
+                "start": list(args.start),
+                "goal": list(args.goal),
+                "movement": args.movement,
+                "heuristic": args.heuristic,
+                "path": path,
+                "metrics": metrics,
+            }
+        )
+        return 0
+    print(f"planner     {planner.name} {planner.version} ({planner.family})")
+    print(f"map         {args.map} ({grid.width}x{grid.height}, density {grid.density:.3f})")
+    print(f"query       {args.start} -> {args.goal}, {args.movement}, {args.heuristic} heuristic")
+    print(f"status      {m.metrics.status}")
+    print(f"path_cost   {_fmt(m.metrics.path_cost, 6)}  ({m.metrics.path_length} cells)")
+    t = m.metrics
+    print(f"time        {t.solving_time_ms:.3f} ms median over {t.repeats} "
+          f"(min {t.solving_time_ms_min:.3f}, max {t.solving_time_ms_max:.3f})")  # fmt: skip
+    print(f"memory      {_fmt(m.metrics.memory_kb, 1)} KB")
+    print(f"expansions  {m.metrics.expansions}  generated {m.metrics.generated}  "
+          f"peak open {m.metrics.peak_open}")  # fmt: skip
+    if path and len(path) <= 40:
+        print("path        " + " ".join(f"({x},{y})" for x, y in path))
+    return 0
+
+
+def _load_map(path: str, loader: Any, max_cells: int) -> Grid:
+    from plugins.errors import GridFormatError
+
+    try:
+        grid: Grid = loader(path, max_cells=max_cells)
+    except FileNotFoundError:
+        raise GridFormatError(f"map file {path!r} does not exist") from None
+    except IsADirectoryError:
+        raise GridFormatError(f"map file {path!r} is a directory") from None
+    except UnicodeDecodeError as exc:
+        raise GridFormatError(f"map file {path!r} is not ASCII text (byte {exc.start})") from None
+    return grid
+
+
+# --- gridpilot scen ---
+
+
+def _scen_row(
+    planner: Planner, params: Any, budget: Any, grid: Grid, sc: Scenario, memory: bool
+) -> dict[str, Any]:
+    from plugins.contract import Problem, Status
+    from plugins.errors import PlannerFault
+    from plugins.harness import measure
+
+    row: dict[str, Any] = {
+        "line": sc.line,
+        "bucket": sc.bucket,
+        "start": list(sc.start),
+        "goal": list(sc.goal),
+        "optimal": sc.optimal_length,
+    }
+    blocked = [w for w, c in (("start", sc.start), ("goal", sc.goal)) if not grid.is_free(c)]
+    if blocked:
+        row.update(outcome="skipped", reason=f"{' and '.join(blocked)} not passable")
+        return row
+    problem = Problem(grid, sc.start, sc.goal)
+    try:
+        m = measure(
+            planner,
+            problem,
+            params,
+            budget,
+            repeats=1,
+            warmup=False,
+            memory=memory,
+            optimal_cost=sc.optimal_length,
+        )
+    except PlannerFault as exc:
+        row.update(outcome="disagree", status="fault", cost=None, reason=str(exc))
+        return row
+    cost = m.metrics.path_cost
+    ok = m.metrics.status is Status.FOUND and sc.agrees(cost)
+    row.update(
+        outcome="agree" if ok else "disagree",
+        status=str(m.metrics.status),
+        cost=None if math.isnan(cost) else cost,
+        time_ms=m.metrics.solving_time_ms,
+        expansions=m.metrics.expansions,
+    )
+    if memory:
+        row["memory_kb"] = m.metrics.memory_kb
+    return row
+
+
+def _cmd_scen(args: argparse.Namespace) -> int:
+    from plugins.contract import Problem
+    from plugins.errors import GridFormatError
+    from plugins.formats import load_grid_file, read_scenarios, spread_over_buckets
+
+    planner = _planner(args.planner)
+    params = _params(planner, args.param)
+    budget = _budget(args)
+    grid = _load_map(args.map, load_grid_file, args.max_cells)
+    try:
+        scenarios = read_scenarios(args.scen, grid)
+    except FileNotFoundError:
+        raise GridFormatError(f"scenario file {args.scen!r} does not exist") from None
+    for sc in scenarios:
+        for which, cell in (("start", sc.start), ("goal", sc.goal)):
+            if not grid.in_bounds(cell):
+                raise GridFormatError(
+                    f"scenario {which} {cell} is outside the {grid.width}x{grid.height} map",
+                    line=sc.line,
+                )
+    chosen = spread_over_buckets(scenarios, args.limit)
+    # One uncounted warm-up per planner (JIT load, caches), then one timed run per
+    # scenario: re-warming for every row would double the work for nothing.
+    for sc in chosen:
+        if grid.is_free(sc.start) and grid.is_free(sc.goal):
+            planner.plan(Problem(grid, sc.start, sc.goal), params, budget)
+            break
+    rows = []
+    for sc in chosen:
+        row = _scen_row(planner, params, budget, grid, sc, args.memory)
+        rows.append(row)
+        if not args.json and (not args.quiet or row["outcome"] == "disagree"):
+            _print_row(row)
+    counts = {k: sum(r["outcome"] == k for r in rows) for k in ("agree", "disagree", "skipped")}
+    times = [r["time_ms"] for r in rows if "time_ms" in r]
+    median_ms = statistics.median(times) if times else None
+    summary = {
+        "planner": planner.name,
+        "map": Path(args.map).name,
+        "scen": Path(args.scen).name,
+        "scenarios_in_file": len(scenarios),
+        "run": len(rows),
+        **counts,
+        "median_time_ms": median_ms,
+        "total_time_ms": sum(times),
+    }
+    if args.json:
+        _print_json({"summary": summary, "scenarios": rows})
+    else:
+        print(
+            f"{planner.name} on {summary['map']}: {len(rows)} of {len(scenarios)} scenarios, "
+            f"{counts['agree']} agree, {counts['disagree']} disagree, "
+            f"{counts['skipped']} skipped; median {_fmt(median_ms)} ms"
+        )
+    return 1 if counts["disagree"] else 0
+
+
+def _print_row(row: dict[str, Any]) -> None:
+    where = f"line {row['line']:>5}  bucket {row['bucket']:>3}  {tuple(row['start'])} -> "
+    where += f"{tuple(row['goal'])}"
+    if row["outcome"] == "skipped":
+        print(f"{where}  SKIPPED ({row['reason']})")
+        return
+    verdict = "ok" if row["outcome"] == "agree" else "DISAGREE"
+    extra = f"  {row['reason']}" if "reason" in row else ""
+    time_ms = f"{row['time_ms']:.3f} ms" if "time_ms" in row else "-"
+    print(
+        f"{where}  optimal {row['optimal']:.5f}  cost {_fmt(row['cost'], 5)}  "
+        f"{row['status']}  {time_ms}  {verdict}{extra}"
+    )
+
+
+# --- registration ---
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``planners``, ``plan`` and ``scen``."""
+    p = subparsers.add_parser("planners", help="list installed planners and broken plugins")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(handler=_cmd_planners)
+
+    p = subparsers.add_parser("plan", help="run one planner on one map and measure it")
+    p.add_argument("--map", required=True, metavar="FILE", help="MovingAI .map or text rows")
+    p.add_argument("--start", required=True, type=parse_cell, metavar="X,Y")
+    p.add_argument("--goal", required=True, type=parse_cell, metavar="X,Y")
+    p.add_argument("--planner", default="astar", metavar="NAME", help="default: astar")
+    p.add_argument(
+        "--heuristic", choices=[h.value for h in Heuristic], default=Heuristic.OCTILE.value
+    )
+    p.add_argument(
+        "--movement", choices=[m.value for m in Movement], default=Movement.OCTILE.value
+    )
+    p.add_argument("--repeats", type=_positive_int, default=1, metavar="N", help="timed runs")
+    p.add_argument(
+        "--no-memory",
+        dest="memory",
+        action="store_false",
+        help="skip the separate memory-measuring run",
+    )
+    _add_planner_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(handler=_cmd_plan)
+
+    p = subparsers.add_parser(
+        "scen", help="check a planner against a MovingAI .scen file's optimal lengths"
+    )
+    p.add_argument("map", metavar="MAP", help="the MovingAI .map file")
+    p.add_argument("scen", metavar="SCEN", help="its .map.scen file")
+    p.add_argument("--planner", default="astar", metavar="NAME", help="default: astar")
+    p.add_argument(
+        "--limit",
+        type=_positive_int,
+        metavar="N",
+        help="run at most N scenarios, spread evenly over the file's buckets",
+    )
+    p.add_argument("--memory", action="store_true", help="also measure memory_kb per scenario")
+    p.add_argument("--quiet", action="store_true", help="print only disagreements and the summary")
+    _add_planner_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(handler=_cmd_scen)
