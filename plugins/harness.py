@@ -32,6 +32,11 @@ from plugins.kernels.flood import reachable
 __all__ = ["Metrics", "measure", "path_cost", "validate_path"]
 
 
+def _cell(row: NDArray[np.int64]) -> tuple[int, int]:
+    # Plain ints, so messages read "(3, 4)" rather than numpy scalar reprs.
+    return int(row[0]), int(row[1])
+
+
 def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") -> float:
     """Cost of ``path`` under the problem's movement model; :class:`PlannerFault` if illegal.
 
@@ -48,11 +53,11 @@ def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") 
     outside = (xs < 0) | (xs >= grid.width) | (ys < 0) | (ys >= grid.height)
     if outside.any():
         i = int(np.argmax(outside))
-        raise PlannerFault(planner, f"path step {i} {tuple(path[i])} is outside the grid")
+        raise PlannerFault(planner, f"path step {i} {_cell(path[i])} is outside the grid")
     on_blocked = grid.blocked[ys, xs]
     if on_blocked.any():
         i = int(np.argmax(on_blocked))
-        raise PlannerFault(planner, f"path step {i} {tuple(path[i])} is on a blocked cell")
+        raise PlannerFault(planner, f"path step {i} {_cell(path[i])} is on a blocked cell")
     d = np.diff(path, axis=0)
     adx, ady = np.abs(d[:, 0]), np.abs(d[:, 1])
     not_adjacent = (np.maximum(adx, ady) != 1)
@@ -61,7 +66,7 @@ def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") 
     if not_adjacent.any():
         i = int(np.argmax(not_adjacent))
         raise PlannerFault(
-            planner, f"path moves from {tuple(path[i])} to {tuple(path[i + 1])}, not a neighbour"
+            planner, f"path moves from {_cell(path[i])} to {_cell(path[i + 1])}, not a neighbour"
         )
     diagonal = (adx == 1) & (ady == 1)
     if problem.movement is Movement.OCTILE and diagonal.any():
@@ -73,7 +78,7 @@ def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") 
             i = int(np.argmax(cut))
             raise PlannerFault(
                 planner,
-                f"path cuts a corner from {tuple(path[i])} to {tuple(path[i + 1])}",
+                f"path cuts a corner from {_cell(path[i])} to {_cell(path[i + 1])}",
             )
     n_diag = int(diagonal.sum())
     return float(len(d) - n_diag) + SQRT2 * n_diag
@@ -86,9 +91,9 @@ def validate_path(problem: Problem, result: PlanResult, *, planner: str = "?") -
         if len(path) == 0:
             raise PlannerFault(planner, "status is found but the path is empty")
         if tuple(path[0]) != tuple(problem.start):
-            raise PlannerFault(planner, f"path starts at {tuple(path[0])}, not at the start {problem.start}")
+            raise PlannerFault(planner, f"path starts at {_cell(path[0])}, not at the start {problem.start}")
         if tuple(path[-1]) != tuple(problem.goal):
-            raise PlannerFault(planner, f"path ends at {tuple(path[-1])}, not at the goal {problem.goal}")
+            raise PlannerFault(planner, f"path ends at {_cell(path[-1])}, not at the goal {problem.goal}")
         return path_cost(problem, path, planner=planner)
     if result.status is Status.NO_PATH:
         if len(path):

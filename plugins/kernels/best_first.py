@@ -7,6 +7,7 @@ heuristic a state is final when popped, so each state is expanded at most once.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,52 +15,170 @@ from numba import njit
 from numpy.typing import NDArray
 
 from plugins.contract import Budget, PlanResult, Status
-from plugins.kernels.heap import heap_arrays, heap_pop, heap_push
+from plugins.grid import SQRT2, Movement
+from plugins.kernels.heap import heap_arrays, heap_push
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
-from plugins.kernels.space import SearchSpace, heuristic
+from plugins.kernels.space import H_ZERO, SearchSpace, heuristic, neighbour_table
 
 __all__ = ["BestFirstOutcome", "best_first_search", "plan_result", "status_of"]
 
-CLOSED = 1
+#: ``pos`` value of a closed state. ``pos`` is the heap's slot table (``-1`` = not in
+#: the open list), so one array answers both "where in the heap" and "closed?".
+CLOSED = -2
+U8 = NDArray[np.uint8]
+I32 = NDArray[np.int32]
+I64 = NDArray[np.int64]
+F64 = NDArray[np.float64]
+MODE_FOUR, MODE_OCTILE, MODE_CUTTING = 0, 1, 2
+
+
+@njit(cache=True)
+def _h(qx: int, qy: int, gx: int, gy: int, hkind: int) -> float:
+    # From coordinates, not flat indices: no integer division per generated state.
+    if hkind == 0:
+        return 0.0
+    dx = float(abs(qx - gx))
+    dy = float(abs(qy - gy))
+    if hkind == 1:
+        if dx > dy:
+            return dx + (SQRT2 - 1.0) * dy
+        return dy + (SQRT2 - 1.0) * dx
+    return math.sqrt(dx * dx + dy * dy)
+
+
+# Direction k of _neighbour_table's order: E, W, S, N, then SE, NE, SW, NW.
+_DX = np.array([1, -1, 0, 0, 1, 1, -1, -1], dtype=np.int64)
+_DY = np.array([0, 0, 1, -1, 1, -1, 1, -1], dtype=np.int64)
+#: Straight neighbours (bit k for direction k < 4) a diagonal passes between.
+_SIDES = np.array([0, 0, 0, 0, 0b0101, 0b1001, 0b0110, 0b1010], dtype=np.int64)
 
 
 @njit(cache=True)
 def _best_first_kernel(
-    free, offsets, costs, side_a, side_b, wp, goal, hkind, weight,
-    g, parent, state, k1, k2, items, pos, heap_size, counters, limit,
-):  # fmt: skip
+    free: U8, wp: int, mode: int, goal: int, hkind: int, weight: float,
+    dxs: I64, dys: I64, sides: I64, g: F64, parent: I32,
+    k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64, counters: I64, limit: int,
+) -> int:  # fmt: skip
+    # One function on purpose: passing arrays to helper functions makes numba
+    # reference-count them on every call, which cost more than the search itself.
+    # Straight moves need no side check, and a diagonal's side cells are straight
+    # neighbours already read (kept as bits), so each cell is read once.
     size = heap_size[0]
+    expansions = counters[0]
+    generated = counters[1]
+    peak = counters[2]
+    gx = goal % wp
+    gy = goal // wp
+    n_moves = 4 if mode == MODE_FOUR else 8
     done = 0
-    n_moves = offsets.shape[0]
+    code = EXHAUSTED
     while size > 0:
         if done >= limit:
-            heap_size[0] = size
-            return PAUSED
-        p, size = heap_pop(k1, k2, items, pos, size)
+            code = PAUSED
+            break
+        p = items[0]
         if p == goal:
-            heap_size[0] = size
-            return FOUND
-        state[p] = CLOSED
+            code = FOUND
+            break
+        # Pop the minimum: sift the hole left at the root down, then fill it.
+        size -= 1
+        if size > 0:
+            lf = k1[size]
+            lh = k2[size]
+            last = items[size]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= size:
+                    break
+                fc = k1[c]
+                r = c + 1
+                if r < size:
+                    fr = k1[r]
+                    if fr < fc or (fr == fc and k2[r] < k2[c]):
+                        c = r
+                        fc = fr
+                if fc < lf or (fc == lf and k2[c] < lh):
+                    k1[i] = fc
+                    k2[i] = k2[c]
+                    moved = items[c]
+                    items[i] = moved
+                    pos[moved] = i
+                    i = c
+                else:
+                    break
+            k1[i] = lf
+            k2[i] = lh
+            items[i] = last
+            pos[last] = i
+        pos[p] = CLOSED
         done += 1
-        counters[0] += 1
+        expansions += 1
+        px = p % wp
+        py = p // wp
         gp = g[p]
+        straight = 0
         for k in range(n_moves):
-            q = p + offsets[k]
-            if free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
+            dx = dxs[k]
+            dy = dys[k]
+            q = p + dy * wp + dx
+            if k < 4:
+                if free[q] == 0:
+                    continue
+                straight |= 1 << k
+                gq = gp + 1.0
+            else:
+                if free[q] == 0:
+                    continue
+                if mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
+                    continue
+                gq = gp + SQRT2
+            if gq >= g[q] or pos[q] == CLOSED:
                 continue
-            if state[q] == CLOSED:
-                continue
-            gq = gp + costs[k]
-            if gq < g[q]:
-                g[q] = gq
-                parent[q] = p
-                h = heuristic(q, goal, wp, hkind)
-                size = heap_push(k1, k2, items, pos, size, q, gq + weight * h, h)
-                counters[1] += 1
-                if size > counters[2]:
-                    counters[2] = size
+            g[q] = gq
+            parent[q] = p
+            h = _h(px + dx, py + dy, gx, gy, hkind)
+            f = gq + weight * h
+            # g only ever decreases, so the key only moves up: sift the hole up.
+            i = pos[q]
+            if i < 0:
+                i = size
+                size += 1
+            while i > 0:
+                up = (i - 1) >> 1
+                fu = k1[up]
+                if f < fu or (f == fu and h < k2[up]):
+                    k1[i] = fu
+                    k2[i] = k2[up]
+                    moved = items[up]
+                    items[i] = moved
+                    pos[moved] = i
+                    i = up
+                else:
+                    break
+            k1[i] = f
+            k2[i] = h
+            items[i] = q
+            pos[q] = i
+            generated += 1
+        if size > peak:
+            peak = size
     heap_size[0] = size
-    return EXHAUSTED
+    counters[0] = expansions
+    counters[1] = generated
+    counters[2] = peak
+    return code
+
+
+def _mode(space: SearchSpace) -> int:
+    # The fast kernel hard-codes the standard neighbour order; refuse anything else
+    # rather than search the wrong graph.
+    for movement, mode in ((Movement.FOUR, MODE_FOUR), (Movement.OCTILE, MODE_OCTILE),
+                           (Movement.OCTILE_CORNER_CUTTING, MODE_CUTTING)):  # fmt: skip
+        table = neighbour_table(space.wp, movement)
+        if all(np.array_equal(a, b) for a, b in zip(table, space.table(), strict=True)):
+            return mode
+    raise ValueError("best_first_search needs the standard neighbour table of a movement model")
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,15 +197,20 @@ class BestFirstOutcome:
 def best_first_search(
     space: SearchSpace, budget: Budget, *, weight: float, use_heuristic: bool = True
 ) -> BestFirstOutcome:
-    """Search from ``space.start`` to ``space.goal`` within ``budget``."""
+    """Search from ``space.start`` to ``space.goal`` within ``budget``.
+
+    Keys are ``(g + weight * h, h)``; ``weight = 1`` is A*, ``use_heuristic=False``
+    is Dijkstra. Working arrays are numpy's (the harness sees them): ``g``,
+    ``parent`` and the heap's four arrays, whose ``pos`` also marks closed states.
+    """
     n = space.size
+    mode = _mode(space)
     g = np.full(n, np.inf, dtype=np.float64)
     parent = np.full(n, -1, dtype=np.int32)
-    state = np.zeros(n, dtype=np.uint8)
     k1, k2, items, pos = heap_arrays(n, n)
     heap_size = np.zeros(1, dtype=np.int64)
     counters = np.zeros(3, dtype=np.int64)  # expansions, generated, peak open
-    hkind = space.hkind if use_heuristic else 0
+    hkind = space.hkind if use_heuristic else H_ZERO
     g[space.start] = 0.0
     h0 = heuristic(space.start, space.goal, space.wp, hkind)
     heap_size[0] = heap_push(k1, k2, items, pos, 0, space.start, weight * h0, h0)
@@ -95,9 +219,8 @@ def best_first_search(
     def step(limit: int) -> int:
         return int(
             _best_first_kernel(
-                space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                space.wp, space.goal, hkind, weight,
-                g, parent, state, k1, k2, items, pos, heap_size, counters, limit,
+                space.free, space.wp, mode, space.goal, hkind, weight, _DX, _DY, _SIDES,
+                g, parent, k1, k2, items, pos, heap_size, counters, limit,
             )
         )  # fmt: skip
 
@@ -113,7 +236,6 @@ def best_first_search(
     )
 
 
-
 def status_of(code: int) -> Status:
     """The contract status for a slicing code."""
     return {FOUND: Status.FOUND, EXHAUSTED: Status.NO_PATH, BUDGET: Status.BUDGET_EXHAUSTED}[code]
@@ -122,14 +244,15 @@ def status_of(code: int) -> Status:
 def plan_result(space: SearchSpace, outcome: BestFirstOutcome) -> PlanResult:
     """Shape a best-first outcome as a :class:`PlanResult`."""
     status = status_of(outcome.code)
-    kwargs = {}
     if status is Status.FOUND:
-        kwargs["path"] = space.path(outcome.parent, space.goal)
+        path = space.path(outcome.parent, space.goal)
+    else:
+        path = np.zeros((0, 2), dtype=np.int64)
     return PlanResult(
         status=status,
+        path=path,
         expansions=outcome.expansions,
         generated=outcome.generated,
         touched=outcome.touched,
         peak_open=outcome.peak_open,
-        **kwargs,
     )

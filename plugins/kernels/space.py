@@ -31,6 +31,7 @@ __all__ = [
     "count_path",
     "fill_path",
     "heuristic",
+    "neighbour_table",
 ]
 
 H_ZERO, H_OCTILE, H_EUCLIDEAN = 0, 1, 2
@@ -39,7 +40,7 @@ SQRT2 = math.sqrt(2.0)
 
 
 @njit(cache=True, inline="always")
-def heuristic(p, q, wp, kind):
+def heuristic(p: int, q: int, wp: int, kind: int) -> float:
     """Distance estimate between flat indices ``p`` and ``q``."""
     if kind == 0:
         return 0.0
@@ -53,7 +54,7 @@ def heuristic(p, q, wp, kind):
 
 
 @njit(cache=True)
-def count_path(parent, goal):
+def count_path(parent: NDArray[np.int32], goal: int) -> int:
     """Cells on the parent chain from ``goal`` back to the root (``parent == -1``)."""
     n = 0
     p = goal
@@ -64,7 +65,7 @@ def count_path(parent, goal):
 
 
 @njit(cache=True)
-def fill_path(parent, goal, wp, out):
+def fill_path(parent: NDArray[np.int32], goal: int, wp: int, out: NDArray[np.int64]) -> None:
     """Write the chain ending at ``goal`` into ``out`` as ``(x, y)``, root first."""
     p = goal
     i = out.shape[0] - 1
@@ -75,10 +76,17 @@ def fill_path(parent, goal, wp, out):
         p = parent[p]
 
 
-def _neighbour_table(wp: int, movement: Movement) -> tuple[NDArray[np.int64], ...]:
+def neighbour_table(
+    wp: int, movement: Movement
+) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """``(offsets, costs, side_a, side_b)`` for padded width ``wp``: E, W, S, N, then
+    (unless 4-connected) SE, NE, SW, NW."""
     straight = [(1, 0), (-1, 0), (0, 1), (0, -1)]
     diagonal = [(1, 1), (1, -1), (-1, 1), (-1, -1)]
-    offsets, costs, side_a, side_b = [], [], [], []
+    offsets: list[int] = []
+    costs: list[float] = []
+    side_a: list[int] = []
+    side_b: list[int] = []
     for dx, dy in straight:
         offsets.append(dy * wp + dx)
         costs.append(1.0)
@@ -122,7 +130,7 @@ class SearchSpace:
         wp = grid.width + 2
         padded = np.zeros((grid.height + 2, wp), dtype=np.uint8)
         padded[1:-1, 1:-1] = ~grid.blocked
-        offsets, costs, side_a, side_b = _neighbour_table(wp, problem.movement)
+        offsets, costs, side_a, side_b = neighbour_table(wp, problem.movement)
         return cls(
             free=padded.reshape(-1),
             width=grid.width,
@@ -157,6 +165,12 @@ class SearchSpace:
         out = np.empty((count_path(parent, goal), 2), dtype=np.int64)
         fill_path(parent, goal, self.wp, out)
         return out
+
+    def table(
+        self,
+    ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+        """The neighbour table ``(offsets, costs, side_a, side_b)``."""
+        return self.offsets, self.costs, self.side_a, self.side_b
 
     def set_blocked(self, cell: Cell, blocked: bool) -> None:
         """Change one cell in place (sessions only: the space is theirs alone)."""
