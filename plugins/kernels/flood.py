@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from plugins.contract import Problem
 from plugins.kernels.space import SearchSpace
@@ -12,7 +13,11 @@ __all__ = ["reachable"]
 
 
 @njit(cache=True)
-def _flood(free, offsets, side_a, side_b, start, goal, seen, queue):
+def _flood(
+    free: NDArray[np.uint8], offsets: NDArray[np.int64], side_a: NDArray[np.int64],
+    side_b: NDArray[np.int64], start: int, goal: int, seen: NDArray[np.uint8],
+    queue: NDArray[np.int64],
+) -> bool:  # fmt: skip
     head = 0
     tail = 1
     queue[0] = start
@@ -38,5 +43,14 @@ def reachable(problem: Problem) -> bool:
     seen = np.zeros(space.size, dtype=np.uint8)
     queue = np.empty(space.size, dtype=np.int64)
     return bool(
-        _flood(space.free, space.offsets, space.side_a, space.side_b, space.start, space.goal, seen, queue)
+        _flood(
+            space.free,
+            space.offsets,
+            space.side_a,
+            space.side_b,
+            space.start,
+            space.goal,
+            seen,
+            queue,
+        )
     )

@@ -1,16 +1,27 @@
 """An indexed binary min-heap over parallel numpy arrays, keyed lexicographically
 on ``(k1, k2)``, with ``pos[item]`` giving an item's slot (``-1`` when absent), so
-keys can be decreased, increased or removed in O(log n)."""
+keys can be decreased, increased or removed in O(log n).
+
+Sifts move a hole rather than swapping (one write per level instead of three), and
+:func:`heap_push` and :func:`heap_pop` do their sifting in their own bodies: numba
+reference-counts every array passed to a nested call, which on a hot path costs
+more than the sift itself. A kernel that needs the last few nanoseconds inlines the
+same loops (see :mod:`plugins.kernels.best_first`).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 __all__ = ["heap_arrays", "heap_pop", "heap_push", "heap_remove"]
 
+F64 = NDArray[np.float64]
+I32 = NDArray[np.int32]
 
-def heap_arrays(capacity: int, n_items: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+
+def heap_arrays(capacity: int, n_items: int) -> tuple[F64, F64, I32, I32]:
     """``(k1, k2, items, pos)`` for a heap of ``capacity`` slots over ``n_items`` ids."""
     return (
         np.empty(capacity, dtype=np.float64),
@@ -20,94 +31,134 @@ def heap_arrays(capacity: int, n_items: int) -> tuple[np.ndarray, np.ndarray, np
     )
 
 
-@njit(cache=True, inline="always")
-def _less(k1, k2, i, j):
-    return k1[i] < k1[j] or (k1[i] == k1[j] and k2[i] < k2[j])
-
-
 @njit(cache=True)
-def _swap(k1, k2, items, pos, i, j):
-    a = k1[i]
-    k1[i] = k1[j]
-    k1[j] = a
-    b = k2[i]
-    k2[i] = k2[j]
-    k2[j] = b
-    ii = items[i]
-    items[i] = items[j]
-    items[j] = ii
-    pos[items[i]] = i
-    pos[items[j]] = j
-
-
-@njit(cache=True)
-def _sift_up(k1, k2, items, pos, i):
+def _sift_up(k1: F64, k2: F64, items: I32, pos: I32, i: int) -> None:
+    f = k1[i]
+    h = k2[i]
+    item = items[i]
     while i > 0:
-        parent = (i - 1) >> 1
-        if _less(k1, k2, i, parent):
-            _swap(k1, k2, items, pos, i, parent)
-            i = parent
+        up = (i - 1) >> 1
+        fu = k1[up]
+        if f < fu or (f == fu and h < k2[up]):
+            k1[i] = fu
+            k2[i] = k2[up]
+            moved = items[up]
+            items[i] = moved
+            pos[moved] = i
+            i = up
         else:
             break
+    k1[i] = f
+    k2[i] = h
+    items[i] = item
+    pos[item] = i
 
 
 @njit(cache=True)
-def _sift_down(k1, k2, items, pos, i, size):
+def _sift_down(k1: F64, k2: F64, items: I32, pos: I32, i: int, size: int) -> None:
+    f = k1[i]
+    h = k2[i]
+    item = items[i]
     while True:
-        left = 2 * i + 1
-        if left >= size:
+        c = 2 * i + 1
+        if c >= size:
             break
-        best = left
-        right = left + 1
-        if right < size and _less(k1, k2, right, left):
-            best = right
-        if _less(k1, k2, best, i):
-            _swap(k1, k2, items, pos, i, best)
-            i = best
+        fc = k1[c]
+        r = c + 1
+        if r < size:
+            fr = k1[r]
+            if fr < fc or (fr == fc and k2[r] < k2[c]):
+                c = r
+                fc = fr
+        if fc < f or (fc == f and k2[c] < h):
+            k1[i] = fc
+            k2[i] = k2[c]
+            moved = items[c]
+            items[i] = moved
+            pos[moved] = i
+            i = c
         else:
             break
+    k1[i] = f
+    k2[i] = h
+    items[i] = item
+    pos[item] = i
 
 
 @njit(cache=True)
-def heap_push(k1, k2, items, pos, size, item, key1, key2):
+def heap_push(
+    k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float
+) -> int:
     """Insert ``item`` or change its key; returns the new size."""
     i = pos[item]
-    if i >= 0:
-        old1 = k1[i]
-        old2 = k2[i]
-        k1[i] = key1
+    if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and key2 > k2[i])):
+        k1[i] = key1  # an increase: the rarer case, sifted by the shared helper
         k2[i] = key2
-        if key1 < old1 or (key1 == old1 and key2 < old2):
-            _sift_up(k1, k2, items, pos, i)
-        else:
-            _sift_down(k1, k2, items, pos, i, size)
+        _sift_down(k1, k2, items, pos, i, size)
         return size
-    k1[size] = key1
-    k2[size] = key2
-    items[size] = item
-    pos[item] = size
-    _sift_up(k1, k2, items, pos, size)
-    return size + 1
+    if i < 0:
+        i = size
+        size += 1
+    while i > 0:
+        up = (i - 1) >> 1
+        fu = k1[up]
+        if key1 < fu or (key1 == fu and key2 < k2[up]):
+            k1[i] = fu
+            k2[i] = k2[up]
+            moved = items[up]
+            items[i] = moved
+            pos[moved] = i
+            i = up
+        else:
+            break
+    k1[i] = key1
+    k2[i] = key2
+    items[i] = item
+    pos[item] = i
+    return size
 
 
 @njit(cache=True)
-def heap_pop(k1, k2, items, pos, size):
+def heap_pop(k1: F64, k2: F64, items: I32, pos: I32, size: int) -> tuple[int, int]:
     """Remove the minimum; returns ``(item, new_size)``. ``size`` must be positive."""
     top = items[0]
-    last = size - 1
-    if last > 0:
-        k1[0] = k1[last]
-        k2[0] = k2[last]
-        items[0] = items[last]
-        pos[items[0]] = 0
+    size -= 1
     pos[top] = -1
-    if last > 0:
-        _sift_down(k1, k2, items, pos, 0, last)
-    return top, last
+    if size == 0:
+        return top, 0
+    f = k1[size]
+    h = k2[size]
+    last = items[size]
+    i = 0
+    while True:
+        c = 2 * i + 1
+        if c >= size:
+            break
+        fc = k1[c]
+        r = c + 1
+        if r < size:
+            fr = k1[r]
+            if fr < fc or (fr == fc and k2[r] < k2[c]):
+                c = r
+                fc = fr
+        if fc < f or (fc == f and k2[c] < h):
+            k1[i] = fc
+            k2[i] = k2[c]
+            moved = items[c]
+            items[i] = moved
+            pos[moved] = i
+            i = c
+        else:
+            break
+    k1[i] = f
+    k2[i] = h
+    items[i] = last
+    pos[last] = i
+    return top, size
 
 
 @njit(cache=True)
-def heap_remove(k1, k2, items, pos, size, item):
+def heap_remove(k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int) -> int:
     """Remove ``item`` if present; returns the new size."""
     i = pos[item]
     if i < 0:
@@ -115,10 +166,10 @@ def heap_remove(k1, k2, items, pos, size, item):
     last = size - 1
     pos[item] = -1
     if i != last:
+        moved = items[last]
         k1[i] = k1[last]
         k2[i] = k2[last]
-        items[i] = items[last]
-        moved = items[i]
+        items[i] = moved
         pos[moved] = i
         _sift_up(k1, k2, items, pos, i)
         _sift_down(k1, k2, items, pos, pos[moved], last)
