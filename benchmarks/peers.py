@@ -11,12 +11,15 @@ far apart in the largest 4-connected component (with no corner cutting,
   tcod expresses the corner rule exactly: each diagonal edge gets a ``condition``
   array that is non-zero only where both side cells are free. tcod's costs are
   integers, so straight and diagonal moves cost 13860 and 19601 (19601 / 13860 is a
-  convergent of sqrt(2), off by 1.8e-9 relative, far below the smallest gap
-  between two different path costs at these sizes); the cost we compare is the
-  exact cost of the path it returns. Timed from graph construction to the path
-  (what a caller pays per query); the search alone is printed as ``tcod-search``.
-* ``csgraph``: ``scipy.sparse.csgraph.dijkstra`` from the start with the goal as
-  its only target, on the explicit graph (build time excluded).
+  convergent of sqrt(2), off by 1.3e-9 relative: over a path of n diagonals the
+  error stays near n * 2e-9, far below the smallest gap between two different
+  path costs, about 1 / (3 n)); the cost we compare is the exact cost of the path
+  tcod returns. Timed from graph construction to the path (what a caller pays per
+  query, as our ``plan()`` includes padding the grid); the search alone, on a
+  prebuilt graph, is printed as ``tcod-search``.
+* ``csgraph``: ``scipy.sparse.csgraph.dijkstra`` from the start on the explicit
+  graph (build time excluded). scipy has no single-target stop, so it settles the
+  whole component: it is the oracle here, not a like-for-like rival.
 * ``python``: a plain-Python ``heapq`` A* with the same heuristic and tie rule.
 
 Times are CPU time (``process_time_ns``), the median over the instances after one

@@ -136,7 +136,7 @@ class Metrics:
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready view (NaN costs become ``None``)."""
         out: dict[str, Any] = {}
-        for name in self.__slots__:  # type: ignore[attr-defined]
+        for name in self.__slots__:
             value = getattr(self, name)
             if isinstance(value, float) and math.isnan(value):
                 value = None

@@ -16,15 +16,17 @@ from numpy.typing import NDArray
 
 from plugins.contract import Budget, PlanResult, Status
 from plugins.grid import SQRT2, Movement
-from plugins.kernels.heap import heap_arrays, heap_push
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import H_ZERO, SearchSpace, heuristic, neighbour_table
 
 __all__ = ["BestFirstOutcome", "best_first_search", "plan_result", "status_of"]
 
-#: ``pos`` value of a closed state. ``pos`` is the heap's slot table (``-1`` = not in
-#: the open list), so one array answers both "where in the heap" and "closed?".
-CLOSED = -2
+#: ``pos[p]`` says what a state is: ``UNSEEN`` (0, so ``np.zeros`` initialises it
+#: without touching memory), ``CLOSED``, or ``slot + 1`` while it is on the open
+#: list. ``g`` and ``parent`` are only written, and only read, where ``pos != 0``,
+#: so they need no O(n) initialisation either.
+UNSEEN = 0
+CLOSED = -1
 U8 = NDArray[np.uint8]
 I32 = NDArray[np.int32]
 I64 = NDArray[np.int64]
@@ -67,6 +69,7 @@ def _best_first_kernel(
     expansions = counters[0]
     generated = counters[1]
     peak = counters[2]
+    touched = counters[3]
     gx = goal % wp
     gy = goal // wp
     n_moves = 4 if mode == MODE_FOUR else 8
@@ -103,14 +106,14 @@ def _best_first_kernel(
                     k2[i] = k2[c]
                     moved = items[c]
                     items[i] = moved
-                    pos[moved] = i
+                    pos[moved] = i + 1
                     i = c
                 else:
                     break
             k1[i] = lf
             k2[i] = lh
             items[i] = last
-            pos[last] = i
+            pos[last] = i + 1
         pos[p] = CLOSED
         done += 1
         expansions += 1
@@ -133,17 +136,20 @@ def _best_first_kernel(
                 if mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
                     continue
                 gq = gp + SQRT2
-            if gq >= g[q] or pos[q] == CLOSED:
+            pq = pos[q]
+            if pq == CLOSED or (pq != UNSEEN and gq >= g[q]):
                 continue
             g[q] = gq
             parent[q] = p
             h = _h(px + dx, py + dy, gx, gy, hkind)
             f = gq + weight * h
             # g only ever decreases, so the key only moves up: sift the hole up.
-            i = pos[q]
-            if i < 0:
+            if pq == UNSEEN:
+                touched += 1
                 i = size
                 size += 1
+            else:
+                i = pq - 1
             while i > 0:
                 up = (i - 1) >> 1
                 fu = k1[up]
@@ -152,14 +158,14 @@ def _best_first_kernel(
                     k2[i] = k2[up]
                     moved = items[up]
                     items[i] = moved
-                    pos[moved] = i
+                    pos[moved] = i + 1
                     i = up
                 else:
                     break
             k1[i] = f
             k2[i] = h
             items[i] = q
-            pos[q] = i
+            pos[q] = i + 1
             generated += 1
         if size > peak:
             peak = size
@@ -167,6 +173,7 @@ def _best_first_kernel(
     counters[0] = expansions
     counters[1] = generated
     counters[2] = peak
+    counters[3] = touched
     return code
 
 
@@ -183,15 +190,35 @@ def _mode(space: SearchSpace) -> int:
 
 @dataclass(frozen=True, slots=True)
 class BestFirstOutcome:
-    """Where a best-first search ended: a slicing code and its arrays."""
+    """Where a best-first search ended: a slicing code, its counters and arrays.
+
+    ``g_raw`` and ``parent`` hold values only where ``reached``; elsewhere they are
+    uninitialised memory. :attr:`g` is the masked view (``inf`` where not reached).
+    ``parent`` is ``-1`` at the start.
+    """
 
     code: int
-    g: NDArray[np.float64]
+    g_raw: NDArray[np.float64]
     parent: NDArray[np.int32]
+    pos: NDArray[np.int32]
     expansions: int
     generated: int
     peak_open: int
     touched: int
+
+    @property
+    def reached(self) -> NDArray[np.bool_]:
+        """States that were given a cost (open or closed)."""
+        return self.pos != UNSEEN
+
+    @property
+    def g(self) -> NDArray[np.float64]:
+        """Cost from the start, ``inf`` where not reached (O(n): built on request)."""
+        return np.where(self.reached, self.g_raw, np.inf)
+
+    def cost(self, p: int) -> float:
+        """Cost from the start to flat index ``p`` (``inf`` if not reached), O(1)."""
+        return float(self.g_raw[p]) if self.pos[p] != UNSEEN else math.inf
 
 
 def best_first_search(
@@ -200,21 +227,28 @@ def best_first_search(
     """Search from ``space.start`` to ``space.goal`` within ``budget``.
 
     Keys are ``(g + weight * h, h)``; ``weight = 1`` is A*, ``use_heuristic=False``
-    is Dijkstra. Working arrays are numpy's (the harness sees them): ``g``,
-    ``parent`` and the heap's four arrays, whose ``pos`` also marks closed states.
+    is Dijkstra. Every working array is numpy's, so the harness sees it: ``g``,
+    ``parent``, ``pos`` and the open list (``k1``, ``k2``, ``items``). Only ``pos``
+    is initialised, by ``np.zeros``, whose pages the OS zeroes on first touch, so a
+    short search on a large grid does not pay for the whole grid.
     """
     n = space.size
     mode = _mode(space)
-    g = np.full(n, np.inf, dtype=np.float64)
-    parent = np.full(n, -1, dtype=np.int32)
-    k1, k2, items, pos = heap_arrays(n, n)
-    heap_size = np.zeros(1, dtype=np.int64)
-    counters = np.zeros(3, dtype=np.int64)  # expansions, generated, peak open
+    g = np.empty(n, dtype=np.float64)
+    parent = np.empty(n, dtype=np.int32)
+    pos = np.zeros(n, dtype=np.int32)
+    k1 = np.empty(n, dtype=np.float64)
+    k2 = np.empty(n, dtype=np.float64)
+    items = np.empty(n, dtype=np.int32)
+    counters = np.zeros(4, dtype=np.int64)  # expansions, generated, peak open, touched
     hkind = space.hkind if use_heuristic else H_ZERO
-    g[space.start] = 0.0
-    h0 = heuristic(space.start, space.goal, space.wp, hkind)
-    heap_size[0] = heap_push(k1, k2, items, pos, 0, space.start, weight * h0, h0)
-    counters[1] = counters[2] = 1
+    start = space.start
+    h0 = heuristic(start, space.goal, space.wp, hkind)
+    g[start] = 0.0
+    parent[start] = -1
+    k1[0], k2[0], items[0], pos[start] = weight * h0, h0, start, 1
+    heap_size = np.ones(1, dtype=np.int64)
+    counters[1:] = 1
 
     def step(limit: int) -> int:
         return int(
@@ -227,12 +261,13 @@ def best_first_search(
     code = run_in_slices(step, lambda: int(counters[0]), budget)
     return BestFirstOutcome(
         code=code,
-        g=g,
+        g_raw=g,
         parent=parent,
+        pos=pos,
         expansions=int(counters[0]),
         generated=int(counters[1]),
         peak_open=int(counters[2]),
-        touched=int(np.count_nonzero(np.isfinite(g))),
+        touched=int(counters[3]),
     )
 
 
