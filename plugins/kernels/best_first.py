@@ -209,7 +209,8 @@ class BestFirstOutcome:
     @property
     def reached(self) -> NDArray[np.bool_]:
         """States that were given a cost (open or closed)."""
-        return self.pos != UNSEEN
+        reached: NDArray[np.bool_] = self.pos != UNSEEN
+        return reached
 
     @property
     def g(self) -> NDArray[np.float64]:
