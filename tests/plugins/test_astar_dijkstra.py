@@ -20,7 +20,7 @@ from plugins.errors import BadParametersError, BlockedEndpointError, OutOfBounds
 from plugins.formats import grid_from_rows
 from plugins.grid import Grid, Heuristic, Movement
 from plugins.harness import measure, validate_path
-from plugins.kernels.best_first import best_first_search
+from plugins.kernels.best_first import CLOSED, best_first_search
 from plugins.kernels.space import SearchSpace
 
 PLANNERS = [AStarPlanner(), DijkstraPlanner()]
@@ -198,3 +198,20 @@ def test_memory_counts_the_kernels_working_arrays() -> None:
     padded = 202 * 202
     assert m.metrics.memory_kb is not None
     assert m.metrics.memory_kb * 1024 >= 30 * padded
+
+
+@settings(max_examples=40, deadline=None)
+@given(problems())
+def test_closed_states_carry_their_exact_cost(problem: Problem) -> None:
+    # Dijkstra settles states in cost order: every closed state's g is final, and
+    # the reached mask and the touched counter agree with each other.
+    dist = oracle(problem.grid, problem.movement, problem.start)
+    space = SearchSpace.from_problem(problem)
+    outcome = best_first_search(space, Budget(), weight=1.0, use_heuristic=False)
+    padded = np.full((problem.grid.height + 2, problem.grid.width + 2), np.inf)
+    padded[1:-1, 1:-1] = dist
+    closed = outcome.pos == CLOSED
+    assert np.allclose(outcome.g[closed], padded.ravel()[closed], rtol=0, atol=1e-9)
+    assert int(outcome.reached.sum()) == outcome.touched
+    assert np.isinf(outcome.g[~outcome.reached]).all()
+    assert outcome.cost(space.goal) == pytest.approx(float(dist[problem.goal[1], problem.goal[0]]))
