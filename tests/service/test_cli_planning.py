@@ -182,7 +182,7 @@ def bad(tmp_path: Path, name: str, text: str) -> str:
         (lambda t, m: ["--map", m, "--start", "1,1", "--goal", "0,0"],
          ["start (1, 1) is on a blocked cell"]),
         (lambda t, m: ["--map", m, "--start", "0,0", "--goal", "1,0", "--planner", "nope"],
-         ["unknown planner 'nope'", "installed planners: astar, dijkstra"]),
+         ["unknown planner 'nope'", "installed planners: ", "astar", "dijkstra"]),
         (lambda t, m: ["--map", m, "--start", "0,0", "--goal", "1,0", "--planner", "tuned",
                        "--param", "weight=heavy"],
          ["bad parameters for planner 'tuned'", "weight: Input should be a valid number"]),
