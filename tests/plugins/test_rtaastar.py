@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import movingai_maps
+from tests.conftest import movingai_maps
 from realtime_cases import realtime_checks
 
 from plugins.builtin.rtaastar import RTAAStarPlanner
