@@ -8,7 +8,9 @@
     │   ├── GridTooLargeError       more cells than the configured limit
     │   ├── EndpointError           start or goal unusable
     │   │   ├── OutOfBoundsError    outside the grid
-    │   │   └── BlockedEndpointError  on a blocked cell
+    │   │   ├── BlockedEndpointError  on a blocked cell
+    │   │   └── EndpointChangeError  a session's cell change would block or free the start or goal
+    │   ├── UnsupportedChangeError  a session cannot apply this kind of change (LPA*: moved start)
     │   ├── BadParametersError      planner parameters fail their model
     │   └── UnknownPlannerError     no installed planner has that name
     ├── PluginLoadError             a plugin failed to import or breaks the contract
@@ -27,6 +29,7 @@ __all__ = [
     "BadParametersError",
     "BlockedEndpointError",
     "BudgetExceededError",
+    "EndpointChangeError",
     "EndpointError",
     "GridFormatError",
     "GridTooLargeError",
@@ -36,6 +39,7 @@ __all__ = [
     "PlannerFault",
     "PluginLoadError",
     "UnknownPlannerError",
+    "UnsupportedChangeError",
 ]
 
 
@@ -103,6 +107,26 @@ class BlockedEndpointError(EndpointError):
         super().__init__(
             f"{which} {cell} is on a blocked cell; choose a free cell", which=which, cell=cell
         )
+
+
+class EndpointChangeError(EndpointError):
+    """A session's cell change falls on the current start or goal."""
+
+    def __init__(self, which: str, cell: tuple[int, int]):
+        super().__init__(
+            f"cell change at {cell} falls on the {which}; an incremental session never "
+            f"blocks or frees its own {which}: move it first or open a new session",
+            which=which,
+            cell=cell,
+        )
+
+
+class UnsupportedChangeError(InputError):
+    """A session was asked for a change its planner does not support."""
+
+    def __init__(self, planner: str, message: str):
+        super().__init__(f"planner {planner!r}: {message}")
+        self.planner = planner
 
 
 class BadParametersError(InputError):

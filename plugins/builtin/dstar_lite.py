@@ -1,0 +1,42 @@
+"""D* Lite (Koenig and Likhachev 2002), the optimized version, with incremental sessions."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from plugins.kernels.incremental import IncrementalSession
+
+__all__ = ["DStarLitePlanner"]
+
+
+class DStarLitePlanner(Planner):
+    """D* Lite: a backward incremental search from the goal toward the (moving) start.
+
+    Keys are ``[min(g, rhs) + h(s_start, s) + km; min(g, rhs)]``; ComputeShortestPath
+    runs while ``TopKey < Key(s_start)`` or ``rhs(s_start) > g(s_start)``; the path
+    follows ``argmin over s' of c(s, s') + g(s')`` from the start. A session
+    (:meth:`open_session`) accepts cell changes and a moved start (``km`` grows by
+    ``h(s_last, s_start)``) and replans from the kept ``g``/``rhs`` state.
+
+    Parameters
+    ----------
+    None: the heuristic and the movement model come with the problem.
+    """
+
+    name: ClassVar[str] = "dstar_lite"
+    version: ClassVar[str] = "1.0.0"
+    family: ClassVar[Family] = Family.INCREMENTAL
+    description: ClassVar[str] = (
+        "D* Lite: incremental backward search, replans after cell changes and start moves"
+    )
+
+    class Params(Planner.Params):
+        pass
+
+    def open_session(self, problem: Problem, params: Params) -> IncrementalSession:
+        """A session rooted at the goal; its first ``replan()`` is the initial search."""
+        return IncrementalSession(problem, planner=self.name, backward=True)
+
+    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        return self.open_session(problem, params).replan(budget=budget)

@@ -1,0 +1,41 @@
+"""LPA*, Lifelong Planning A* (Koenig, Likhachev and Furcy 2004), with sessions."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from plugins.kernels.incremental import IncrementalSession
+
+__all__ = ["LPAStarPlanner"]
+
+
+class LPAStarPlanner(Planner):
+    """LPA*: a forward incremental search from a fixed start to the goal.
+
+    Keys are ``[min(g, rhs) + h(s, goal); min(g, rhs)]``; ComputeShortestPath runs
+    while ``TopKey < Key(goal)`` or ``rhs(goal) != g(goal)``; the path is traced back
+    from the goal by ``argmin over predecessors s' of g(s') + c(s', s)``. A session
+    (:meth:`open_session`) accepts cell changes and replans from the kept state;
+    the start is the root of the search and cannot move (a different start raises
+    :class:`plugins.errors.UnsupportedChangeError`).
+
+    Parameters
+    ----------
+    None: the heuristic and the movement model come with the problem.
+    """
+
+    name: ClassVar[str] = "lpastar"
+    version: ClassVar[str] = "1.0.0"
+    family: ClassVar[Family] = Family.INCREMENTAL
+    description: ClassVar[str] = "LPA*: incremental forward A*, replans after cell changes"
+
+    class Params(Planner.Params):
+        pass
+
+    def open_session(self, problem: Problem, params: Params) -> IncrementalSession:
+        """A session rooted at the start; its first ``replan()`` is the initial search."""
+        return IncrementalSession(problem, planner=self.name, backward=False)
+
+    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        return self.open_session(problem, params).replan(budget=budget)

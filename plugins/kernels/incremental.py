@@ -1,0 +1,490 @@
+"""Incremental search over ``g`` and ``rhs`` arrays: the engine of LPA* and D* Lite.
+
+Both planners keep, for every cell ``s``, its distance estimate ``g(s)`` and the
+one-step lookahead ``rhs(s) = min over neighbours s' of c(s, s') + g(s')`` (0 at the
+search's *source*), and a priority queue that holds exactly the locally
+inconsistent cells (``g != rhs``) keyed ``[min(g, rhs) + h(s, target) + km;
+min(g, rhs)]``. LPA* searches forward (source = start, target = goal, ``km = 0``);
+D* Lite searches backward (source = goal, target = the current start, ``km`` grows
+by ``h(s_last, s_start)`` when the start moves). The grid graph is symmetric (a
+move and its reverse pass the same side cells), so predecessors and successors are
+the same neighbours and ``c(s, s') = c(s', s)``.
+
+:func:`compute_shortest_path` is ComputeShortestPath in the optimized form of
+Koenig and Likhachev (2002): ``rhs`` is lowered in place after an over-consistent
+expansion and only recomputed for neighbours whose ``rhs`` came through the cell
+just raised; a neighbour is only re-queued when its ``rhs`` actually changed. The
+loop runs while ``TopKey < Key(target)`` or the target is inconsistent: with
+``strict`` it stops once ``rhs(target) <= g(target)`` (D* Lite's optimized
+condition ``rhs(s_start) > g(s_start)``), without it once ``rhs == g`` (LPA*).
+
+:func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled.
+Every edge whose legality reads that cell changes: the edges into and out of it
+and, without corner cutting, the diagonals between two of its side neighbours,
+which pass it. The neighbour table says which: vertex ``u`` has an out-edge ``k``
+that reads cell ``x`` when ``x`` is ``u``, ``u + offsets[k]``, ``u + side_a[k]`` or
+``u + side_b[k]``. For each such ``u`` (other than the source) ``rhs(u)`` is
+recomputed from scratch under the new costs and ``u`` is re-queued if that made it
+inconsistent. Recomputing is the paper's per-edge rule without the shortcut, and
+costs at most a few dozen neighbour reads per toggled cell.
+
+All working arrays come from numpy on the Python side; the kernels resume where
+they paused (see :mod:`plugins.kernels.slicing`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from plugins.contract import EMPTY_PATH, Budget, CellChange, PlanResult, Problem, Status
+from plugins.errors import (
+    BlockedEndpointError,
+    EndpointChangeError,
+    OutOfBoundsError,
+    PlannerFault,
+    UnsupportedChangeError,
+)
+from plugins.grid import Cell, Grid
+from plugins.kernels.heap import heap_arrays, heap_push, heap_remove
+from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
+from plugins.kernels.space import SearchSpace, heuristic
+
+__all__ = [
+    "COUNTERS",
+    "TRACE_BROKEN",
+    "TRACE_NO_PATH",
+    "IncrementalSession",
+    "apply_cell_change",
+    "compute_shortest_path",
+    "trace_path",
+]
+
+U8 = NDArray[np.uint8]
+I32 = NDArray[np.int32]
+I64 = NDArray[np.int64]
+F64 = NDArray[np.float64]
+
+#: Slots of the ``counters`` array: expansions, generated, peak open, touched.
+COUNTERS = 4
+TRACE_NO_PATH, TRACE_BROKEN = -1, -2
+INF = np.inf
+
+
+@njit(cache=True, inline="always")
+def _edge_ok(free: U8, offsets: I64, side_a: I64, side_b: I64, p: int, k: int) -> bool:
+    # A blocked cell keeps its g/rhs slots but has no edges at all, in or out.
+    return bool(
+        free[p] != 0
+        and free[p + offsets[k]] != 0
+        and free[p + side_a[k]] != 0
+        and free[p + side_b[k]] != 0
+    )
+
+
+@njit(cache=True)
+def _best_rhs(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, s: int
+) -> float:
+    best = INF
+    for k in range(offsets.shape[0]):
+        if _edge_ok(free, offsets, side_a, side_b, s, k):
+            c = costs[k] + g[s + offsets[k]]
+            if c < best:
+                best = c
+    return best
+
+
+@njit(cache=True, inline="always")
+def _touch(stamp: I32, mark: int, counters: I64, s: int) -> None:
+    if stamp[s] != mark:
+        stamp[s] = mark
+        counters[3] += 1
+
+
+@njit(cache=True)
+def _update_vertex(
+    g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, size: int, s: int,
+    target: int, wp: int, hkind: int, km: float, counters: I64,
+) -> int:  # fmt: skip
+    """UpdateVertex: queue ``s`` under its current key if inconsistent, else dequeue."""
+    if g[s] != rhs[s]:
+        m = min(g[s], rhs[s])
+        if pos[s] < 0:
+            counters[1] += 1
+        size = heap_push(k1, k2, items, pos, size, s, m + heuristic(s, target, wp, hkind) + km, m)
+        if size > counters[2]:
+            counters[2] = size
+    elif pos[s] >= 0:
+        size = heap_remove(k1, k2, items, pos, size, s)
+    return size
+
+
+@njit(cache=True)
+def compute_shortest_path(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
+    source: int, target: int, km: float, strict: int,
+    g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64,
+    counters: I64, stamp: I32, mark: int, limit: int,
+) -> int:  # fmt: skip
+    """ComputeShortestPath; returns FOUND when done (path or not), PAUSED after ``limit``.
+
+    ``counters[0]`` counts expansions (pops that changed ``g``); a pop that only
+    refreshes a stale key is not one.
+    """
+    size = heap_size[0]
+    done = 0
+    n_moves = offsets.shape[0]
+    while True:
+        if size > 0:
+            t1 = k1[0]
+            t2 = k2[0]
+        else:
+            t1 = INF
+            t2 = INF
+        m = min(g[target], rhs[target])
+        s1 = m + km  # h(target, target) = 0
+        top_less = t1 < s1 or (t1 == s1 and t2 < m)
+        if strict:
+            go = top_less or rhs[target] > g[target]
+        else:
+            go = top_less or rhs[target] != g[target]
+        if not go or size == 0:
+            break
+        if done >= limit:
+            heap_size[0] = size
+            return PAUSED
+        u = items[0]
+        mu = min(g[u], rhs[u])
+        new1 = mu + heuristic(u, target, wp, hkind) + km
+        if t1 < new1 or (t1 == new1 and t2 < mu):
+            # The key was computed under an older km (or start): refresh it, no expansion.
+            size = heap_push(k1, k2, items, pos, size, u, new1, mu)
+            continue
+        size = heap_remove(k1, k2, items, pos, size, u)
+        done += 1
+        counters[0] += 1
+        _touch(stamp, mark, counters, u)
+        if g[u] > rhs[u]:
+            gu = rhs[u]
+            g[u] = gu
+            for k in range(n_moves):
+                if not _edge_ok(free, offsets, side_a, side_b, u, k):
+                    continue
+                s = u + offsets[k]
+                if s == source:
+                    continue
+                c = costs[k] + gu
+                if c < rhs[s]:
+                    rhs[s] = c
+                    _touch(stamp, mark, counters, s)
+                    size = _update_vertex(
+                        g, rhs, k1, k2, items, pos, size, s, target, wp, hkind, km, counters
+                    )
+        else:
+            g_old = g[u]
+            g[u] = INF
+            for k in range(n_moves):
+                if not _edge_ok(free, offsets, side_a, side_b, u, k):
+                    continue
+                s = u + offsets[k]
+                # Only a neighbour whose rhs came through u can have lost it.
+                if s != source and rhs[s] == costs[k] + g_old:
+                    rhs[s] = _best_rhs(free, offsets, costs, side_a, side_b, g, s)
+                    _touch(stamp, mark, counters, s)
+                    size = _update_vertex(
+                        g, rhs, k1, k2, items, pos, size, s, target, wp, hkind, km, counters
+                    )
+            size = _update_vertex(
+                g, rhs, k1, k2, items, pos, size, u, target, wp, hkind, km, counters
+            )
+    heap_size[0] = size
+    return FOUND if rhs[target] < INF else EXHAUSTED
+
+
+@njit(cache=True)
+def _refresh(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
+    source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
+    items: I32, pos: I32, size: int, counters: I64, stamp: I32, mark: int, u: int,
+) -> int:  # fmt: skip
+    if u == source:
+        return size
+    best = _best_rhs(free, offsets, costs, side_a, side_b, g, u)
+    if best != rhs[u]:
+        rhs[u] = best
+        _touch(stamp, mark, counters, u)
+    return _update_vertex(g, rhs, k1, k2, items, pos, size, u, target, wp, hkind, km, counters)
+
+
+@njit(cache=True)
+def apply_cell_change(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
+    source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
+    items: I32, pos: I32, heap_size: I64, counters: I64, stamp: I32, mark: int,
+    x: int, blocked: bool,
+) -> int:  # fmt: skip
+    """Set flat cell ``x`` blocked or free and repair ``rhs`` of every vertex it affects.
+
+    Returns the number of vertices whose out-edges were re-read (0 for a no-op).
+    """
+    value = 0 if blocked else 1
+    if free[x] == value:
+        return 0
+    free[x] = value
+    size = heap_size[0]
+    n = 1
+    size = _refresh(free, offsets, costs, side_a, side_b, wp, hkind, source, target, km,
+                    g, rhs, k1, k2, items, pos, size, counters, stamp, mark, x)  # fmt: skip
+    for k in range(offsets.shape[0]):
+        # u -> u + offsets[k] enters x; by symmetry this also covers every edge out of x.
+        size = _refresh(free, offsets, costs, side_a, side_b, wp, hkind, source, target, km,
+                        g, rhs, k1, k2, items, pos, size, counters, stamp, mark,
+                        x - offsets[k])  # fmt: skip
+        n += 1
+        # u -> u + offsets[k] squeezes past x (a diagonal between x's side neighbours).
+        if side_a[k] != 0:
+            size = _refresh(free, offsets, costs, side_a, side_b, wp, hkind, source, target,
+                            km, g, rhs, k1, k2, items, pos, size, counters, stamp, mark,
+                            x - side_a[k])  # fmt: skip
+            n += 1
+        if side_b[k] != 0:
+            size = _refresh(free, offsets, costs, side_a, side_b, wp, hkind, source, target,
+                            km, g, rhs, k1, k2, items, pos, size, counters, stamp, mark,
+                            x - side_b[k])  # fmt: skip
+            n += 1
+    heap_size[0] = size
+    return n
+
+
+@njit(cache=True)
+def trace_path(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64,
+    source: int, target: int, out: I64,
+) -> int:  # fmt: skip
+    """Follow ``argmin over neighbours s' of c(s, s') + g(s')`` from ``target`` to ``source``.
+
+    Writes flat indices into ``out`` (target first) and returns how many; TRACE_NO_PATH
+    when a step finds no finite neighbour, TRACE_BROKEN if the walk does not end
+    within ``out``'s length (g not decreasing: never expected, reported not looped on).
+    """
+    p = target
+    n = 0
+    limit = out.shape[0]
+    while True:
+        if n >= limit:
+            return TRACE_BROKEN
+        out[n] = p
+        n += 1
+        if p == source:
+            return n
+        best = INF
+        nxt = -1
+        for k in range(offsets.shape[0]):
+            if _edge_ok(free, offsets, side_a, side_b, p, k):
+                q = p + offsets[k]
+                c = costs[k] + g[q]
+                if c < best:
+                    best = c
+                    nxt = q
+        if nxt < 0:
+            return TRACE_NO_PATH
+        p = nxt
+
+
+_NO_LIMITS = Budget()
+
+
+class IncrementalSession:
+    """Search state of one LPA* or D* Lite session over a private copy of the grid.
+
+    Parameters
+    ----------
+    problem
+        The initial problem; checked before anything is allocated.
+    planner
+        The planner's name, for error messages.
+    backward
+        ``True`` for D* Lite (search from the goal toward the start, the start may
+        move), ``False`` for LPA* (from the start toward the goal, fixed start).
+
+    Notes
+    -----
+    Opening a session only initializes (``rhs(source) = 0``, the source queued). The
+    first :meth:`replan` runs the initial search and reports ``replans == 0``; each
+    later call applies its start move and cell changes, continues the search from
+    the state left by the previous call (also after a call that ran out of budget)
+    and reports its own expansions and ``replans`` = the number of searches before.
+    """
+
+    def __init__(self, problem: Problem, *, planner: str, backward: bool) -> None:
+        problem.check()
+        self._planner = planner
+        self._backward = backward
+        self._movement = problem.movement
+        self._heuristic = problem.heuristic
+        self._space = SearchSpace.from_problem(problem)
+        self._start = problem.start
+        self._goal = problem.goal
+        self._grid: Grid | None = problem.grid
+        n = self._space.size
+        self._g = np.full(n, np.inf, dtype=np.float64)
+        self._rhs = np.full(n, np.inf, dtype=np.float64)
+        self._k1, self._k2, self._items, self._pos = heap_arrays(n, n)
+        self._heap_size = np.zeros(1, dtype=np.int64)
+        self._counters = np.zeros(COUNTERS, dtype=np.int64)
+        self._stamp = np.zeros(n, dtype=np.int32)
+        self._trace = np.empty(n, dtype=np.int64)
+        self._km = 0.0
+        self._searches = 0
+        source = self._space.goal if backward else self._space.start
+        self._rhs[source] = 0.0
+        h0 = float(heuristic(source, self._target(), self._space.wp, self._space.hkind))
+        self._heap_size[0] = heap_push(
+            self._k1, self._k2, self._items, self._pos, 0, source, h0, 0.0
+        )
+
+    # -- views -----------------------------------------------------------------------
+
+    @property
+    def problem(self) -> Problem:
+        """The problem as it stands after the changes and start moves applied so far."""
+        if self._grid is None:
+            s = self._space
+            free = s.free.reshape(s.height + 2, s.wp)[1:-1, 1:-1]
+            self._grid = Grid(free == 0)
+        return Problem(self._grid, self._start, self._goal, self._movement, self._heuristic)
+
+    @property
+    def km(self) -> float:
+        """D* Lite's key modifier: the heuristic distance the start has moved so far."""
+        return self._km
+
+    def _source(self) -> int:
+        return self._space.goal if self._backward else self._space.start
+
+    def _target(self) -> int:
+        return self._space.index(self._start) if self._backward else self._space.goal
+
+    # -- checks ----------------------------------------------------------------------
+
+    def _check(self, changes: Sequence[CellChange], start: Cell | None) -> Cell:
+        space = self._space
+        new_start = self._start
+        if start is not None:
+            start = (int(start[0]), int(start[1]))
+            if not (0 <= start[0] < space.width and 0 <= start[1] < space.height):
+                raise OutOfBoundsError("start", start, space.width, space.height)
+            if start != self._start and not self._backward:
+                raise UnsupportedChangeError(
+                    self._planner,
+                    "the start cannot move in an LPA* session (its search is rooted at "
+                    "the start); use D* Lite, or open a new session from the new start",
+                )
+            new_start = start
+        for change in changes:
+            cell = (int(change.cell[0]), int(change.cell[1]))
+            if not (0 <= cell[0] < space.width and 0 <= cell[1] < space.height):
+                raise OutOfBoundsError("changed cell", cell, space.width, space.height)
+            if cell == new_start:
+                raise EndpointChangeError("start", cell)
+            if cell == self._goal:
+                raise EndpointChangeError("goal", cell)
+        if space.free[space.index(new_start)] == 0:
+            raise BlockedEndpointError("start", new_start)
+        return new_start
+
+    # -- replanning --------------------------------------------------------------------
+
+    def replan(
+        self,
+        changes: Sequence[CellChange] = (),
+        start: Cell | None = None,
+        budget: Budget = _NO_LIMITS,
+    ) -> PlanResult:
+        """Apply a moved start (D* Lite only) and cell changes, then continue the search.
+
+        Raises
+        ------
+        OutOfBoundsError
+            A changed cell or the new start lies outside the grid.
+        EndpointChangeError
+            A change falls on the (new) start or on the goal.
+        BlockedEndpointError
+            The new start is on a blocked cell.
+        UnsupportedChangeError
+            LPA* was given a start other than its own.
+
+        Nothing is applied unless every check passes.
+        """
+        new_start = self._check(changes, start)
+        space = self._space
+        deadline = budget.deadline_ns()
+        self._counters[:] = 0
+        mark = self._searches + 1
+        if new_start != self._start:
+            # km grows by h(s_last, s_start): queued keys stay lower bounds (the paper's rule).
+            old = space.index(self._start)
+            self._km += float(heuristic(old, space.index(new_start), space.wp, space.hkind))
+            self._start = new_start
+        source, target = self._source(), self._target()
+        for change in changes:
+            x = space.index((int(change.cell[0]), int(change.cell[1])))
+            if apply_cell_change(
+                space.free, space.offsets, space.costs, space.side_a, space.side_b,
+                space.wp, space.hkind, source, target, self._km,
+                self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
+                self._heap_size, self._counters, self._stamp, mark, x, bool(change.blocked),
+            ):  # fmt: skip
+                self._grid = None
+        strict = 1 if self._backward else 0
+
+        def step(limit: int) -> int:
+            return int(
+                compute_shortest_path(
+                    space.free, space.offsets, space.costs, space.side_a, space.side_b,
+                    space.wp, space.hkind, source, target, self._km, strict,
+                    self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
+                    self._heap_size, self._counters, self._stamp, mark, limit,
+                )
+            )  # fmt: skip
+
+        code = run_in_slices(step, lambda: int(self._counters[0]), budget, deadline)
+        replans = self._searches
+        self._searches += 1
+        if code == BUDGET:
+            return self._result(Status.BUDGET_EXHAUSTED, EMPTY_PATH, replans)
+        if code == EXHAUSTED:
+            return self._result(Status.NO_PATH, EMPTY_PATH, replans)
+        n = int(
+            trace_path(
+                space.free, space.offsets, space.costs, space.side_a, space.side_b,
+                self._g, source, target, self._trace,
+            )
+        )  # fmt: skip
+        if n == TRACE_NO_PATH:
+            raise PlannerFault(self._planner, "rhs(target) is finite but no neighbour leads on")
+        if n == TRACE_BROKEN:
+            raise PlannerFault(self._planner, "the argmin walk did not reach the source")
+        flat = self._trace[:n]
+        if not self._backward:
+            flat = flat[::-1]  # LPA* traces from the goal back to the start
+        path = np.empty((n, 2), dtype=np.int64)
+        path[:, 0] = flat % space.wp - 1
+        path[:, 1] = flat // space.wp - 1
+        return self._result(Status.FOUND, path, replans)
+
+    def _result(self, status: Status, path: NDArray[np.int64], replans: int) -> PlanResult:
+        c = self._counters
+        return PlanResult(
+            status=status,
+            path=path,
+            expansions=int(c[0]),
+            generated=int(c[1]),
+            peak_open=int(c[2]),
+            touched=int(c[3]),
+            replans=replans,
+        )
