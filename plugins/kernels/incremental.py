@@ -21,12 +21,13 @@ condition ``rhs(s_start) > g(s_start)``), without it once ``rhs == g`` (LPA*).
 :func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled.
 Every edge whose legality reads that cell changes: the edges into and out of it
 and, without corner cutting, the diagonals between two of its side neighbours,
-which pass it. The neighbour table says which: vertex ``u`` has an out-edge ``k``
-that reads cell ``x`` when ``x`` is ``u``, ``u + offsets[k]``, ``u + side_a[k]`` or
-``u + side_b[k]``. For each such ``u`` (other than the source) ``rhs(u)`` is
-recomputed from scratch under the new costs and ``u`` is re-queued if that made it
-inconsistent. Recomputing is the paper's per-edge rule without the shortcut, and
-costs at most a few dozen neighbour reads per toggled cell.
+which pass it. The neighbour table says which (:func:`affected_vertices`): vertex
+``u`` has an out-edge ``k`` that reads cell ``x`` when ``x`` is ``u``,
+``u + offsets[k]``, ``u + side_a[k]`` or ``u + side_b[k]``. For each such ``u``
+(other than the source) ``rhs(u)`` is recomputed from scratch under the new costs
+and ``u`` is re-queued if that made it inconsistent. Recomputing is the paper's
+per-edge rule without its shortcut; it costs at most 9 x 8 neighbour reads per
+toggled cell and cannot miss an edge whose old cost it would have had to know.
 
 All working arrays come from numpy on the Python side; the kernels resume where
 they paused (see :mod:`plugins.kernels.slicing`).
@@ -58,6 +59,7 @@ __all__ = [
     "TRACE_BROKEN",
     "TRACE_NO_PATH",
     "IncrementalSession",
+    "affected_vertices",
     "apply_cell_change",
     "compute_shortest_path",
     "trace_path",
@@ -221,41 +223,62 @@ def _refresh(
 
 
 @njit(cache=True)
+def affected_vertices(offsets: I64, side_a: I64, side_b: I64, x: int, out: I64) -> int:
+    """Every vertex with an out-edge whose legality reads cell ``x``; returns the count.
+
+    ``u`` is listed when ``x`` is ``u`` itself, the target ``u + offsets[k]`` of one of
+    its moves (by symmetry these also cover every edge out of ``x``), or a side cell
+    ``u + side_a[k]`` / ``u + side_b[k]`` that a diagonal of ``u`` squeezes past. Each
+    vertex once; ``out`` needs ``1 + 3 * len(offsets)`` slots.
+    """
+    n = 0
+    out[n] = x
+    n += 1
+    for k in range(offsets.shape[0]):
+        for j in range(3):
+            if j == 0:
+                u = x - offsets[k]
+            elif j == 1:
+                if side_a[k] == 0:
+                    continue
+                u = x - side_a[k]
+            else:
+                if side_b[k] == 0:
+                    continue
+                u = x - side_b[k]
+            seen = False
+            for i in range(n):
+                if out[i] == u:
+                    seen = True
+                    break
+            if not seen:
+                out[n] = u
+                n += 1
+    return n
+
+
+@njit(cache=True)
 def apply_cell_change(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
     source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
     items: I32, pos: I32, heap_size: I64, counters: I64, stamp: I32, mark: int,
-    x: int, blocked: bool,
+    x: int, blocked: bool, scratch: I64,
 ) -> int:  # fmt: skip
     """Set flat cell ``x`` blocked or free and repair ``rhs`` of every vertex it affects.
 
     Returns the number of vertices whose out-edges were re-read (0 for a no-op).
+    ``scratch`` holds :func:`affected_vertices`' list.
     """
     value = 0 if blocked else 1
     if free[x] == value:
         return 0
     free[x] = value
     size = heap_size[0]
-    n = 1
-    size = _refresh(free, offsets, costs, side_a, side_b, wp, hkind, source, target, km,
-                    g, rhs, k1, k2, items, pos, size, counters, stamp, mark, x)  # fmt: skip
-    for k in range(offsets.shape[0]):
-        # u -> u + offsets[k] enters x; by symmetry this also covers every edge out of x.
+    n = affected_vertices(offsets, side_a, side_b, x, scratch)
+    for i in range(n):
         size = _refresh(free, offsets, costs, side_a, side_b, wp, hkind, source, target, km,
                         g, rhs, k1, k2, items, pos, size, counters, stamp, mark,
-                        x - offsets[k])  # fmt: skip
-        n += 1
-        # u -> u + offsets[k] squeezes past x (a diagonal between x's side neighbours).
-        if side_a[k] != 0:
-            size = _refresh(free, offsets, costs, side_a, side_b, wp, hkind, source, target,
-                            km, g, rhs, k1, k2, items, pos, size, counters, stamp, mark,
-                            x - side_a[k])  # fmt: skip
-            n += 1
-        if side_b[k] != 0:
-            size = _refresh(free, offsets, costs, side_a, side_b, wp, hkind, source, target,
-                            km, g, rhs, k1, k2, items, pos, size, counters, stamp, mark,
-                            x - side_b[k])  # fmt: skip
-            n += 1
+                        scratch[i])  # fmt: skip
     heap_size[0] = size
     return n
 
@@ -338,6 +361,7 @@ class IncrementalSession:
         self._counters = np.zeros(COUNTERS, dtype=np.int64)
         self._stamp = np.zeros(n, dtype=np.int32)
         self._trace = np.empty(n, dtype=np.int64)
+        self._scratch = np.empty(1 + 3 * len(self._space.offsets), dtype=np.int64)
         self._km = 0.0
         self._searches = 0
         source = self._space.goal if backward else self._space.start
@@ -438,6 +462,7 @@ class IncrementalSession:
                 space.wp, space.hkind, source, target, self._km,
                 self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
                 self._heap_size, self._counters, self._stamp, mark, x, bool(change.blocked),
+                self._scratch,
             ):  # fmt: skip
                 self._grid = None
         strict = 1 if self._backward else 0
