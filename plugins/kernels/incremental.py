@@ -77,14 +77,11 @@ INF = np.inf
 
 
 @njit(cache=True, inline="always")
-def _edge_ok(free: U8, offsets: I64, side_a: I64, side_b: I64, p: int, k: int) -> bool:
-    # A blocked cell keeps its g/rhs slots but has no edges at all, in or out.
-    return bool(
-        free[p] != 0
-        and free[p + offsets[k]] != 0
-        and free[p + side_a[k]] != 0
-        and free[p + side_b[k]] != 0
-    )
+def _moves_from(free: U8, p: int, n_moves: int) -> int:
+    # A blocked cell keeps its g/rhs slots but has no edges at all, in or out. (The
+    # move tests themselves are written out in each loop: an inlined helper returning
+    # an `or` chain compiled to code almost twice as slow.)
+    return n_moves if free[p] != 0 else 0
 
 
 @njit(cache=True)
@@ -92,11 +89,13 @@ def _best_rhs(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, s: int
 ) -> float:
     best = INF
-    for k in range(offsets.shape[0]):
-        if _edge_ok(free, offsets, side_a, side_b, s, k):
-            c = costs[k] + g[s + offsets[k]]
-            if c < best:
-                best = c
+    for k in range(_moves_from(free, s, offsets.shape[0])):
+        q = s + offsets[k]
+        if free[q] == 0 or free[s + side_a[k]] == 0 or free[s + side_b[k]] == 0:
+            continue
+        c = costs[k] + g[q]
+        if c < best:
+            best = c
     return best
 
 
@@ -173,10 +172,10 @@ def compute_shortest_path(
         if g[u] > rhs[u]:
             gu = rhs[u]
             g[u] = gu
-            for k in range(n_moves):
-                if not _edge_ok(free, offsets, side_a, side_b, u, k):
-                    continue
+            for k in range(_moves_from(free, u, n_moves)):
                 s = u + offsets[k]
+                if free[s] == 0 or free[u + side_a[k]] == 0 or free[u + side_b[k]] == 0:
+                    continue
                 if s == source:
                     continue
                 c = costs[k] + gu
@@ -189,10 +188,10 @@ def compute_shortest_path(
         else:
             g_old = g[u]
             g[u] = INF
-            for k in range(n_moves):
-                if not _edge_ok(free, offsets, side_a, side_b, u, k):
-                    continue
+            for k in range(_moves_from(free, u, n_moves)):
                 s = u + offsets[k]
+                if free[s] == 0 or free[u + side_a[k]] == 0 or free[u + side_b[k]] == 0:
+                    continue
                 # Only a neighbour whose rhs came through u can have lost it.
                 if s != source and rhs[s] == costs[k] + g_old:
                     rhs[s] = _best_rhs(free, offsets, costs, side_a, side_b, g, s)
@@ -306,13 +305,14 @@ def trace_path(
             return n
         best = INF
         nxt = -1
-        for k in range(offsets.shape[0]):
-            if _edge_ok(free, offsets, side_a, side_b, p, k):
-                q = p + offsets[k]
-                c = costs[k] + g[q]
-                if c < best:
-                    best = c
-                    nxt = q
+        for k in range(_moves_from(free, p, offsets.shape[0])):
+            q = p + offsets[k]
+            if free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
+                continue
+            c = costs[k] + g[q]
+            if c < best:
+                best = c
+                nxt = q
         if nxt < 0:
             return TRACE_NO_PATH
         p = nxt
