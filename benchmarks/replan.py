@@ -13,8 +13,9 @@ up), on seeded random 256x256 and 512x512 grids and, when the data is there, a
 3. replan in the session, and plan from scratch on the changed grid.
 
 It prints, per planner and change, the from-scratch and replan expansions and
-times (median over repeats, each repeat in a fresh session) and their ratios; then
-static solving times of the incremental planners against A* on the same problems.
+CPU times (median over repeats, each repeat in a fresh session) and their ratios; then
+static solving times of the incremental planners against A* on the same problems,
+wall time and CPU time (the CPU figure is steadier on a shared machine).
 Every replanned path is checked against the from-scratch cost, so the table never
 shows a fast wrong answer.
 """
@@ -137,6 +138,10 @@ def _ms(t0: int) -> float:
     return (time.perf_counter_ns() - t0) / 1e6
 
 
+def _cpu_ms(t0: int) -> float:
+    return (time.process_time_ns() - t0) / 1e6
+
+
 def _check_same_cost(problem: Problem, replanned: PlanResult, scratch: PlanResult) -> None:
     a = validate_path(problem, replanned)
     b = validate_path(problem, scratch)
@@ -166,14 +171,14 @@ def _replan_case(planner: Planner, inst: Instance, change: str, repeats: int) ->
             changes = local_change(inst.problem, path, at + 5)
         else:
             changes = local_change(inst.problem, path, at)
-        t0 = time.perf_counter_ns()
+        t0 = time.process_time_ns()
         replanned = session.replan(changes, start=start)
-        replan_ms.append(_ms(t0))
+        replan_ms.append(_cpu_ms(t0))
         replan_exp.append(replanned.expansions)
         changed = session.problem
-        t0 = time.perf_counter_ns()
+        t0 = time.process_time_ns()
         scratch = planner.plan(changed, params, NO_LIMITS)
-        scratch_ms.append(_ms(t0))
+        scratch_ms.append(_cpu_ms(t0))
         scratch_exp.append(scratch.expansions)
         _check_same_cost(changed, replanned, scratch)
     return ReplanRow(
@@ -202,16 +207,30 @@ def _moves_start(planner: Planner, inst: Instance) -> bool:
     return True
 
 
-def _median_ms(planner: Planner, problem: Problem, repeats: int) -> tuple[float, int]:
-    params = planner.Params()
-    planner.plan(problem, params, NO_LIMITS)  # warm-up: compilation and caches stay out
-    times, result = [], None
+def _static_times(
+    planners: Sequence[Planner], problem: Problem, repeats: int
+) -> list[tuple[float, float, int]]:
+    """Median wall and CPU ms and expansions of ``plan()`` for each planner.
+
+    The planners take turns within every repeat, so a busy machine slows them alike.
+    """
+    for p in planners:
+        p.plan(problem, p.Params(), NO_LIMITS)  # warm-up: compilation and caches stay out
+    wall: list[list[float]] = [[] for _ in planners]
+    cpu: list[list[float]] = [[] for _ in planners]
+    expansions = [0] * len(planners)
     for _ in range(repeats):
-        t0 = time.perf_counter_ns()
-        result = planner.plan(problem, params, NO_LIMITS)
-        times.append(_ms(t0))
-    assert result is not None
-    return statistics.median(times), result.expansions
+        for i, p in enumerate(planners):
+            c0 = time.process_time_ns()
+            t0 = time.perf_counter_ns()
+            result = p.plan(problem, p.Params(), NO_LIMITS)
+            wall[i].append(_ms(t0))
+            cpu[i].append((time.process_time_ns() - c0) / 1e6)
+            expansions[i] = result.expansions
+    return [
+        (statistics.median(w), statistics.median(c), e)
+        for w, c, e in zip(wall, cpu, expansions, strict=True)
+    ]
 
 
 def _print_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> None:
@@ -259,16 +278,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                         f"{r.scratch_ms / max(r.replan_ms, 1e-6):.1f}x",
                     ]
                 )
-    print("Replanning after a local change (3 cells blocked across the path; medians)")
+    print(
+        "Replanning after a local change (3 cells blocked across the path at 10/50/90 % "
+        "of its length; move+sense: start moved 30 % along, cells 5 steps ahead blocked). "
+        "Scratch = plan() on the changed grid. Medians, CPU time."
+    )
     _print_table(
         [
             "grid",
             "planner",
             "change at",
             "scratch exp",
-            "scratch ms",
+            "scratch cpu ms",
             "replan exp",
-            "replan ms",
+            "replan cpu ms",
             "exp ratio",
             "time ratio",
         ],
@@ -280,22 +303,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     astar = load_registry().get("astar")
     static_rows = []
     for inst in insts:
-        a_ms, a_exp = _median_ms(astar, inst.problem, args.repeats)
-        for p in planners:
-            ms, exp = _median_ms(p, inst.problem, args.repeats)
+        (a_ms, a_cpu, a_exp), *timed = _static_times(
+            [astar, *planners], inst.problem, args.repeats
+        )
+        for p, (ms, cpu, exp) in zip(planners, timed, strict=True):
             static_rows.append(
                 [
                     inst.label,
                     p.name,
                     f"{ms:.2f}",
+                    f"{cpu:.2f}",
                     str(exp),
                     f"{a_ms:.2f}",
+                    f"{a_cpu:.2f}",
                     str(a_exp),
                     f"{ms / a_ms:.2f}",
+                    f"{cpu / a_cpu:.2f}",
                 ]
             )
     _print_table(
-        ["grid", "planner", "ms", "expansions", "astar ms", "astar exp", "time / astar"],
+        [
+            "grid",
+            "planner",
+            "wall ms",
+            "cpu ms",
+            "expansions",
+            "astar wall",
+            "astar cpu",
+            "astar exp",
+            "wall / astar",
+            "cpu / astar",
+        ],
         static_rows,
     )
     return 0

@@ -56,6 +56,7 @@ from plugins.kernels.space import SearchSpace, heuristic
 
 __all__ = [
     "COUNTERS",
+    "KEY_TOLERANCE",
     "TRACE_BROKEN",
     "TRACE_NO_PATH",
     "IncrementalSession",
@@ -73,6 +74,8 @@ F64 = NDArray[np.float64]
 #: Slots of the ``counters`` array: expansions, generated, peak open, touched.
 COUNTERS = 4
 TRACE_NO_PATH, TRACE_BROKEN = -1, -2
+#: Relative slack on the termination test's key comparison (see compute_shortest_path).
+KEY_TOLERANCE = 1e-9
 INF = np.inf
 
 
@@ -148,7 +151,17 @@ def compute_shortest_path(
             t2 = INF
         m = min(g[target], rhs[target])
         s1 = m + km  # h(target, target) = 0
-        top_less = t1 < s1 or (t1 == s1 and t2 < m)
+        if s1 < INF:
+            # Keys that tie in exact arithmetic differ by a few ulps in floats (g + h is
+            # rounded once, g(target) summed along another route), and a tied key with a
+            # smaller k2 can then hide one ulp below a top whose k2 is larger: stopping
+            # there left stale g values on the traced path. So a first component within
+            # the tolerance counts as a tie won by the queue, whatever k2 says; at the
+            # stop every queued key is then truly above Key(target). In exact arithmetic
+            # this only adds the expansions of the target-tied keys with larger k2.
+            top_less = t1 <= s1 + KEY_TOLERANCE * (1.0 + s1)
+        else:
+            top_less = t1 < s1 or (t1 == s1 and t2 < m)
         if strict:
             go = top_less or rhs[target] > g[target]
         else:

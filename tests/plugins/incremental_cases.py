@@ -102,6 +102,36 @@ def make_tests(planner_cls: type[Planner], *, moves: bool) -> dict[str, Any]:
         run_session_case(planner, problem, ops, moves=moves)
 
     @pytest.mark.parametrize("movement", list(Movement), ids=str)
+    def test_long_session_on_a_larger_grid(movement: Movement) -> None:
+        # An agent walks its path and senses changes around it and at random; 25 replans.
+        rng = np.random.default_rng(17)
+        blocked = rng.random((48, 64)) < 0.25
+        blocked[0, 0] = blocked[47, 63] = False
+        problem = Problem(Grid(blocked), (0, 0), (63, 47), movement)
+        session = planner.open_session(problem, planner.Params())
+        result = session.replan()
+        for _ in range(25):
+            now = session.problem
+            start = now.start
+            if moves and result.status is Status.FOUND and len(result.path) > 3:
+                start = (int(result.path[3][0]), int(result.path[3][1]))
+            near = (
+                start
+                if result.status is not Status.FOUND
+                else tuple(int(v) for v in result.path[len(result.path) // 2])
+            )
+            changes = []
+            for _ in range(4):
+                c = (
+                    int(np.clip(near[0] + rng.integers(-3, 4), 0, 63)),
+                    int(np.clip(near[1] + rng.integers(-3, 4), 0, 47)),
+                )
+                if c not in (start, now.goal):
+                    changes.append(CellChange(c, not bool(now.grid.blocked[c[1], c[0]])))
+            result = session.replan(dict.fromkeys(changes), start=start if moves else None)
+            assert_matches_oracle(session.problem, result, planner.name)
+
+    @pytest.mark.parametrize("movement", list(Movement), ids=str)
     def test_side_cell_toggles_the_diagonal(movement: Movement) -> None:
         # (1, 0) is on no path from (0, 0) to (1, 1), but it is a side cell of the diagonal.
         session = planner.open_session(Problem(Grid.empty(2, 2), (0, 0), (1, 1), movement), None)
