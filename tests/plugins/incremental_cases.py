@@ -128,7 +128,7 @@ def make_tests(planner_cls: type[Planner], *, moves: bool) -> dict[str, Any]:
                 )
                 if c not in (start, now.goal):
                     changes.append(CellChange(c, not bool(now.grid.blocked[c[1], c[0]])))
-            result = session.replan(dict.fromkeys(changes), start=start if moves else None)
+            result = session.replan(list(dict.fromkeys(changes)), start=start if moves else None)
             assert_matches_oracle(session.problem, result, planner.name)
 
     @pytest.mark.parametrize("movement", list(Movement), ids=str)

@@ -73,7 +73,7 @@ def assert_matches_oracle(problem: Problem, result: object, name: str) -> None:
 
 
 @st.composite
-def grids(draw: st.DrawFn, max_side: int = 14) -> NDArray[np.bool_]:
+def grids(draw: st.DrawFn, max_side: int = 24) -> NDArray[np.bool_]:
     w = draw(st.integers(1, max_side))
     h = draw(st.integers(1, max_side))
     density = draw(st.sampled_from([0.0, 0.1, 0.25, 0.4]))
@@ -82,7 +82,7 @@ def grids(draw: st.DrawFn, max_side: int = 14) -> NDArray[np.bool_]:
 
 
 @st.composite
-def problems(draw: st.DrawFn, max_side: int = 14) -> Problem:
+def problems(draw: st.DrawFn, max_side: int = 24) -> Problem:
     """A random grid with free start and goal, any movement model and heuristic."""
     blocked = draw(grids(max_side))
     h, w = blocked.shape
