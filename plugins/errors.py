@@ -12,6 +12,7 @@
     │   │   └── EndpointChangeError  a session's cell change would block or free the start or goal
     │   ├── UnsupportedChangeError  a session cannot apply this kind of change (LPA*: moved start)
     │   ├── BadParametersError      planner parameters fail their model
+    │   ├── UnsupportedMovementError  the planner does not handle this movement model
     │   └── UnknownPlannerError     no installed planner has that name
     ├── PluginLoadError             a plugin failed to import or breaks the contract
     ├── PlannerFault                a planner returned something illegal
@@ -40,6 +41,7 @@ __all__ = [
     "PluginLoadError",
     "UnknownPlannerError",
     "UnsupportedChangeError",
+    "UnsupportedMovementError",
 ]
 
 
@@ -140,6 +142,19 @@ class BadParametersError(InputError):
         super().__init__(f"bad parameters for planner {planner!r}: {details}")
         self.planner = planner
         self.errors = list(errors)
+
+
+class UnsupportedMovementError(InputError):
+    """The planner does not handle the problem's movement model; ``supported`` lists its own."""
+
+    def __init__(self, planner: str, movement: str, supported: Sequence[str]):
+        super().__init__(
+            f"planner {planner!r} does not support movement {movement!r}; "
+            f"it supports: {', '.join(supported)}"
+        )
+        self.planner = planner
+        self.movement = movement
+        self.supported = list(supported)
 
 
 class UnknownPlannerError(InputError):
