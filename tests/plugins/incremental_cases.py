@@ -7,6 +7,7 @@ planner with :func:`make_tests`.
 from __future__ import annotations
 
 import math
+import os
 import time
 from typing import Any
 
@@ -38,8 +39,9 @@ from plugins.registry import load_registry
 __all__ = ["make_tests"]
 
 HYPOTHESIS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-#: Scenarios per map in the test run; the full check is run by hand (see the report).
-SCENARIOS_PER_MAP = 6
+#: Scenarios per map, spread over the buckets. The default keeps the test run short;
+#: ``GRIDPILOT_SCEN_PER_MAP=250`` runs the full check (every map, 250 rows or all).
+SCENARIOS_PER_MAP = int(os.environ.get("GRIDPILOT_SCEN_PER_MAP", "6"))
 
 
 def _walled_goal(size: int = 128) -> Problem:
@@ -91,8 +93,8 @@ def make_tests(planner_cls: type[Planner], *, moves: bool) -> dict[str, Any]:
         "map_path", [str(p) for p in movingai_maps()], ids=lambda p: p.rsplit("/", 1)[-1]
     )
     def test_movingai_scenarios(movingai: Any, map_path: str) -> None:
-        checked, failures = scenario_disagreements(planner, map_path, SCENARIOS_PER_MAP)
-        assert checked == SCENARIOS_PER_MAP
+        checked, failures, usable = scenario_disagreements(planner, map_path, SCENARIOS_PER_MAP)
+        assert checked == min(SCENARIOS_PER_MAP, usable)
         assert failures == []
 
     @HYPOTHESIS

@@ -117,8 +117,12 @@ def random_changes(
 
 def scenario_disagreements(
     planner: Planner, map_path: str, limit: int | None
-) -> tuple[int, list[str]]:
-    """Run ``planner`` on ``limit`` scenarios spread over the buckets; (checked, failures)."""
+) -> tuple[int, list[str], int]:
+    """Run ``planner`` on ``limit`` scenarios spread over the buckets.
+
+    Returns (checked, failures, usable rows in the file); rows whose start or goal is
+    not passable (another kind of unit's problems, see the data README) are skipped.
+    """
     grid = read_movingai_map(map_path)
     scenarios = read_scenarios(map_path + ".scen", grid)
     scenarios = [s for s in scenarios if grid.is_free(s.start) and grid.is_free(s.goal)]
@@ -130,7 +134,7 @@ def scenario_disagreements(
         cost = validate_path(problem, result, planner=planner.name)
         if result.status is not Status.FOUND or not sc.agrees(cost):
             failures.append(f"line {sc.line}: {result.status} {cost} != {sc.optimal_length}")
-    return len(chosen), failures
+    return len(chosen), failures, len(scenarios)
 
 
 @st.composite
