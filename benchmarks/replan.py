@@ -202,7 +202,7 @@ def _moves_start(planner: Planner, inst: Instance) -> bool:
         return False
     try:
         session.replan(start=(int(result.path[1][0]), int(result.path[1][1])))
-    except InputError:
+    except (InputError, NotImplementedError):
         return False
     return True
 
