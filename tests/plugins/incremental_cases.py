@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import movingai_maps  # type: ignore[import-not-found]
 from hypothesis import HealthCheck, given, settings
 from incremental_support import (
     assert_matches_oracle,
+    movingai_map_paths,
     oracle_cost,
     problems,
     run_session_case,
@@ -89,9 +89,7 @@ def make_tests(planner_cls: type[Planner], *, moves: bool) -> dict[str, Any]:
         assert result.path.tolist() == [[2, 2]]
 
     @pytest.mark.movingai
-    @pytest.mark.parametrize(
-        "map_path", [str(p) for p in movingai_maps()], ids=lambda p: p.rsplit("/", 1)[-1]
-    )
+    @pytest.mark.parametrize("map_path", movingai_map_paths(), ids=lambda p: p.rsplit("/", 1)[-1])
     def test_movingai_scenarios(movingai: Any, map_path: str) -> None:
         checked, failures, usable = scenario_disagreements(planner, map_path, SCENARIOS_PER_MAP)
         assert checked == min(SCENARIOS_PER_MAP, usable)

@@ -5,6 +5,8 @@ the kernels' neighbour table), hypothesis strategies and scenario loops."""
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 from hypothesis import strategies as st
@@ -21,6 +23,7 @@ __all__ = [
     "MOVES",
     "assert_matches_oracle",
     "grids",
+    "movingai_map_paths",
     "oracle_cost",
     "problems",
     "scenario_disagreements",
@@ -31,6 +34,20 @@ MOVES = {
     Movement.OCTILE: [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)],
 }
 MOVES[Movement.OCTILE_CORNER_CUTTING] = MOVES[Movement.OCTILE]
+
+
+def movingai_map_paths() -> list[str]:
+    """The MovingAI maps with scenarios, found as ``tests/conftest.py`` finds them.
+
+    Read here rather than imported: with several ``conftest.py`` files in the tree,
+    ``import conftest`` may resolve to another folder's.
+    """
+    repo = Path(__file__).resolve().parents[2]
+    default = repo.parent / "shared" / "data" / "movingai"
+    root = Path(os.environ.get("GRIDPILOT_MOVINGAI_DIR", default))
+    if not root.is_dir():
+        return []
+    return sorted(str(p) for p in root.rglob("*.map") if p.with_name(p.name + ".scen").exists())
 
 
 def oracle_cost(blocked: NDArray[np.bool_], start: Cell, goal: Cell, movement: Movement) -> float:
