@@ -463,7 +463,10 @@ class IncrementalSession:
         self._counters[:] = 0
         mark = self._searches + 1
         if new_start != self._start:
-            # km grows by h(s_last, s_start): queued keys stay lower bounds (the paper's rule).
+            # km grows by h(s_last, s_start), s_last being the start of the previous
+            # replan: the paper's rule with every replan() as one scan. It is applied
+            # on a move without changes too, since this replan() searches toward the
+            # new start and the queued keys must stay lower bounds for it.
             old = space.index(self._start)
             self._km += float(heuristic(old, space.index(new_start), space.wp, space.hkind))
             self._start = new_start
