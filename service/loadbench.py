@@ -41,6 +41,7 @@ class WorkloadResult:
     p95_ms: float
     p99_ms: float
     throughput_rps: float
+    solve_p50_ms: float = float("nan")  #: the planner's own solving_time_ms
     note: str = ""
 
 
@@ -72,6 +73,7 @@ async def _run(
     client: httpx.AsyncClient, workload: Workload, requests: int, concurrency: int
 ) -> WorkloadResult:
     latencies: list[float] = []
+    solving: list[float] = []
     errors = 0
     counter = iter(range(requests))
     statuses: dict[int, int] = {}
@@ -86,6 +88,8 @@ async def _run(
             statuses[response.status_code] = statuses.get(response.status_code, 0) + 1
             if response.status_code != 200:
                 errors += 1
+            else:
+                solving.append(response.json()["metrics"]["solving_time_ms"])
 
     started = time.perf_counter()
     await asyncio.gather(*(worker() for _ in range(concurrency)))
@@ -99,6 +103,7 @@ async def _run(
         _percentile(latencies, 95),
         _percentile(latencies, 99),
         requests / wall,
+        _percentile(solving, 50),
         note,
     )
 
@@ -172,13 +177,14 @@ async def run_workloads(
 def format_table(results: Sequence[WorkloadResult], concurrency: int) -> str:
     header = (
         f"{'workload':32} {'requests':>8} {'errors':>6} {'p50 ms':>8} {'p95 ms':>8} "
-        f"{'p99 ms':>8} {'req/s':>8}"
+        f"{'p99 ms':>8} {'req/s':>8} {'solve p50':>9}"
     )
     lines = [f"concurrency {concurrency}", header, "-" * len(header)]
     for r in results:
+        note = f"  {r.note}" if r.note else ""
         lines.append(
             f"{r.name:32} {r.requests:8d} {r.errors:6d} {r.p50_ms:8.2f} {r.p95_ms:8.2f} "
-            f"{r.p99_ms:8.2f} {r.throughput_rps:8.1f}" + (f"  {r.note}" if r.note else "")
+            f"{r.p99_ms:8.2f} {r.throughput_rps:8.1f} {r.solve_p50_ms:9.2f}{note}"
         )
     return "\n".join(lines)
 

@@ -24,9 +24,36 @@ __all__ = ["decode_grid", "load_map", "plan", "resolve_problem", "select"]
 _OFFLOAD_CELLS = 250_000
 
 
+_VALID = np.zeros(256, dtype=np.bool_)
+_BLOCKED = np.zeros(256, dtype=np.bool_)
+_VALID[[ord(c) for c in ".#@"]] = True
+_BLOCKED[[ord(c) for c in "#@"]] = True
+
+
+def _rows_fast(rows: list[str], max_cells: int) -> Grid | None:
+    # The hot path of inline plans: one join and two table look-ups over all cells.
+    # Anything unusual (ragged rows, odd characters, too many cells) returns None and
+    # the full parser reports it with its line and column.
+    if not rows or not rows[0]:
+        return None
+    width = len(rows[0])
+    if width * len(rows) > max_cells or any(len(r) != width for r in rows):
+        return None
+    try:
+        data = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8)
+    except UnicodeEncodeError:
+        return None
+    if not _VALID[data].all():
+        return None
+    return Grid(_BLOCKED[data].reshape(len(rows), width))
+
+
 def decode_grid(spec: RowsGrid | BitsGrid, *, max_cells: int) -> Grid:
     """The grid an inline spec describes (typed errors on bad input)."""
     if isinstance(spec, RowsGrid):
+        grid = _rows_fast(spec.rows, max_cells)
+        if grid is not None:
+            return grid
         return grid_from_rows(spec.rows, max_cells=max_cells)
     return Grid.from_bits(spec.width, spec.height, spec.bits, max_cells=max_cells)
 

@@ -116,7 +116,7 @@ class PlanRequest(_Model):
         examples=[1000],
     )
     max_expansions: int | None = Field(
-        None, ge=1, description="Expansion limit of the search (none by default)."
+        None, ge=1, le=2**62, description="Expansion limit of the search (none by default)."
     )
     measure_memory: bool = Field(
         True,

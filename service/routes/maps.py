@@ -164,7 +164,7 @@ async def create_map(
 @router.get("", response_model=MapPage, summary="List stored maps")
 def list_maps(
     session: SessionDep,
-    offset: Annotated[int, Query(ge=0, description="Index of the first map.")] = 0,
+    offset: Annotated[int, Query(ge=0, le=2**31 - 1, description="Index of the first map.")] = 0,
     limit: Annotated[int, Query(ge=1, le=1000, description="Page size.")] = 50,
 ) -> dict[str, Any]:
     """A page of stored maps (metadata only), oldest first."""

@@ -7,7 +7,7 @@ import os
 import threading
 from collections.abc import Coroutine
 from pathlib import Path
-from typing import Any, Protocol, TypeVar
+from typing import Any, TypeVar
 
 import httpx
 import pytest
@@ -84,12 +84,6 @@ def movingai_map_params() -> list[Any]:
     return [pytest.param(p, id=p.stem) for p in maps] or [pytest.param(None, id="no-maps")]
 
 
-class Client(Protocol):
-    def get(self, url: str, **kwargs: Any) -> httpx.Response: ...
-    def post(self, url: str, **kwargs: Any) -> httpx.Response: ...
-    def delete(self, url: str, **kwargs: Any) -> httpx.Response: ...
-
-
 def scenarios_for(map_path: Path, count: int) -> list[Scenario]:
     """``count`` usable scenarios spread over the file's buckets (blocked endpoints skipped)."""
     grid = read_movingai_map(map_path)
@@ -149,3 +143,7 @@ def assert_problem(response: httpx.Response, status: int, code: str) -> dict[str
     assert body["type"].endswith("/" + code)
     assert body["title"] and body["detail"]
     return body
+
+
+#: What the helpers accept: the in-process client or a real one.
+Client = InProcess | httpx.Client

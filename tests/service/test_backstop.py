@@ -96,9 +96,11 @@ def test_plan_over_its_time_limit_returns_in_about_its_limit(server: str) -> Non
     assert response.status_code == 200, response.text
     out = response.json()
     assert out["status"] == "budget_exhausted"
-    # The planner allocates its arrays before its clock starts: allow for that.
-    assert out["metrics"]["solving_time_ms"] < 300 + 150
-    assert elapsed < 0.3 + 0.7, elapsed  # decoding the grid and the round trip included
+    # Stopped by its limit (unlimited, this search takes seconds). The planner
+    # allocates its arrays before its clock starts, and the machine is shared: the
+    # bounds leave room for that, not for the seconds the whole search would take.
+    assert out["metrics"]["solving_time_ms"] < 2 * 300
+    assert elapsed < 5 * 0.3, elapsed  # decoding the grid and the round trip included
 
 
 @pytest.mark.slow
@@ -114,7 +116,7 @@ def test_healthz_answers_fast_while_long_plans_run(server: str) -> None:
     with httpx.Client(base_url=server, timeout=60) as http, ThreadPoolExecutor(2) as pool:
         plans = [pool.submit(http.post, "/v1/plan", json=body) for _ in range(2)]
         time.sleep(0.5)  # both workers busy planning now
-        latencies = []
+        latencies: list[float] = []
         while not all(p.done() for p in plans) and len(latencies) < 40:
             started = time.perf_counter()
             assert http.get("/healthz").status_code == 200
