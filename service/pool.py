@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import importlib
 import logging
 import multiprocessing
 import queue
@@ -39,6 +40,21 @@ class _Worker:
     conn: Connection
     pid: int = 0
     warm_report: dict[str, str] = field(default_factory=dict)
+
+
+def _rebuild_error(module: str, qualname: str, message: str, attrs: dict[str, Any]) -> Exception:
+    """The worker's typed error, rebuilt here (a plain GridpilotError if unknown)."""
+    cls: Any = GridpilotError
+    try:
+        found = getattr(importlib.import_module(module), qualname)
+        if isinstance(found, type) and issubclass(found, GridpilotError):
+            cls = found
+    except (ImportError, AttributeError):
+        pass
+    error: Exception = cls.__new__(cls)
+    error.args = (message,)
+    error.__dict__.update(attrs)
+    return error
 
 
 class WorkerPool:
@@ -193,14 +209,7 @@ class WorkerPool:
             outcome: PlanOutcome = reply[1]
             return outcome
         if kind == "error":
-            _, name, message, planner = reply
-            error: GridpilotError
-            if name == "PlannerFault":
-                error = PlannerFault(planner or job.planner, "")
-                error.args = (message,)
-            else:
-                error = GridpilotError(message)
-            raise error
+            raise _rebuild_error(*reply[1:])
         raise PlannerFault(job.planner, f"raised an unexpected exception:\n{reply[1]}")
 
     async def submit(

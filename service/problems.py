@@ -29,6 +29,7 @@ from plugins.errors import (
     PlannerFault,
     PluginLoadError,
     UnknownPlannerError,
+    UnsupportedMovementError,
 )
 
 __all__ = [
@@ -106,6 +107,7 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     BlockedEndpointError: (422, "blocked_endpoint"),
     BadParametersError: (422, "bad_params"),
     UnknownPlannerError: (422, "unknown_planner"),
+    UnsupportedMovementError: (422, "unsupported_movement"),
     PluginLoadError: (500, "plugin_load_failed"),
     PlannerFault: (500, "planner_fault"),
     BudgetExceededError: (504, "budget_exceeded"),
@@ -175,6 +177,8 @@ def _extras(exc: BaseException) -> dict[str, Any]:
         return {"errors": _jsonable_errors(exc.errors)}
     if isinstance(exc, UnknownPlannerError):
         return {"installed": exc.installed}
+    if isinstance(exc, UnsupportedMovementError):
+        return {"supported": exc.supported}
     if isinstance(exc, BodyTooLargeError | TimeLimitError):
         return {"limit": exc.limit}
     return {}

@@ -311,6 +311,9 @@ class Problem(BaseModel):
         None, description="Field errors (validation_error, bad_params)."
     )
     installed: list[str] | None = Field(None, description="Installed planners (unknown_planner).")
+    supported: list[str] | None = Field(
+        None, description="Movement models the planner handles (unsupported_movement)."
+    )
     line: int | None = Field(None, description="1-based row/line of a malformed grid.")
     column: int | None = Field(None, description="1-based column of a malformed grid.")
     which: str | None = Field(None, description="start or goal (endpoint problems).")

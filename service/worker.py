@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from plugins.contract import Budget, Planner, Problem, Status
-from plugins.errors import GridpilotError, PlannerFault
+from plugins.errors import GridpilotError
 from plugins.grid import Grid, Heuristic, Movement
 from plugins.harness import measure
 from plugins.registry import BrokenPlugin, PlannerInfo, Registry, load_registry
@@ -198,8 +198,10 @@ def worker_main(conn: Connection, extra_planners: Sequence[str], warm: bool) -> 
         try:
             reply = ("ok", run_job(registry, job))
         except GridpilotError as exc:
-            planner = exc.planner if isinstance(exc, PlannerFault) else None
-            reply = ("error", type(exc).__name__, str(exc), planner)
+            # Custom __init__ signatures do not survive pickling: send the class, the
+            # message and the attributes, and rebuild the error on the other side.
+            attrs = {k: v for k, v in vars(exc).items() if not k.startswith("_")}
+            reply = ("error", type(exc).__module__, type(exc).__qualname__, str(exc), attrs)
         except Exception:
             reply = ("crash", traceback.format_exc(limit=8))
         conn.send(reply)

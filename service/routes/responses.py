@@ -16,7 +16,7 @@ _DESCRIPTIONS = {
     422: (
         "Bad input: validation_error, malformed_grid (line, column), grid_too_large, "
         "out_of_bounds, blocked_endpoint, unknown_planner (installed), bad_params (errors), "
-        "time_limit_too_large."
+        "time_limit_too_large, unsupported_movement (supported)."
     ),
     500: "A planner or plugin is faulty (planner_fault, plugin_load_failed).",
     503: "Not ready, stopping, all workers busy, or a worker died (unavailable, worker_lost).",

@@ -302,3 +302,12 @@ def test_health_readiness_and_metrics(client: InProcess) -> None:
     assert 'gridpilot_plans_total{planner="astar",status="found"}' in text
     assert 'gridpilot_http_requests_total{method="POST",route="/v1/plan",status="200"}' in text
     assert "gridpilot_http_request_duration_seconds_bucket" in text
+
+
+def test_typed_error_raised_in_the_worker_keeps_its_problem(client: InProcess) -> None:
+    installed = {p["name"] for p in client.get("/v1/planners").json()["planners"]}
+    if "jps" not in installed:
+        pytest.skip("jps (8-connected only) is not installed")
+    response = client.post("/v1/plan", json=plan_body(planner="jps", movement="4-connected"))
+    body = assert_problem(response, 422, "unsupported_movement")
+    assert "8-connected" in body["supported"]
