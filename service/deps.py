@@ -16,21 +16,23 @@ from service.state import ServiceState
 __all__ = ["RegistryDep", "SessionDep", "SettingsDep", "StateDep"]
 
 
-def get_state(request: Request) -> ServiceState:
+async def get_state(request: Request) -> ServiceState:
     state: ServiceState | None = getattr(request.app.state, "gridpilot", None)
     if state is None:
         raise ServiceUnavailableError("the service is starting; retry shortly")
     return state
 
 
+# Async on purpose: FastAPI runs a plain ``def`` dependency in a thread, a hop the
+# hot path does not need for reading app state.
 StateDep = Annotated[ServiceState, Depends(get_state)]
 
 
-def get_settings(state: StateDep) -> Settings:
+async def get_settings(state: StateDep) -> Settings:
     return state.settings
 
 
-def get_registry(state: StateDep) -> Registry:
+async def get_registry(state: StateDep) -> Registry:
     return state.registry
 
 
