@@ -235,7 +235,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2, help="workers of the started server")
     parser.add_argument("--requests", type=int, default=2000, help="requests per 100x100 workload")
     parser.add_argument("--big-requests", type=int, default=100, help="1000x1000 requests")
-    parser.add_argument("--concurrency", type=int, default=2, help="requests in flight")
+    parser.add_argument("--concurrency", type=int, default=1, help="requests in flight")
     parser.add_argument(
         "--measure-memory", action="store_true", help="ask for memory_kb (an extra run each)"
     )
