@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from plugins.contract import Budget, Planner, Problem, Status
-from plugins.errors import GridpilotError
+from plugins.errors import GridpilotError, InputError
 from plugins.grid import Grid, Heuristic, Movement
 from plugins.harness import measure
 from plugins.registry import BrokenPlugin, PlannerInfo, Registry, load_registry
@@ -122,9 +122,16 @@ def warm_up(registry: Registry) -> dict[str, str]:
     for info in registry:
         try:
             params = info.planner.Params()
+            warmed = 0
             for problem in _warm_problems():
-                measure(info.planner, problem, params, Budget(time_limit_ms=60_000), warmup=False)
-            report[info.name] = "ok"
+                try:
+                    measure(
+                        info.planner, problem, params, Budget(time_limit_ms=60_000), warmup=False
+                    )
+                except InputError:
+                    continue  # e.g. a movement model this planner does not handle
+                warmed += 1
+            report[info.name] = "ok" if warmed else "no warm-up problem suits this planner"
         except Exception as exc:
             report[info.name] = f"{type(exc).__name__}: {exc}"
     return report

@@ -311,3 +311,10 @@ def test_typed_error_raised_in_the_worker_keeps_its_problem(client: InProcess) -
     response = client.post("/v1/plan", json=plan_body(planner="jps", movement="4-connected"))
     body = assert_problem(response, 422, "unsupported_movement")
     assert "8-connected" in body["supported"]
+
+
+def test_every_installed_planner_warmed(client: InProcess) -> None:
+    ready = client.get("/readyz").json()
+    assert ready["checks"]["kernels"] == "warm"
+    for planner in client.get("/v1/planners").json()["planners"]:
+        assert planner["warm"] == "ok", planner
