@@ -48,10 +48,6 @@ class Telemetry:
         )
 
 
-class _TooLarge(Exception):
-    pass
-
-
 class BodyLimitAndMetricsMiddleware:
     """Rejects bodies over ``max_body_bytes`` with a 413 problem before the app reads
     them (by Content-Length, or while counting a chunked body), and records metrics."""
@@ -67,42 +63,68 @@ class BodyLimitAndMetricsMiddleware:
             return
         started = time.perf_counter()
         status_holder = [500]
-        response_started = [False]
         limit = self.max_body_bytes
 
         async def send_wrapper(message: Message) -> None:
             if message["type"] == "http.response.start":
                 status_holder[0] = int(message["status"])
-                response_started[0] = True
             await send(message)
 
         length = _content_length(scope)
         try:
             if length is not None and length > limit:
                 await _send_problem(send_wrapper, BodyTooLargeError(limit))
-            else:
-                received = [0]
-
-                async def receive_wrapper() -> Message:
-                    message = await receive()
-                    if message["type"] == "http.request":
-                        received[0] += len(message.get("body", b""))
-                        if received[0] > limit:
-                            raise _TooLarge
-                    return message
-
-                try:
-                    await self.app(scope, receive_wrapper, send_wrapper)
-                except _TooLarge:
-                    if response_started[0]:
-                        raise
+            elif length is None and _has_body(scope):
+                # Chunked: read (at most the limit) before the app parses anything, then
+                # replay; the routes read whole bodies anyway.
+                body = await _read_limited(receive, limit)
+                if body is None:
                     await _send_problem(send_wrapper, BodyTooLargeError(limit))
+                else:
+                    await self.app(scope, _replay(body, receive), send_wrapper)
+            else:
+                await self.app(scope, receive, send_wrapper)
         finally:
             route = scope.get("route")
             template = getattr(route, "path", None) or "(unmatched)"
             method = scope.get("method", "?")
             self.telemetry.requests.labels(method, template, str(status_holder[0])).inc()
             self.telemetry.latency.labels(method, template).observe(time.perf_counter() - started)
+
+
+def _has_body(scope: Scope) -> bool:
+    return any(
+        name == b"transfer-encoding" and b"chunked" in value.lower()
+        for name, value in scope.get("headers", ())
+    )
+
+
+async def _read_limited(receive: Receive, limit: int) -> bytes | None:
+    parts: list[bytes] = []
+    size = 0
+    while True:
+        message = await receive()
+        if message["type"] != "http.request":
+            return b"".join(parts)
+        chunk = message.get("body", b"")
+        size += len(chunk)
+        if size > limit:
+            return None
+        parts.append(chunk)
+        if not message.get("more_body", False):
+            return b"".join(parts)
+
+
+def _replay(body: bytes, receive: Receive) -> Receive:
+    sent = [False]
+
+    async def replay() -> Message:
+        if not sent[0]:
+            sent[0] = True
+            return {"type": "http.request", "body": body, "more_body": False}
+        return await receive()  # disconnect, as the server reports it
+
+    return replay
 
 
 def _content_length(scope: Scope) -> int | None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Any
 
@@ -318,3 +319,19 @@ def test_every_installed_planner_warmed(client: InProcess) -> None:
     assert ready["checks"]["kernels"] == "warm"
     for planner in client.get("/v1/planners").json()["planners"]:
         assert planner["warm"] == "ok", planner
+
+
+def test_chunked_body_over_the_size_limit(client: InProcess) -> None:
+    chunk = b" " * (256 * 1024)
+
+    async def chunks() -> AsyncIterator[bytes]:
+        yield b'{"grid": '
+        for _ in range(MAX_BODY_BYTES // len(chunk) + 2):
+            yield chunk
+        yield b"}"
+
+    response = client.post(
+        "/v1/plan", content=chunks(), headers={"content-type": "application/json"}
+    )
+    assert "content-length" not in response.request.headers
+    assert_problem(response, 413, "body_too_large")
