@@ -27,6 +27,10 @@ from benchmarks.db import (
 from benchmarks.db.migrate import current_revision, head_revision, is_at_head, upgrade
 from plugins.grid import Grid
 
+# Fixtures live in a named module, not a conftest.py: a second module called
+# ``conftest`` would shadow the root one that other tests import from.
+pytest_plugins = ["db_fixtures"]
+
 
 @pytest.fixture
 def engine(database_url: str) -> Iterator[Engine]:

@@ -20,6 +20,9 @@ from service_helpers import (
 
 from plugins.grid import Grid
 
+# Named fixture module, not a conftest.py (see service_fixtures).
+pytest_plugins = ["service_fixtures"]
+
 ROWS = [
     "..........",
     ".########.",

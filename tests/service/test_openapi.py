@@ -14,6 +14,9 @@ from service_helpers import InProcess
 from plugins import errors as plugin_errors
 from service.problems import PROBLEMS
 
+# Named fixture module, not a conftest.py (see service_fixtures).
+pytest_plugins = ["service_fixtures"]
+
 
 @pytest.fixture(scope="module")
 def document(client: InProcess) -> dict[str, Any]:

@@ -20,6 +20,9 @@ from plugins.grid import Grid
 from plugins.kernels.flood import reachable
 from service.app import create_app
 
+# Named fixture module, not a conftest.py (see service_fixtures).
+pytest_plugins = ["service_fixtures"]
+
 
 @pytest.fixture(scope="module")
 def postgres_url() -> Iterator[str]:

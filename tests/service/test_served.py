@@ -12,6 +12,9 @@ from service_helpers import assert_problem, check_movingai_by_map_id, movingai_m
 
 from plugins.grid import Grid
 
+# Named fixture module, not a conftest.py (see service_fixtures).
+pytest_plugins = ["service_fixtures"]
+
 
 @pytest.fixture(scope="module")
 def http(server: str) -> Iterator[httpx.Client]:

@@ -1,6 +1,9 @@
 """Database fixtures: a fresh SQLite file, and a fresh PostgreSQL database when
 ``GRIDPILOT_TEST_POSTGRES_URL`` names a server (skipped otherwise, a failure when
-``GRIDPILOT_REQUIRE_POSTGRES=1``)."""
+``GRIDPILOT_REQUIRE_POSTGRES=1``).
+
+Load with ``pytest_plugins = ["db_fixtures"]`` in a test module: a ``conftest.py``
+here would shadow the root one that other tests import from."""
 
 from __future__ import annotations
 

@@ -1,5 +1,8 @@
 """Service fixtures: the app in process (lifespan run on a loop thread, httpx over
-ASGI) and a real ``gridpilot serve`` process on a free loopback port."""
+ASGI) and a real ``gridpilot serve`` process on a free loopback port.
+
+A named module loaded with ``pytest_plugins`` rather than a ``conftest.py``: a second
+module called ``conftest`` would shadow the root one that other tests import from."""
 
 from __future__ import annotations
 
