@@ -18,7 +18,6 @@ from starlette.concurrency import run_in_threadpool
 import plugins
 from benchmarks.db.base import make_engine, make_session_factory
 from benchmarks.db.migrate import head_revision, is_at_head, upgrade
-from plugins.errors import GridpilotError
 from service import routes
 from service.pool import WorkerPool
 from service.problems import install_problem_handlers
@@ -47,9 +46,11 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
     if settings.migrate:
         upgrade(engine)
     elif not is_at_head(engine):
-        raise GridpilotError(
-            f"the database is not at migration head {head_revision()}; "
-            "run `gridpilot db upgrade` or start with GRIDPILOT_MIGRATE=true"
+        # Serve anyway: /readyz answers 503 with the reason until someone migrates.
+        log.warning(
+            "the database is not at migration head %s; run the migrations "
+            "or start with GRIDPILOT_MIGRATE=true",
+            head_revision(),
         )
     pool = WorkerPool(settings.workers, extra_planners=settings.extra_planners, warm=settings.warm)
     try:

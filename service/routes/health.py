@@ -56,7 +56,12 @@ async def readyz(request: Request) -> Response:
     if not state.registry.planners:
         failures.append("no planner is installed")
     cold = {k: v for k, v in state.warm_report.items() if v != "ok"}
-    checks["kernels"] = "warm" if not cold else f"warm-up failed for {', '.join(sorted(cold))}"
+    if not state.settings.warm:
+        checks["kernels"] = "not warmed at start (warm setting off): first plans compile"
+    elif cold:
+        checks["kernels"] = f"warm-up failed for {', '.join(sorted(cold))}"
+    else:
+        checks["kernels"] = "warm"
     alive = state.pool.alive
     checks["workers"] = f"{alive} of {state.pool.size} alive"
     if alive == 0:

@@ -15,10 +15,12 @@ from service_helpers import (
     InProcess,
     assert_problem,
     check_movingai_by_map_id,
+    make_settings,
     movingai_map_params,
 )
 
 from plugins.grid import Grid
+from service.app import create_app
 
 # Named fixture module, not a conftest.py (see service_fixtures).
 pytest_plugins = ["service_fixtures"]
@@ -338,3 +340,15 @@ def test_chunked_body_over_the_size_limit(client: InProcess) -> None:
     )
     assert "content-length" not in response.request.headers
     assert_problem(response, 413, "body_too_large")
+
+
+def test_readyz_is_503_with_the_reason_on_an_unmigrated_database(tmp_path: Path) -> None:
+    settings = make_settings(tmp_path, migrate=False, warm=False)
+    unmigrated = InProcess(create_app(settings))
+    try:
+        assert unmigrated.get("/healthz").status_code == 200
+        body = assert_problem(unmigrated.get("/readyz"), 503, "not_ready")
+        assert "head is" in body["detail"] and "database" in body["checks"]
+        assert "Retry-After" in unmigrated.get("/readyz").headers
+    finally:
+        unmigrated.close()
