@@ -20,6 +20,7 @@ from plugins.errors import (
     BadParametersError,
     BlockedEndpointError,
     BudgetExceededError,
+    EndpointChangeError,
     EndpointError,
     GridFormatError,
     GridpilotError,
@@ -29,6 +30,7 @@ from plugins.errors import (
     PlannerFault,
     PluginLoadError,
     UnknownPlannerError,
+    UnsupportedChangeError,
     UnsupportedMovementError,
 )
 
@@ -105,6 +107,8 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     EndpointError: (422, "bad_endpoint"),
     OutOfBoundsError: (422, "out_of_bounds"),
     BlockedEndpointError: (422, "blocked_endpoint"),
+    EndpointChangeError: (422, "endpoint_change"),
+    UnsupportedChangeError: (422, "unsupported_change"),
     BadParametersError: (422, "bad_params"),
     UnknownPlannerError: (422, "unknown_planner"),
     UnsupportedMovementError: (422, "unsupported_movement"),

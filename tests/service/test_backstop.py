@@ -83,13 +83,13 @@ def _big_empty_bits(side: int) -> dict[str, object]:
 
 @pytest.mark.slow
 def test_plan_over_its_time_limit_returns_in_about_its_limit(server: str) -> None:
-    # Dijkstra across an empty 1000x1000 grid takes over a second; the limit is 300 ms.
+    # Dijkstra across an empty 2000x2000 grid takes about a second; the limit is 200 ms.
     body = {
-        "grid": _big_empty_bits(1000),
+        "grid": _big_empty_bits(2000),
         "start": {"x": 0, "y": 0},
-        "goal": {"x": 999, "y": 999},
+        "goal": {"x": 1999, "y": 1999},
         "planner": "dijkstra",
-        "time_limit_ms": 300,
+        "time_limit_ms": 200,
         "measure_memory": False,
     }
     with httpx.Client(base_url=server, timeout=60) as http:
@@ -102,23 +102,24 @@ def test_plan_over_its_time_limit_returns_in_about_its_limit(server: str) -> Non
     # Stopped by its limit (unlimited, this search takes seconds). The planner
     # allocates its arrays before its clock starts, and the machine is shared: the
     # bounds leave room for that, not for the seconds the whole search would take.
-    assert out["metrics"]["solving_time_ms"] < 2 * 300
-    assert elapsed < 5 * 0.3, elapsed  # decoding the grid and the round trip included
+    assert out["metrics"]["solving_time_ms"] < 2 * 200
+    assert elapsed < 1.0, elapsed  # decoding the grid and the round trip included
 
 
 @pytest.mark.slow
 def test_healthz_answers_fast_while_long_plans_run(server: str) -> None:
     body = {
-        "grid": _big_empty_bits(1500),
+        "grid": _big_empty_bits(2000),
         "start": {"x": 0, "y": 0},
-        "goal": {"x": 1499, "y": 1499},
+        "goal": {"x": 1999, "y": 1999},
         "planner": "dijkstra",
         "time_limit_ms": 8000,
         "measure_memory": False,
     }
-    with httpx.Client(base_url=server, timeout=60) as http, ThreadPoolExecutor(2) as pool:
-        plans = [pool.submit(http.post, "/v1/plan", json=body) for _ in range(2)]
-        time.sleep(0.5)  # both workers busy planning now
+    with httpx.Client(base_url=server, timeout=60) as http, ThreadPoolExecutor(4) as pool:
+        # Four plans of about a second each keep both workers busy for seconds.
+        plans = [pool.submit(http.post, "/v1/plan", json=body) for _ in range(4)]
+        time.sleep(0.3)
         latencies: list[float] = []
         while not all(p.done() for p in plans) and len(latencies) < 40:
             started = time.perf_counter()
