@@ -20,6 +20,7 @@ from plugins.errors import (
     BadParametersError,
     BlockedEndpointError,
     BudgetExceededError,
+    EndpointChangeError,
     EndpointError,
     GridFormatError,
     GridpilotError,
@@ -29,6 +30,8 @@ from plugins.errors import (
     PlannerFault,
     PluginLoadError,
     UnknownPlannerError,
+    UnsupportedChangeError,
+    UnsupportedMovementError,
 )
 
 __all__ = [
@@ -104,8 +107,11 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     EndpointError: (422, "bad_endpoint"),
     OutOfBoundsError: (422, "out_of_bounds"),
     BlockedEndpointError: (422, "blocked_endpoint"),
+    EndpointChangeError: (422, "endpoint_change"),
+    UnsupportedChangeError: (422, "unsupported_change"),
     BadParametersError: (422, "bad_params"),
     UnknownPlannerError: (422, "unknown_planner"),
+    UnsupportedMovementError: (422, "unsupported_movement"),
     PluginLoadError: (500, "plugin_load_failed"),
     PlannerFault: (500, "planner_fault"),
     BudgetExceededError: (504, "budget_exceeded"),
@@ -175,6 +181,8 @@ def _extras(exc: BaseException) -> dict[str, Any]:
         return {"errors": _jsonable_errors(exc.errors)}
     if isinstance(exc, UnknownPlannerError):
         return {"installed": exc.installed}
+    if isinstance(exc, UnsupportedMovementError):
+        return {"supported": exc.supported}
     if isinstance(exc, BodyTooLargeError | TimeLimitError):
         return {"limit": exc.limit}
     return {}

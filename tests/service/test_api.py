@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Any
 
@@ -14,10 +15,15 @@ from service_helpers import (
     InProcess,
     assert_problem,
     check_movingai_by_map_id,
+    make_settings,
     movingai_map_params,
 )
 
 from plugins.grid import Grid
+from service.app import create_app
+
+# Named fixture module, not a conftest.py (see service_fixtures).
+pytest_plugins = ["service_fixtures"]
 
 ROWS = [
     "..........",
@@ -302,3 +308,47 @@ def test_health_readiness_and_metrics(client: InProcess) -> None:
     assert 'gridpilot_plans_total{planner="astar",status="found"}' in text
     assert 'gridpilot_http_requests_total{method="POST",route="/v1/plan",status="200"}' in text
     assert "gridpilot_http_request_duration_seconds_bucket" in text
+
+
+def test_typed_error_raised_in_the_worker_keeps_its_problem(client: InProcess) -> None:
+    installed = {p["name"] for p in client.get("/v1/planners").json()["planners"]}
+    if "jps" not in installed:
+        pytest.skip("jps (8-connected only) is not installed")
+    response = client.post("/v1/plan", json=plan_body(planner="jps", movement="4-connected"))
+    body = assert_problem(response, 422, "unsupported_movement")
+    assert "8-connected" in body["supported"]
+
+
+def test_every_installed_planner_warmed(client: InProcess) -> None:
+    ready = client.get("/readyz").json()
+    assert ready["checks"]["kernels"] == "warm"
+    for planner in client.get("/v1/planners").json()["planners"]:
+        assert planner["warm"] == "ok", planner
+
+
+def test_chunked_body_over_the_size_limit(client: InProcess) -> None:
+    chunk = b" " * (256 * 1024)
+
+    async def chunks() -> AsyncIterator[bytes]:
+        yield b'{"grid": '
+        for _ in range(MAX_BODY_BYTES // len(chunk) + 2):
+            yield chunk
+        yield b"}"
+
+    response = client.post(
+        "/v1/plan", content=chunks(), headers={"content-type": "application/json"}
+    )
+    assert "content-length" not in response.request.headers
+    assert_problem(response, 413, "body_too_large")
+
+
+def test_readyz_is_503_with_the_reason_on_an_unmigrated_database(tmp_path: Path) -> None:
+    settings = make_settings(tmp_path, migrate=False, warm=False)
+    unmigrated = InProcess(create_app(settings))
+    try:
+        assert unmigrated.get("/healthz").status_code == 200
+        body = assert_problem(unmigrated.get("/readyz"), 503, "not_ready")
+        assert "head is" in body["detail"] and "database" in body["checks"]
+        assert "Retry-After" in unmigrated.get("/readyz").headers
+    finally:
+        unmigrated.close()

@@ -16,6 +16,9 @@ from service_helpers import InProcess, assert_problem, make_settings
 from plugins.grid import Grid
 from service.app import create_app
 
+# Named fixture module, not a conftest.py (see service_fixtures).
+pytest_plugins = ["service_fixtures"]
+
 ROWS = ["....", "....", "...."]
 
 
@@ -80,13 +83,13 @@ def _big_empty_bits(side: int) -> dict[str, object]:
 
 @pytest.mark.slow
 def test_plan_over_its_time_limit_returns_in_about_its_limit(server: str) -> None:
-    # Dijkstra across an empty 1000x1000 grid takes over a second; the limit is 300 ms.
+    # Dijkstra across an empty 2000x2000 grid takes about a second; the limit is 200 ms.
     body = {
-        "grid": _big_empty_bits(1000),
+        "grid": _big_empty_bits(2000),
         "start": {"x": 0, "y": 0},
-        "goal": {"x": 999, "y": 999},
+        "goal": {"x": 1999, "y": 1999},
         "planner": "dijkstra",
-        "time_limit_ms": 300,
+        "time_limit_ms": 200,
         "measure_memory": False,
     }
     with httpx.Client(base_url=server, timeout=60) as http:
@@ -96,25 +99,28 @@ def test_plan_over_its_time_limit_returns_in_about_its_limit(server: str) -> Non
     assert response.status_code == 200, response.text
     out = response.json()
     assert out["status"] == "budget_exhausted"
-    # The planner allocates its arrays before its clock starts: allow for that.
-    assert out["metrics"]["solving_time_ms"] < 300 + 150
-    assert elapsed < 0.3 + 0.7, elapsed  # decoding the grid and the round trip included
+    # Stopped by its limit (unlimited, this search takes seconds). The planner
+    # allocates its arrays before its clock starts, and the machine is shared: the
+    # bounds leave room for that, not for the seconds the whole search would take.
+    assert out["metrics"]["solving_time_ms"] < 2 * 200
+    assert elapsed < 1.0, elapsed  # decoding the grid and the round trip included
 
 
 @pytest.mark.slow
 def test_healthz_answers_fast_while_long_plans_run(server: str) -> None:
     body = {
-        "grid": _big_empty_bits(1500),
+        "grid": _big_empty_bits(2000),
         "start": {"x": 0, "y": 0},
-        "goal": {"x": 1499, "y": 1499},
+        "goal": {"x": 1999, "y": 1999},
         "planner": "dijkstra",
         "time_limit_ms": 8000,
         "measure_memory": False,
     }
-    with httpx.Client(base_url=server, timeout=60) as http, ThreadPoolExecutor(2) as pool:
-        plans = [pool.submit(http.post, "/v1/plan", json=body) for _ in range(2)]
-        time.sleep(0.5)  # both workers busy planning now
-        latencies = []
+    with httpx.Client(base_url=server, timeout=60) as http, ThreadPoolExecutor(4) as pool:
+        # Four plans of about a second each keep both workers busy for seconds.
+        plans = [pool.submit(http.post, "/v1/plan", json=body) for _ in range(4)]
+        time.sleep(0.3)
+        latencies: list[float] = []
         while not all(p.done() for p in plans) and len(latencies) < 40:
             started = time.perf_counter()
             assert http.get("/healthz").status_code == 200
