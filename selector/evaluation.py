@@ -192,6 +192,11 @@ def cross_validate(
         table = performance_table(observations, priority)
         if not table.instances:
             continue
+        if len(set(table.groups)) < 2:
+            raise ValueError(
+                f"cross-validation by group needs at least 2 groups with a solved instance "
+                f"for {priority}, got {len(set(table.groups))}"
+            )
         parts = group_folds(table.groups, folds)
         picks: dict[str, list[str]] = {name: [""] * len(table.instances) for name in fitters}
         sbs_picks = [""] * len(table.instances)

@@ -134,9 +134,15 @@ def test_vbs_and_sbs_properties(
         for p in planners:
             t = data.draw(st.one_of(st.none(), st.floats(0.01, 100)))
             rows.append(obs(f"i{i}", f"g{i % n_groups}", d, p, t))
-    scores = cross_validate(rows, priorities=[Priority.SOLVING_TIME])
-    if not scores:  # no instance solved by anyone
+    solved_groups = {o.group for o in rows if o.status == "found"}
+    if len(solved_groups) < 2:  # nothing to hold out: refused, not scored
+        if solved_groups:
+            with pytest.raises(ValueError, match="at least 2 groups"):
+                cross_validate(rows, priorities=[Priority.SOLVING_TIME])
+        else:
+            assert cross_validate(rows, priorities=[Priority.SOLVING_TIME]) == []
         return
+    scores = cross_validate(rows, priorities=[Priority.SOLVING_TIME])
     by = {s.selector: s for s in scores}
     vbs, sbs = by["vbs"], by["sbs"]
     assert vbs.accuracy == 1.0 and vbs.mean_regret == 1.0 and vbs.worst_regret == 1.0
