@@ -1,0 +1,537 @@
+"""Focussed D* (Stentz 1995): compiled PROCESS-STATE loop, MODIFY-COST and a session.
+
+The search runs backward from the goal. Every state ``X`` has ``h(X)`` (path cost
+from ``X`` to the goal along back-pointers ``b``), ``k(X)`` (the smallest ``h(X)``
+since ``X`` was last put on OPEN) and a tag (NEW, OPEN, CLOSED). A state with
+``k(X) < h(X)`` is a RAISE state (its cost went up and the rise must spread to its
+children); ``k(X) == h(X)`` is a LOWER state (its cost is settled or went down).
+
+Focussing: OPEN is ordered by the biased value ``fB(X) = k(X) + g(X, R) + d_curr``
+(``g`` is the problem's heuristic between ``X`` and the robot ``R``), ties by
+``k``. When the robot moves from ``R_prev`` to ``R``, ``d_curr`` grows by
+``g(R_prev, R) + BIAS_EPSILON`` and the focus id grows by one; a queued state keeps
+the focus id it was queued under, and its old ``fB`` is a strict lower bound of its
+value under the new focus (triangle inequality of the heuristic), so MIN-STATE
+re-keys stale states lazily when they reach the top, without expanding them.
+
+Termination (the subtle part): the paper goes on while ``val < COST(R)``, with
+``val = (f, k)`` of the top state under the current focus and ``COST(R) = (h(R),
+h(R))``. Since ``k <= f``, that is "some queued state has ``f <= h(R)`` and ``k <
+h(R)``", and the tie ``f == h(R)`` matters: a RAISE state on the robot's own chain has
+``f == k + g == h(R)`` whenever the heuristic is exact along the chain (open ground),
+and stopping there returns a chain through a state whose cost just went up. Float
+sums of the same costs in another order differ by an ulp, so the heap may even put
+the robot ahead of a state it truly ties with. So processing goes on while ``R`` is
+NEW or the top has ``f <= h(R) + EPS``; the only state past the paper's stopping
+point that this expands is the robot itself (any other state with ``k >= h(R)`` has
+``f >= h(R) + 1``). The paper's first loop (until the start is CLOSED) is the same
+test, which also covers a robot moved onto a state the search never reached.
+
+Infinite costs: an edge into or out of a blocked cell (or one whose diagonal a
+blocked side cell forbids) costs ``inf``. A NEW state offered an infinite value
+stays NEW (it knows nothing useful yet) and a state whose key would be ``inf`` is not
+queued: it would only ever be popped after every finite state, and processing it
+cannot lower anything. Comparisons of path costs use a tolerance ``EPS`` far below
+any real difference of two grid path costs (sums of 1 and sqrt(2)) yet far above
+float rounding, so equal costs reached along different sums do not start spurious
+RAISE waves.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from plugins.contract import Budget, CellChange, PlanResult, Problem, Status
+from plugins.errors import BlockedEndpointError, EndpointError, OutOfBoundsError, PlannerFault
+from plugins.grid import Cell, Grid
+from plugins.kernels.heap import heap_arrays, heap_pop, heap_push
+from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
+from plugins.kernels.space import SearchSpace, heuristic
+
+__all__ = [
+    "BIAS_EPSILON",
+    "CLOSED",
+    "EPS",
+    "NEW",
+    "OPEN",
+    "DStarSession",
+    "EndpointChangeError",
+    "affected_edges",
+    "max_affected_edges",
+]
+
+NEW, OPEN, CLOSED = 0, 1, 2
+#: Tolerance on path-cost comparisons (see the module docstring).
+EPS = 1e-7
+#: The paper's epsilon added to ``d_curr`` per robot move: makes stale keys strict
+#: lower bounds, so a stale state never wins a tie against a current one.
+BIAS_EPSILON = 1e-6
+INF = np.inf
+_COUNTERS = 4  # expansions, generated, peak open, touched (states ever made non-NEW)
+
+
+class EndpointChangeError(EndpointError):
+    """A session's cell change falls on the current start or goal."""
+
+    def __init__(self, which: str, cell: tuple[int, int]):
+        super().__init__(
+            f"cell change at {cell} falls on the {which}; an incremental session never "
+            f"blocks or frees its own {which}: move it first or open a new session",
+            which=which,
+            cell=cell,
+        )
+
+
+# -- shared: which edges a cell toggle affects ------------------------------------------
+
+
+def max_affected_edges(side_a: NDArray[np.int64]) -> int:
+    """Capacity :func:`affected_edges` needs for a neighbour table."""
+    n_moves = side_a.shape[0]
+    with_sides = int(np.count_nonzero(side_a))
+    return 2 * n_moves + 2 * with_sides
+
+
+@njit(cache=True)
+def affected_edges(offsets, side_a, side_b, p, tails, heads):  # type: ignore[no-untyped-def]
+    """Directed edges ``tail -> head`` whose cost depends on whether cell ``p`` is free.
+
+    Those are the edges into and out of ``p`` and, without corner cutting, the
+    diagonals between two of ``p``'s side neighbours that pass by ``p``. Both
+    directions of each are listed; legality now is not checked (a toggle can make an
+    edge legal or illegal). Returns the count written into ``tails``/``heads``.
+    """
+    n = 0
+    for k in range(offsets.shape[0]):
+        q = p + offsets[k]
+        tails[n] = p
+        heads[n] = q
+        tails[n + 1] = q
+        heads[n + 1] = p
+        n += 2
+    for k in range(offsets.shape[0]):
+        if side_a[k] == 0:
+            continue
+        # The diagonal a -> a + offsets[k] passes by a + side_a[k] and a + side_b[k].
+        for s in (side_a[k], side_b[k]):
+            a = p - s
+            tails[n] = a
+            heads[n] = a + offsets[k]
+            n += 1
+    return n
+
+
+# -- compiled core ---------------------------------------------------------------------
+
+
+@njit(cache=True, inline="always")
+def _cost(free, costs, side_a, side_b, p, k, q):  # type: ignore[no-untyped-def]
+    if free[p] == 0 or free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
+        return INF
+    return costs[k]
+
+
+@njit(cache=True, inline="always")
+def _clearly_less(f1, k1, f2, k2):  # type: ignore[no-untyped-def]
+    # (f1, k1) < (f2, k2) lexicographically, with f values within EPS counted as a tie:
+    # sums of the same costs in another order differ by rounding, never by EPS.
+    return f1 < f2 - EPS or (f1 <= f2 + EPS and k1 < k2 - EPS)
+
+
+@njit(cache=True, inline="always")
+def _differs(a, b):  # type: ignore[no-untyped-def]
+    if a == b:
+        return False
+    return abs(a - b) > EPS
+
+
+@njit(cache=True)
+def _insert(  # type: ignore[no-untyped-def]
+    x, h_new, wp, hkind, robot, focus_id, d_curr,
+    h, kk, tag, r, k1, k2, items, pos, size, counters,
+):  # fmt: skip
+    """The paper's INSERT(X, h_new); returns the new heap size."""
+    t = tag[x]
+    if t == NEW:
+        kx = h_new
+    elif t == OPEN:
+        kx = min(kk[x], h_new)
+    else:
+        kx = min(h[x], h_new)
+    h[x] = h_new
+    if kx == INF:
+        # Only NEW or CLOSED states can get here (an OPEN key is finite): leave them be.
+        return size
+    if t == NEW:
+        counters[3] += 1
+    kk[x] = kx
+    tag[x] = OPEN
+    r[x] = focus_id
+    size = heap_push(k1, k2, items, pos, size, x, kx + heuristic(x, robot, wp, hkind) + d_curr, kx)
+    counters[1] += 1
+    if size > counters[2]:
+        counters[2] = size
+    return size
+
+
+@njit(cache=True)
+def _process(  # type: ignore[no-untyped-def]
+    free, offsets, costs, side_a, side_b, wp, hkind, robot, focus_id, d_curr,
+    h, kk, tag, b, r, k1, k2, items, pos, heap_size, counters, limit,
+):  # fmt: skip
+    """Run PROCESS-STATE until the robot's path is settled, OPEN runs dry, or ``limit``."""
+    size = heap_size[0]
+    done = 0
+    n_moves = offsets.shape[0]
+    while True:
+        # MIN-STATE: re-key states queued under an older focus (no expansion).
+        while size > 0:
+            top = items[0]
+            if r[top] == focus_id:
+                break
+            r[top] = focus_id
+            key = kk[top] + heuristic(top, robot, wp, hkind) + d_curr
+            size = heap_push(k1, k2, items, pos, size, top, key, kk[top])
+        fval = INF
+        kval = INF
+        if size > 0:
+            kval = kk[items[0]]
+            fval = kval + heuristic(items[0], robot, wp, hkind)
+        if tag[robot] != NEW:
+            hr = h[robot]
+            # Stop once no queued state ties with or beats the robot: ties on f must be
+            # processed (a RAISE state on the robot's chain can tie with it), and the
+            # heap's float order may put the robot ahead of a state it truly ties with.
+            if size == 0 or fval > hr + EPS:
+                heap_size[0] = size
+                return FOUND if hr < INF else EXHAUSTED
+        elif size == 0:
+            heap_size[0] = size
+            return EXHAUSTED
+        if done >= limit:
+            heap_size[0] = size
+            return PAUSED
+
+        # PROCESS-STATE on the top state x, with val = (fval, kval).
+        x, size = heap_pop(k1, k2, items, pos, size)
+        tag[x] = CLOSED
+        done += 1
+        counters[0] += 1
+        hx = h[x]
+        if hx > kval + EPS:
+            # RAISE: try to lower h(x) through neighbours already settled below val.
+            for k in range(n_moves):
+                y = x + offsets[k]
+                if tag[y] == NEW:
+                    continue
+                c = _cost(free, costs, side_a, side_b, x, k, y)
+                hy = h[y]
+                fy = hy + heuristic(y, robot, wp, hkind)
+                if _clearly_less(fy, hy, fval, kval) and hx > hy + c + EPS:
+                    b[x] = y
+                    hx = hy + c
+                    h[x] = hx
+        if hx <= kval + EPS:
+            # LOWER: pass the (settled or lowered) cost on to every neighbour it improves.
+            for k in range(n_moves):
+                y = x + offsets[k]
+                nv = hx + _cost(free, costs, side_a, side_b, x, k, y)
+                t = tag[y]
+                if t == NEW:
+                    if nv < INF:
+                        b[y] = x
+                        size = _insert(
+                            y, nv, wp, hkind, robot, focus_id, d_curr,
+                            h, kk, tag, r, k1, k2, items, pos, size, counters,
+                        )  # fmt: skip
+                    continue
+                hy = h[y]
+                if (b[y] == x and _differs(hy, nv)) or (b[y] != x and hy > nv + EPS):
+                    b[y] = x
+                    size = _insert(
+                        y, nv, wp, hkind, robot, focus_id, d_curr,
+                        h, kk, tag, r, k1, k2, items, pos, size, counters,
+                    )  # fmt: skip
+        else:
+            # Still RAISE: push the rise to x's children, and queue what could lower x.
+            for k in range(n_moves):
+                y = x + offsets[k]
+                c = _cost(free, costs, side_a, side_b, x, k, y)
+                nv = hx + c
+                t = tag[y]
+                if t == NEW:
+                    if nv < INF:
+                        b[y] = x
+                        size = _insert(
+                            y, nv, wp, hkind, robot, focus_id, d_curr,
+                            h, kk, tag, r, k1, k2, items, pos, size, counters,
+                        )  # fmt: skip
+                    continue
+                hy = h[y]
+                if b[y] == x and _differs(hy, nv):
+                    b[y] = x
+                    size = _insert(
+                        y, nv, wp, hkind, robot, focus_id, d_curr,
+                        h, kk, tag, r, k1, k2, items, pos, size, counters,
+                    )  # fmt: skip
+                elif b[y] != x and hy > nv + EPS:
+                    # x can lower y: queue x again as a LOWER state (k = h(x)).
+                    size = _insert(
+                        x, hx, wp, hkind, robot, focus_id, d_curr,
+                        h, kk, tag, r, k1, k2, items, pos, size, counters,
+                    )  # fmt: skip
+                elif b[y] != x and hx > hy + c + EPS and t == CLOSED:
+                    fy = hy + heuristic(y, robot, wp, hkind)
+                    if not _clearly_less(fy, hy, fval, kval):
+                        # y could lower x but is not settled below val: reopen it (when in
+                        # doubt: reopening only costs an expansion, trusting y could loop).
+                        size = _insert(
+                            y, hy, wp, hkind, robot, focus_id, d_curr,
+                            h, kk, tag, r, k1, k2, items, pos, size, counters,
+                        )  # fmt: skip
+
+
+@njit(cache=True)
+def _modify_cell(  # type: ignore[no-untyped-def]
+    free, offsets, side_a, side_b, wp, hkind, robot, focus_id, d_curr,
+    h, kk, tag, r, k1, k2, items, pos, heap_size, counters, p, now_free, tails, heads,
+):  # fmt: skip
+    """Toggle cell ``p`` and MODIFY-COST every edge that changes with it."""
+    free[p] = now_free
+    n = affected_edges(offsets, side_a, side_b, p, tails, heads)
+    size = heap_size[0]
+    for i in range(n):
+        # Arc tail -> head changed: the paper queues the state the arc leads to
+        # (its cost is what the tail's h is built on), if it is CLOSED.
+        x = heads[i]
+        if tag[x] == CLOSED:
+            size = _insert(
+                x, h[x], wp, hkind, robot, focus_id, d_curr,
+                h, kk, tag, r, k1, k2, items, pos, size, counters,
+            )  # fmt: skip
+    heap_size[0] = size
+
+
+@njit(cache=True)
+def _trace(free, offsets, costs, side_a, side_b, h, b, robot, goal, out):  # type: ignore[no-untyped-def]
+    """Follow back-pointers from ``robot``; returns the length, or a negative code.
+
+    -1: a pointer is missing, not a neighbour, or the chain loops; -2: an illegal
+    move; -3: ``h`` is not the cost of the move plus ``h`` of the next state.
+    """
+    p = robot
+    n = 0
+    while True:
+        out[n] = p
+        n += 1
+        if p == goal:
+            return n
+        q = b[p]
+        if q < 0 or n >= out.shape[0]:
+            return -1
+        move = -1
+        for k in range(offsets.shape[0]):
+            if p + offsets[k] == q:
+                move = k
+                break
+        if move < 0:
+            return -1
+        c = _cost(free, costs, side_a, side_b, p, move, q)
+        if c == INF:
+            return -2
+        if abs(h[p] - (h[q] + c)) > 1e-6:
+            return -3
+        p = q
+
+
+# -- the session -----------------------------------------------------------------------
+
+
+class DStarSession:
+    """Focussed D* search state kept between replans (a ``PlannerSession``).
+
+    Parameters
+    ----------
+    problem
+        The initial problem; checked before anything is allocated.
+    planner
+        The planner's name, for error messages.
+    focussed
+        ``True`` for Focussed D* (keys biased toward the robot); ``False`` for the
+        unfocussed D* of 1994 (keys are ``k`` alone, a Dijkstra wave from the goal).
+
+    Notes
+    -----
+    Opening a session only queues the goal (``h = 0``). The first :meth:`replan`
+    runs the initial search and reports ``replans == 0``; each later call moves the
+    robot (new focus, ``d_curr`` bias), applies MODIFY-COST to every edge the cell
+    changes affect, continues PROCESS-STATE from the state left by the previous call
+    (also after one that ran out of budget) and reports its own expansions, with
+    ``replans`` = the number of searches before it.
+    """
+
+    def __init__(self, problem: Problem, *, planner: str, focussed: bool = True) -> None:
+        problem.check()
+        self._planner = planner
+        self._movement = problem.movement
+        self._heuristic = problem.heuristic
+        space = SearchSpace.from_problem(problem)
+        self._space = space
+        self._hkind = space.hkind if focussed else 0
+        self._start = problem.start
+        self._goal = problem.goal
+        self._grid: Grid | None = problem.grid
+        n = space.size
+        self._h = np.full(n, np.inf, dtype=np.float64)
+        self._k = np.full(n, np.inf, dtype=np.float64)
+        self._tag = np.zeros(n, dtype=np.uint8)
+        self._b = np.full(n, -1, dtype=np.int32)
+        self._r = np.zeros(n, dtype=np.int32)
+        self._k1, self._k2, self._items, self._pos = heap_arrays(n, n)
+        self._heap_size = np.zeros(1, dtype=np.int64)
+        self._counters = np.zeros(_COUNTERS, dtype=np.int64)
+        cap = max_affected_edges(space.side_a)
+        self._tails = np.empty(cap, dtype=np.int64)
+        self._heads = np.empty(cap, dtype=np.int64)
+        self._trace_buf = np.empty(n, dtype=np.int64)
+        self._focus_id = 0
+        self._d_curr = 0.0
+        self._searches = 0
+        self._heap_size[0] = _insert(
+            space.goal, 0.0, space.wp, self._hkind, space.start, 0, 0.0,
+            self._h, self._k, self._tag, self._r, self._k1, self._k2, self._items,
+            self._pos, 0, self._counters,
+        )  # fmt: skip
+
+    @property
+    def problem(self) -> Problem:
+        """The problem as it stands after the changes and start moves applied so far."""
+        if self._grid is None:
+            s = self._space
+            free = s.free.reshape(s.height + 2, s.wp)[1:-1, 1:-1]
+            self._grid = Grid(free == 0)
+        return Problem(self._grid, self._start, self._goal, self._movement, self._heuristic)
+
+    @property
+    def d_curr(self) -> float:
+        """The accumulated focus bias: heuristic distance the robot moved, plus epsilons."""
+        return self._d_curr
+
+    def _check(self, changes: Sequence[CellChange], start: Cell | None) -> Cell:
+        space = self._space
+        new_start = self._start
+        if start is not None:
+            new_start = (int(start[0]), int(start[1]))
+            if not (0 <= new_start[0] < space.width and 0 <= new_start[1] < space.height):
+                raise OutOfBoundsError("start", new_start, space.width, space.height)
+        for change in changes:
+            cell = (int(change.cell[0]), int(change.cell[1]))
+            if not (0 <= cell[0] < space.width and 0 <= cell[1] < space.height):
+                raise OutOfBoundsError("changed cell", cell, space.width, space.height)
+            if cell == new_start:
+                raise EndpointChangeError("start", cell)
+            if cell == self._goal:
+                raise EndpointChangeError("goal", cell)
+        if space.free[space.index(new_start)] == 0:
+            raise BlockedEndpointError("start", new_start)
+        return new_start
+
+    def replan(
+        self,
+        changes: Sequence[CellChange] = (),
+        start: Cell | None = None,
+        budget: Budget = Budget(),
+    ) -> PlanResult:
+        """Move the robot to ``start``, apply ``changes``, and continue the search.
+
+        Raises
+        ------
+        OutOfBoundsError
+            A changed cell or the new start lies outside the grid.
+        EndpointChangeError
+            A change falls on the (new) start or on the goal.
+        BlockedEndpointError
+            The new start is on a blocked cell.
+
+        Nothing is applied unless every check passes.
+        """
+        new_start = self._check(changes, start)
+        space = self._space
+        deadline = budget.deadline_ns()
+        self._counters[0] = self._counters[1] = self._counters[2] = 0
+        if new_start != self._start:
+            if self._hkind != 0:
+                # The robot moved: new focus, and the bias grows by how far it went.
+                old = space.index(self._start)
+                moved = float(heuristic(old, space.index(new_start), space.wp, self._hkind))
+                self._d_curr += moved + BIAS_EPSILON
+                self._focus_id += 1
+            self._start = new_start
+        robot = space.index(new_start)
+        for change in changes:
+            p = space.index((int(change.cell[0]), int(change.cell[1])))
+            now_free = 0 if change.blocked else 1
+            if space.free[p] == now_free:
+                continue
+            self._grid = None
+            _modify_cell(
+                space.free, space.offsets, space.side_a, space.side_b, space.wp,
+                self._hkind, robot, self._focus_id, self._d_curr,
+                self._h, self._k, self._tag, self._r, self._k1, self._k2, self._items,
+                self._pos, self._heap_size, self._counters, p, now_free,
+                self._tails, self._heads,
+            )  # fmt: skip
+
+        def step(limit: int) -> int:
+            return int(
+                _process(
+                    space.free, space.offsets, space.costs, space.side_a, space.side_b,
+                    space.wp, self._hkind, robot, self._focus_id, self._d_curr,
+                    self._h, self._k, self._tag, self._b, self._r,
+                    self._k1, self._k2, self._items, self._pos, self._heap_size,
+                    self._counters, limit,
+                )
+            )  # fmt: skip
+
+        code = run_in_slices(step, lambda: int(self._counters[0]), budget, deadline)
+        replans = self._searches
+        self._searches += 1
+        status = {FOUND: Status.FOUND, EXHAUSTED: Status.NO_PATH, BUDGET: Status.BUDGET_EXHAUSTED}[
+            code
+        ]
+        kwargs = {}
+        if status is Status.FOUND:
+            kwargs["path"] = self._path(robot)
+        counters = self._counters
+        return PlanResult(
+            status=status,
+            expansions=int(counters[0]),
+            generated=int(counters[1]),
+            peak_open=int(counters[2]),
+            touched=int(counters[3]),
+            replans=replans,
+            **kwargs,
+        )
+
+    def _path(self, robot: int) -> NDArray[np.int64]:
+        space = self._space
+        n = int(
+            _trace(
+                space.free, space.offsets, space.costs, space.side_a, space.side_b,
+                self._h, self._b, robot, space.goal, self._trace_buf,
+            )
+        )  # fmt: skip
+        if n < 0:
+            reason = {-1: "a broken or looping back-pointer", -2: "an illegal move"}.get(
+                n, "h inconsistent with the move costs"
+            )
+            raise PlannerFault(self._planner, f"back-pointer chain from the start has {reason}")
+        flat = self._trace_buf[:n]
+        out = np.empty((n, 2), dtype=np.int64)
+        out[:, 0] = flat % space.wp - 1
+        out[:, 1] = flat // space.wp - 1
+        return out
