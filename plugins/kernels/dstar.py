@@ -6,9 +6,15 @@ since ``X`` was last put on OPEN) and a tag (NEW, OPEN, CLOSED). A state with
 ``k(X) < h(X)`` is a RAISE state (its cost went up and the rise must spread to its
 children); ``k(X) == h(X)`` is a LOWER state (its cost is settled or went down).
 
-Focussing: OPEN is ordered by the biased value ``fB(X) = k(X) + g(X, R) + d_curr``
-(``g`` is the problem's heuristic between ``X`` and the robot ``R``), ties by
-``k``. When the robot moves from ``R_prev`` to ``R``, ``d_curr`` grows by
+Focussing: OPEN is ordered by the biased value ``fB(X) = k(X) + g(X, R) + d_curr``,
+ties by ``k``; ``g`` is the problem's heuristic between ``X`` and the robot ``R``,
+shrunk by the factor ``FOCUS_SHRINK = 1 / (1 + 1e-6)`` (still consistent). The
+shrink matters: D* needs a state's pending-RAISE ancestor ``Z`` to be processed
+before the state ``Y`` itself, and with the exact heuristic the two can tie on ``f``
+(open ground), leaving only the ``k`` tie-break, which float noise in ``fB`` can
+invert; a LOWER ``Y`` processed first spreads its stale cost, a back-pointer cycle
+forms and costs "count to infinity" on a walled-off goal. With the shrunk heuristic
+``f(Z) <= f(Y) - 1e-6 * c(Y, Z)``, a margin far above float noise. When the robot moves from ``R_prev`` to ``R``, ``d_curr`` grows by
 ``g(R_prev, R) + BIAS_EPSILON`` and the focus id grows by one; a queued state keeps
 the focus id it was queued under, and its old ``fB`` is a strict lower bound of its
 value under the new focus (triangle inequality of the heuristic), so MIN-STATE
@@ -70,7 +76,12 @@ EPS = 1e-7
 #: The paper's epsilon added to ``d_curr`` per robot move: makes stale keys strict
 #: lower bounds, so a stale state never wins a tie against a current one.
 BIAS_EPSILON = 1e-6
+#: The focusing heuristic is the problem's heuristic times this factor (itself a
+#: consistent heuristic). It makes a state's pending-RAISE ancestor sort strictly
+#: ahead of it, by a margin far above float noise (see the module docstring).
+FOCUS_SHRINK = 1.0 / (1.0 + 1e-6)
 INF = np.inf
+_UNLIMITED = Budget()
 _COUNTERS = 4  # expansions, generated, peak open, touched (states ever made non-NEW)
 
 
@@ -93,7 +104,7 @@ def max_affected_edges(side_a: NDArray[np.int64]) -> int:
     """Capacity :func:`affected_edges` needs for a neighbour table."""
     n_moves = side_a.shape[0]
     with_sides = int(np.count_nonzero(side_a))
-    return 2 * n_moves + 2 * with_sides
+    return int(2 * n_moves + 2 * with_sides)
 
 
 @njit(cache=True)
@@ -136,6 +147,11 @@ def _cost(free, costs, side_a, side_b, p, k, q):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, inline="always")
+def _g(p, robot, wp, hkind):  # type: ignore[no-untyped-def]
+    return heuristic(p, robot, wp, hkind) * FOCUS_SHRINK
+
+
+@njit(cache=True, inline="always")
 def _clearly_less(f1, k1, f2, k2):  # type: ignore[no-untyped-def]
     # (f1, k1) < (f2, k2) lexicographically, with f values within EPS counted as a tie:
     # sums of the same costs in another order differ by rounding, never by EPS.
@@ -171,7 +187,7 @@ def _insert(  # type: ignore[no-untyped-def]
     kk[x] = kx
     tag[x] = OPEN
     r[x] = focus_id
-    size = heap_push(k1, k2, items, pos, size, x, kx + heuristic(x, robot, wp, hkind) + d_curr, kx)
+    size = heap_push(k1, k2, items, pos, size, x, kx + _g(x, robot, wp, hkind) + d_curr, kx)
     counters[1] += 1
     if size > counters[2]:
         counters[2] = size
@@ -194,13 +210,13 @@ def _process(  # type: ignore[no-untyped-def]
             if r[top] == focus_id:
                 break
             r[top] = focus_id
-            key = kk[top] + heuristic(top, robot, wp, hkind) + d_curr
+            key = kk[top] + _g(top, robot, wp, hkind) + d_curr
             size = heap_push(k1, k2, items, pos, size, top, key, kk[top])
         fval = INF
         kval = INF
         if size > 0:
             kval = kk[items[0]]
-            fval = kval + heuristic(items[0], robot, wp, hkind)
+            fval = kval + _g(items[0], robot, wp, hkind)
         if tag[robot] != NEW:
             hr = h[robot]
             # Stop once no queued state ties with or beats the robot: ties on f must be
@@ -230,7 +246,7 @@ def _process(  # type: ignore[no-untyped-def]
                     continue
                 c = _cost(free, costs, side_a, side_b, x, k, y)
                 hy = h[y]
-                fy = hy + heuristic(y, robot, wp, hkind)
+                fy = hy + _g(y, robot, wp, hkind)
                 if _clearly_less(fy, hy, fval, kval) and hx > hy + c + EPS:
                     b[x] = y
                     hx = hy + c
@@ -285,7 +301,7 @@ def _process(  # type: ignore[no-untyped-def]
                         h, kk, tag, r, k1, k2, items, pos, size, counters,
                     )  # fmt: skip
                 elif b[y] != x and hx > hy + c + EPS and t == CLOSED:
-                    fy = hy + heuristic(y, robot, wp, hkind)
+                    fy = hy + _g(y, robot, wp, hkind)
                     if not _clearly_less(fy, hy, fval, kval):
                         # y could lower x but is not settled below val: reopen it (when in
                         # doubt: reopening only costs an expansion, trusting y could loop).
@@ -444,7 +460,7 @@ class DStarSession:
         self,
         changes: Sequence[CellChange] = (),
         start: Cell | None = None,
-        budget: Budget = Budget(),
+        budget: Budget = _UNLIMITED,
     ) -> PlanResult:
         """Move the robot to ``start``, apply ``changes``, and continue the search.
 
@@ -467,7 +483,7 @@ class DStarSession:
             if self._hkind != 0:
                 # The robot moved: new focus, and the bias grows by how far it went.
                 old = space.index(self._start)
-                moved = float(heuristic(old, space.index(new_start), space.wp, self._hkind))
+                moved = float(_g(old, space.index(new_start), space.wp, self._hkind))
                 self._d_curr += moved + BIAS_EPSILON
                 self._focus_id += 1
             self._start = new_start
@@ -503,18 +519,16 @@ class DStarSession:
         status = {FOUND: Status.FOUND, EXHAUSTED: Status.NO_PATH, BUDGET: Status.BUDGET_EXHAUSTED}[
             code
         ]
-        kwargs = {}
-        if status is Status.FOUND:
-            kwargs["path"] = self._path(robot)
+        found = status is Status.FOUND
         counters = self._counters
         return PlanResult(
             status=status,
+            path=self._path(robot) if found else np.zeros((0, 2), dtype=np.int64),
             expansions=int(counters[0]),
             generated=int(counters[1]),
             peak_open=int(counters[2]),
             touched=int(counters[3]),
             replans=replans,
-            **kwargs,
         )
 
     def _path(self, robot: int) -> NDArray[np.int64]:
