@@ -14,7 +14,9 @@ before the state ``Y`` itself, and with the exact heuristic the two can tie on `
 (open ground), leaving only the ``k`` tie-break, which float noise in ``fB`` can
 invert; a LOWER ``Y`` processed first spreads its stale cost, a back-pointer cycle
 forms and costs "count to infinity" on a walled-off goal. With the shrunk heuristic
-``f(Z) <= f(Y) - 1e-6 * c(Y, Z)``, a margin far above float noise. When the robot moves from ``R_prev`` to ``R``, ``d_curr`` grows by
+``f(Z) <= f(Y) - 1e-6 * c(Y, Z)``, a margin far above float noise.
+
+When the robot moves from ``R_prev`` to ``R``, ``d_curr`` grows by
 ``g(R_prev, R) + BIAS_EPSILON`` and the focus id grows by one; a queued state keeps
 the focus id it was queued under, and its old ``fB`` is a strict lower bound of its
 value under the new focus (triangle inequality of the heuristic), so MIN-STATE
