@@ -8,8 +8,11 @@
     │   ├── GridTooLargeError       more cells than the configured limit
     │   ├── EndpointError           start or goal unusable
     │   │   ├── OutOfBoundsError    outside the grid
-    │   │   └── BlockedEndpointError  on a blocked cell
+    │   │   ├── BlockedEndpointError  on a blocked cell
+    │   │   └── EndpointChangeError  a session's cell change would block or free the start or goal
+    │   ├── UnsupportedChangeError  a session cannot apply this kind of change (LPA*: moved start)
     │   ├── BadParametersError      planner parameters fail their model
+    │   ├── UnsupportedMovementError  the planner does not handle this movement model
     │   └── UnknownPlannerError     no installed planner has that name
     ├── PluginLoadError             a plugin failed to import or breaks the contract
     ├── PlannerFault                a planner returned something illegal
@@ -27,6 +30,7 @@ __all__ = [
     "BadParametersError",
     "BlockedEndpointError",
     "BudgetExceededError",
+    "EndpointChangeError",
     "EndpointError",
     "GridFormatError",
     "GridTooLargeError",
@@ -36,6 +40,8 @@ __all__ = [
     "PlannerFault",
     "PluginLoadError",
     "UnknownPlannerError",
+    "UnsupportedChangeError",
+    "UnsupportedMovementError",
 ]
 
 
@@ -105,6 +111,26 @@ class BlockedEndpointError(EndpointError):
         )
 
 
+class EndpointChangeError(EndpointError):
+    """A session's cell change falls on the current start or goal."""
+
+    def __init__(self, which: str, cell: tuple[int, int]):
+        super().__init__(
+            f"cell change at {cell} falls on the {which}; an incremental session never "
+            f"blocks or frees its own {which}: move it first or open a new session",
+            which=which,
+            cell=cell,
+        )
+
+
+class UnsupportedChangeError(InputError):
+    """A session was asked for a change its planner does not support."""
+
+    def __init__(self, planner: str, message: str):
+        super().__init__(f"planner {planner!r}: {message}")
+        self.planner = planner
+
+
 class BadParametersError(InputError):
     """Planner parameters fail validation; ``errors`` holds pydantic's field errors."""
 
@@ -116,6 +142,19 @@ class BadParametersError(InputError):
         super().__init__(f"bad parameters for planner {planner!r}: {details}")
         self.planner = planner
         self.errors = list(errors)
+
+
+class UnsupportedMovementError(InputError):
+    """The planner does not handle the problem's movement model; ``supported`` lists its own."""
+
+    def __init__(self, planner: str, movement: str, supported: Sequence[str]):
+        super().__init__(
+            f"planner {planner!r} does not support movement {movement!r}; "
+            f"it supports: {', '.join(supported)}"
+        )
+        self.planner = planner
+        self.movement = movement
+        self.supported = list(supported)
 
 
 class UnknownPlannerError(InputError):
