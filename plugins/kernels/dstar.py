@@ -54,7 +54,12 @@ from numba import njit
 from numpy.typing import NDArray
 
 from plugins.contract import Budget, CellChange, PlanResult, Problem, Status
-from plugins.errors import BlockedEndpointError, EndpointError, OutOfBoundsError, PlannerFault
+from plugins.errors import (
+    BlockedEndpointError,
+    EndpointChangeError,
+    OutOfBoundsError,
+    PlannerFault,
+)
 from plugins.grid import Cell, Grid
 from plugins.kernels.heap import heap_arrays, heap_pop, heap_push
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
@@ -67,7 +72,6 @@ __all__ = [
     "NEW",
     "OPEN",
     "DStarSession",
-    "EndpointChangeError",
     "affected_edges",
     "max_affected_edges",
 ]
@@ -85,18 +89,6 @@ FOCUS_SHRINK = 1.0 / (1.0 + 1e-6)
 INF = np.inf
 _UNLIMITED = Budget()
 _COUNTERS = 4  # expansions, generated, peak open, touched (states ever made non-NEW)
-
-
-class EndpointChangeError(EndpointError):
-    """A session's cell change falls on the current start or goal."""
-
-    def __init__(self, which: str, cell: tuple[int, int]):
-        super().__init__(
-            f"cell change at {cell} falls on the {which}; an incremental session never "
-            f"blocks or frees its own {which}: move it first or open a new session",
-            which=which,
-            cell=cell,
-        )
 
 
 # -- shared: which edges a cell toggle affects ------------------------------------------

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import movingai_maps
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
@@ -22,14 +21,20 @@ from scipy.sparse.csgraph import dijkstra as csgraph_dijkstra
 
 from plugins.builtin.dstar import DStarPlanner
 from plugins.contract import Budget, CellChange, Family, Problem, Status
-from plugins.errors import BlockedEndpointError, EndpointError, OutOfBoundsError
+from plugins.errors import (
+    BlockedEndpointError,
+    EndpointChangeError,
+    EndpointError,
+    OutOfBoundsError,
+)
 from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
 from plugins.grid import Cell, Grid, Heuristic, Movement
 from plugins.harness import validate_path
-from plugins.kernels.dstar import EndpointChangeError, affected_edges, max_affected_edges
+from plugins.kernels.dstar import affected_edges, max_affected_edges
 from plugins.kernels.slicing import SLICE_EXPANSIONS
 from plugins.kernels.space import SearchSpace
 from plugins.registry import load_registry
+from tests.conftest import movingai_maps
 
 PLANNER = DStarPlanner()
 MOVEMENTS = list(Movement)
