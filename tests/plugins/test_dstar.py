@@ -38,8 +38,8 @@ from tests.conftest import movingai_maps
 
 PLANNER = DStarPlanner()
 MOVEMENTS = list(Movement)
-#: Scenarios per map in the test run; set GRIDPILOT_DSTAR_SCEN=200 for the full check.
-SCEN_PER_MAP = int(os.environ.get("GRIDPILOT_DSTAR_SCEN", "4"))
+#: Scenarios per map in the test run; GRIDPILOT_SCEN_PER_MAP=200 runs the full check.
+SCEN_PER_MAP = int(os.environ.get("GRIDPILOT_SCEN_PER_MAP", "4"))
 
 
 # -- the oracle ------------------------------------------------------------------------
