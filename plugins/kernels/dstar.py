@@ -159,7 +159,7 @@ def _differs(a, b):  # type: ignore[no-untyped-def]
     return abs(a - b) > EPS
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _insert(  # type: ignore[no-untyped-def]
     x, h_new, wp, hkind, robot, focus_id, d_curr,
     h, kk, tag, r, k1, k2, items, pos, size, counters,
