@@ -388,3 +388,44 @@ def test_time_limit_is_honoured() -> None:
     assert result.expansions <= SLICE_EXPANSIONS
     cancelled = PLANNER.plan(problem, PLANNER.Params(), Budget(cancelled=lambda: True))
     assert cancelled.status is Status.BUDGET_EXHAUSTED
+
+
+def test_regression_tie_between_the_robot_and_a_raise_state_on_its_chain() -> None:
+    # Found by the random session search: the robot's key tied on f with a RAISE state
+    # on its own back-pointer chain; stopping at the tie returned a chain through a
+    # cell whose cost had just gone up.
+    blocked = np.zeros((6, 3), dtype=np.bool_)
+    blocked[2, 1] = True
+    problem = Problem(Grid(blocked), (2, 0), (2, 4), Movement.OCTILE, Heuristic.EUCLIDEAN)
+    session = PLANNER.open_session(problem, PLANNER.Params())
+    script: list[tuple[Cell | None, list[CellChange]]] = [
+        (None, []),
+        ((2, 4), [CellChange((2, 1), False), CellChange((0, 0), True)]),
+        (None, [CellChange((1, 2), False)]),
+        ((0, 1), []),
+        (None, [CellChange((2, 0), False), CellChange((1, 4), True)]),
+    ]
+    for start, changes in script:
+        result = session.replan(changes, start)
+        check_against_oracle(session.problem, result.status, result.path)
+
+
+@pytest.mark.parametrize("focussed", [True, False], ids=["focussed", "unfocussed"])
+def test_regression_walled_goal_after_reopening_does_not_count_to_infinity(
+    focussed: bool,
+) -> None:
+    # With exact heuristic ties a LOWER state could be processed before its pending-RAISE
+    # parent (float noise in the keys); costs then climbed without end on this script.
+    n = 8
+    grid, ring = _walled_goal_grid(n)
+    problem = Problem(grid, (1, 1), (n - 3, n - 3))
+    session = PLANNER.open_session(problem, PLANNER.Params(focussed=focussed))
+    session.replan()
+    session.replan([CellChange(c, True) for c in ring])
+    session.replan(start=(n // 2, 1))
+    assert session.replan([CellChange((n - 3, n - 4), False)]).status is Status.FOUND
+    result = session.replan(
+        [CellChange((n - 3, n - 4), True)], start=(1, n - 4), budget=Budget(max_expansions=10_000)
+    )
+    assert result.status is Status.NO_PATH
+    assert result.expansions <= 4 * n * n
