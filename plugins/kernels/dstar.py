@@ -88,6 +88,12 @@ BIAS_EPSILON = 1e-6
 FOCUS_SHRINK = 1.0 / (1.0 + 1e-6)
 INF = np.inf
 _UNLIMITED = Budget()
+
+# heap.py's push and pop, compiled once more to be inlined into the kernels below:
+# numba reference-counts every array handed to a call that is not inlined, and on
+# this hot path that bookkeeping cost more than the search itself.
+_heap_push = njit(inline="always")(heap_push.py_func)
+_heap_pop = njit(inline="always")(heap_pop.py_func)
 _COUNTERS = 4  # expansions, generated, peak open, touched (states ever made non-NEW)
 
 
@@ -181,7 +187,7 @@ def _insert(  # type: ignore[no-untyped-def]
     kk[x] = kx
     tag[x] = OPEN
     r[x] = focus_id
-    size = heap_push(k1, k2, items, pos, size, x, kx + _g(x, robot, wp, hkind) + d_curr, kx)
+    size = _heap_push(k1, k2, items, pos, size, x, kx + _g(x, robot, wp, hkind) + d_curr, kx)
     counters[1] += 1
     if size > counters[2]:
         counters[2] = size
@@ -205,7 +211,7 @@ def _process(  # type: ignore[no-untyped-def]
                 break
             r[top] = focus_id
             key = kk[top] + _g(top, robot, wp, hkind) + d_curr
-            size = heap_push(k1, k2, items, pos, size, top, key, kk[top])
+            size = _heap_push(k1, k2, items, pos, size, top, key, kk[top])
         fval = INF
         kval = INF
         if size > 0:
@@ -227,18 +233,23 @@ def _process(  # type: ignore[no-untyped-def]
             return PAUSED
 
         # PROCESS-STATE on the top state x, with val = (fval, kval).
-        x, size = heap_pop(k1, k2, items, pos, size)
+        x, size = _heap_pop(k1, k2, items, pos, size)
         tag[x] = CLOSED
         done += 1
         counters[0] += 1
         hx = h[x]
+        # Move tests are written out in each loop (an inlined helper returning an
+        # `or` chain compiles to much slower code); a blocked x has no edges at all.
+        xfree = free[x] != 0
         if hx > kval + EPS:
             # RAISE: try to lower h(x) through neighbours already settled below val.
             for k in range(n_moves):
                 y = x + offsets[k]
                 if tag[y] == NEW:
                     continue
-                c = _cost(free, costs, side_a, side_b, x, k, y)
+                c = INF
+                if xfree and free[y] and free[x + side_a[k]] and free[x + side_b[k]]:
+                    c = costs[k]
                 hy = h[y]
                 fy = hy + _g(y, robot, wp, hkind)
                 if _clearly_less(fy, hy, fval, kval) and hx > hy + c + EPS:
@@ -249,7 +260,10 @@ def _process(  # type: ignore[no-untyped-def]
             # LOWER: pass the (settled or lowered) cost on to every neighbour it improves.
             for k in range(n_moves):
                 y = x + offsets[k]
-                nv = hx + _cost(free, costs, side_a, side_b, x, k, y)
+                c = INF
+                if xfree and free[y] and free[x + side_a[k]] and free[x + side_b[k]]:
+                    c = costs[k]
+                nv = hx + c
                 t = tag[y]
                 if t == NEW:
                     if nv < INF:
@@ -270,7 +284,9 @@ def _process(  # type: ignore[no-untyped-def]
             # Still RAISE: push the rise to x's children, and queue what could lower x.
             for k in range(n_moves):
                 y = x + offsets[k]
-                c = _cost(free, costs, side_a, side_b, x, k, y)
+                c = INF
+                if xfree and free[y] and free[x + side_a[k]] and free[x + side_b[k]]:
+                    c = costs[k]
                 nv = hx + c
                 t = tag[y]
                 if t == NEW:
