@@ -1,0 +1,253 @@
+"""Benchmark commands: ``gridpilot bench presets|run|sweeps|results|report``.
+
+Every command that touches the database takes ``--db URL`` (default: the
+``GRIDPILOT_DATABASE_URL`` setting, else a SQLite file in the working directory).
+``bench run --preset paper`` runs the paper's five presets, one sweep each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["register"]
+
+
+def _add_db(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--db", metavar="URL", default=None,
+                   help="database URL (default: GRIDPILOT_DATABASE_URL or ./gridpilot.sqlite3)")  # fmt: skip
+
+
+def _csv_list(text: str) -> list[str]:
+    return [t.strip() for t in text.split(",") if t.strip()]
+
+
+def _sweep_ids(text: str) -> list[int] | None:
+    if text == "all":
+        return None
+    try:
+        return [int(t) for t in _csv_list(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected sweep ids like 3 or 1,2,5 or 'all', got {text!r}") from None
+
+
+def register(subparsers: Any) -> None:
+    bench = subparsers.add_parser("bench", help="run benchmark sweeps and query their results")
+    sub = bench.add_subparsers(dest="bench_command", metavar="SUBCOMMAND", required=True)
+
+    p = sub.add_parser("presets", help="list the sweep presets with their parameters")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--ms-per-call", type=float, default=1.0,
+                   help="assumed plan() time for the estimate (default 1 ms)")  # fmt: skip
+    p.add_argument("--workers", type=int, default=2, help="workers for the estimate (default 2)")
+    p.set_defaults(handler=_presets)
+
+    p = sub.add_parser("run", help="run (or resume) a sweep")
+    p.add_argument("--preset", help="preset name, several comma-separated, or 'paper' for all five")
+    p.add_argument("--planners", type=_csv_list, help="comma-separated planner names (default: the preset's)")
+    p.add_argument("--instances", type=int, help="instances per setting (default: the preset's)")
+    p.add_argument("--repeats", type=int, help="timed repeats per run (default: the preset's)")
+    p.add_argument("--workers", type=int, help="worker processes (default: CPU count)")
+    p.add_argument("--executor", choices=("local", "dask"), default="local")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler (default: a LocalCluster)")
+    p.add_argument("--resume", type=int, metavar="SWEEP_ID", help="continue this sweep")
+    p.add_argument("--new", action="store_true", help="start a new sweep even if an unfinished one matches")
+    p.add_argument("--report", metavar="DIR", type=Path, help="write the report of the sweeps run here")
+    _add_db(p)
+    p.set_defaults(handler=_run)
+
+    p = sub.add_parser("sweeps", help="list sweeps")
+    p.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    _add_db(p)
+    p.set_defaults(handler=_sweeps)
+
+    p = sub.add_parser("results", help="query results, optionally grouped")
+    p.add_argument("--sweep", type=_sweep_ids, default=None, help="sweep ids (default: all)")
+    p.add_argument("--where", action="append", default=[], metavar="FILTER",
+                   help="column=value, column<=number, planner=astar|dijkstra; repeatable")  # fmt: skip
+    p.add_argument("--group-by", type=_csv_list, default=None, metavar="COLUMNS")
+    p.add_argument("--metric", default="solving_time_ms", help="metric to aggregate (grouped)")
+    p.add_argument("--limit", type=int, default=None, help="at most this many rows")
+    p.add_argument("--offset", type=int, default=0)
+    p.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    _add_db(p)
+    p.set_defaults(handler=_results)
+
+    p = sub.add_parser("report", help="figures, Table-1-style table and the paper's claims checked")
+    p.add_argument("--sweep", type=_sweep_ids, required=True, help="sweep ids, or 'all'")
+    p.add_argument("--out", type=Path, default=Path("report"), help="output folder (default ./report)")
+    _add_db(p)
+    p.set_defaults(handler=_report)
+
+
+def _presets(args: argparse.Namespace) -> int:
+    from benchmarks.presets import PAPER_PRESETS, estimate_seconds, presets
+
+    items = presets()
+    if args.json:
+        print(json.dumps({n: p.describe() for n, p in items.items()}, indent=2))
+        return 0
+    for name, p in items.items():
+        est = estimate_seconds([name], ms_per_call=args.ms_per_call, workers=args.workers)
+        print(f"{name}: {p.description}")
+        print(f"  varied: {p.varied}; settings: {', '.join(s.label for s in p.settings)}")
+        print(f"  instances: {p.count_instances()} ({p.instances_per_setting} per setting), "
+              f"repeats {p.repeats}, heuristic {p.heuristic}, time limit {p.time_limit_ms:g} ms")  # fmt: skip
+        print(f"  planners: {', '.join(p.planners)}" + (f" (+ {', '.join(p.references)} if installed)" if p.references else ""))
+        if p.planner_settings:
+            print("  planner settings: " + "; ".join(f"{k} {dict(v)}" for k, v in p.planner_settings.items()))
+        print(f"  estimate: {est / 60:.1f} min at {args.ms_per_call:g} ms per plan() call, {args.workers} workers")
+        print(f"  rationale: {p.rationale}")
+    total = estimate_seconds(PAPER_PRESETS, ms_per_call=args.ms_per_call, workers=args.workers)
+    print(f"\nfull paper experiment (`--preset paper`, six paper planners): {total / 60:.1f} min "
+          f"estimated at {args.ms_per_call:g} ms per call on {args.workers} workers")  # fmt: skip
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    import logging
+
+    from benchmarks.runner import make_executor, run_preset, run_sweep
+
+    logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
+    logging.getLogger("alembic").setLevel(logging.WARNING)
+    if args.resume is None and not args.preset:
+        print("gridpilot: error: bench run needs --preset NAME or --resume SWEEP_ID", file=sys.stderr)
+        return 2
+    executor = make_executor(args.executor, workers=args.workers, scheduler=args.scheduler)
+    common: dict[str, Any] = {"db_url": args.db, "executor": executor}
+    if args.resume is not None:
+        summaries = [run_sweep(resume=args.resume, **common)]
+    else:
+        summaries = run_preset(
+            args.preset, planners=args.planners, instances=args.instances, repeats=args.repeats,
+            new=args.new, **common,
+        )  # fmt: skip
+    bad = 0
+    for s in summaries:
+        statuses = ", ".join(f"{k} {v}" for k, v in sorted(s.statuses.items())) or "nothing new"
+        print(f"sweep {s.sweep_id} ({s.preset}): {s.planned} runs planned, {s.already_done} already done, "
+              f"{s.written} written ({statuses}) in {s.seconds:.1f} s")  # fmt: skip
+        for f in s.failures:
+            print(f"  instance not made: {f['setting']} seed {f['seed']}: {f['reason']}")
+        bad += len(s.failures)
+    if args.report is not None:
+        from benchmarks.db.base import make_engine, make_session_factory
+        from benchmarks.report import write_report
+
+        engine = make_engine(args.db)
+        try:
+            with make_session_factory(engine)() as session:
+                out = write_report(session, [s.sweep_id for s in summaries], args.report)
+            print(f"report written to {out['out']}")
+        finally:
+            engine.dispose()
+    return 0
+
+
+def _emit(rows: list[dict[str, Any]], fmt: str) -> None:
+    if fmt == "json":
+        print(json.dumps(rows, indent=2, default=str))
+        return
+    if not rows:
+        print("(no rows)")
+        return
+    cols = list(rows[0])
+
+    def cell(v: Any) -> str:
+        if v is None:
+            return ""
+        if isinstance(v, float):
+            return f"{v:.6g}"
+        return str(v).replace("\n", " ")[:60]
+
+    if fmt == "csv":
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(cols)
+        for r in rows:
+            w.writerow(["" if r[c] is None else r[c] for c in cols])
+        sys.stdout.write(buf.getvalue())
+        return
+    table = [[cell(r[c]) for c in cols] for r in rows]
+    widths = [max(len(c), *(len(t[i]) for t in table)) for i, c in enumerate(cols)]
+    print("  ".join(c.ljust(w) for c, w in zip(cols, widths, strict=True)))
+    for t in table:
+        print("  ".join(v.ljust(w) for v, w in zip(t, widths, strict=True)))
+
+
+def _with_session(url: str | None) -> Any:
+    from contextlib import contextmanager
+
+    from benchmarks.db.base import make_engine, make_session_factory
+    from benchmarks.db.migrate import upgrade
+
+    @contextmanager
+    def cm() -> Any:
+        engine = make_engine(url)
+        try:
+            upgrade(engine)
+            with make_session_factory(engine)() as session:
+                yield session
+        finally:
+            engine.dispose()
+
+    return cm()
+
+
+def _sweeps(args: argparse.Namespace) -> int:
+    from benchmarks.queries import list_sweeps
+
+    with _with_session(args.db) as session:
+        rows = list_sweeps(session)
+    for r in rows:
+        r["planners"] = ",".join(r["planners"])
+    _emit(rows, args.format)
+    return 0
+
+
+def _results(args: argparse.Namespace) -> int:
+    from benchmarks.queries import QueryError, grouped_results, parse_filter, result_rows
+
+    try:
+        filters = [parse_filter(w) for w in args.where]
+        with _with_session(args.db) as session:
+            if args.group_by:
+                rows = grouped_results(
+                    session, group_by=args.group_by, metric=args.metric, sweeps=args.sweep,
+                    filters=filters, offset=args.offset, limit=args.limit,
+                )  # fmt: skip
+            else:
+                rows = result_rows(session, sweeps=args.sweep, filters=filters, offset=args.offset,
+                                   limit=args.limit)  # fmt: skip
+    except QueryError as exc:
+        print(f"gridpilot: error: {exc}", file=sys.stderr)
+        return 2
+    _emit(rows, args.format)
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from benchmarks.queries import list_sweeps
+    from benchmarks.report import write_report
+
+    with _with_session(args.db) as session:
+        ids = args.sweep if args.sweep is not None else [s["id"] for s in list_sweeps(session)]
+        if not ids:
+            print("gridpilot: error: no sweeps in this database", file=sys.stderr)
+            return 2
+        try:
+            out = write_report(session, ids, args.out)
+        except LookupError as exc:
+            print(f"gridpilot: error: {exc}", file=sys.stderr)
+            return 2
+    held = sum(1 for c in out["claims"] if c["holds"] is True)
+    failed = sum(1 for c in out["claims"] if c["holds"] is False)
+    print(f"{len(out['figures'])} figure files, table.md, claims.md and README.md in {out['out']}")
+    print(f"paper claims: {held} hold, {failed} do not, {len(out['claims']) - held - failed} not checked")
+    return 0
