@@ -35,3 +35,7 @@ __all__ = [
     "put_grid",
     "to_grid",
 ]
+
+# The benchmark tables register on Base.metadata when this package is imported, so
+# the migrations (and their models-match test) see them.
+from benchmarks.db import results as results  # noqa: E402

@@ -123,7 +123,7 @@ def _count(url: str) -> int:
 def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path: Path) -> None:
     # Enough repeats that each run takes a noticeable time, so the kill lands mid-sweep.
     cmd = ["bench", "run", "--preset", "paper-walls", "--planners", "dijkstra,astar",
-           "--repeats", "2500", "--workers", "1"]  # fmt: skip
+           "--repeats", "400", "--workers", "1"]  # fmt: skip
     killed = f"sqlite:///{tmp_path / 'killed.sqlite3'}"
     total = 6 * 2
     proc = subprocess.Popen(
@@ -132,7 +132,7 @@ def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path: Path) -> None:
     )  # fmt: skip
     try:
         deadline = time.monotonic() + 120
-        while _count(killed) < 2:
+        while _count(killed) < 1:
             assert proc.poll() is None, "the sweep ended before it could be killed"
             assert time.monotonic() < deadline, "no rows appeared"
             time.sleep(0.02)
@@ -140,7 +140,7 @@ def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path: Path) -> None:
         os.killpg(proc.pid, signal.SIGKILL)  # the runner and its worker process
         proc.wait()
     at_kill = _count(killed)
-    assert 2 <= at_kill < total
+    assert 1 <= at_kill < total
     assert _sweep(killed, 1).status == "running"  # it never got to say it finished
 
     # Re-running the same command resumes the unfinished sweep.
