@@ -16,6 +16,7 @@ caller's callback, in the caller's process: the runner is the single writer.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import multiprocessing as mp
@@ -226,10 +227,8 @@ class LocalExecutor(Executor):
                         w.busy = (seq, task, time.monotonic())
                         w.inbox.put((seq, task))
                         seq += 1
-                try:
+                with contextlib.suppress(queue.Empty):
                     deliver(outbox.get(timeout=0.2))
-                except queue.Empty:
-                    pass
                 now = time.monotonic()
                 for i, w in enumerate(pool):
                     if w.busy is None:
@@ -240,7 +239,8 @@ class LocalExecutor(Executor):
                         continue
                     if overdue:
                         w.process.kill()
-                        error = f"killed after {now - started:.1f} s (hard limit {task.hard_timeout_s():.0f} s)"
+                        limit = task.hard_timeout_s()
+                        error = f"killed after {now - started:.1f} s (hard limit {limit:.0f} s)"
                         status = "timeout"
                     else:
                         # It may have posted its result just before dying: drain first.
@@ -295,7 +295,11 @@ class DaskExecutor(Executor):
         }
 
     def run(self, tasks: Iterable[Task], on_result: OnResult) -> None:
-        from distributed import Client, LocalCluster, as_completed
+        import distributed
+
+        # distributed is only partly typed; treat it as dynamic here.
+        dist: Any = distributed
+        Client, LocalCluster, as_completed = dist.Client, dist.LocalCluster, dist.as_completed
 
         items = list(tasks)
         if not items:

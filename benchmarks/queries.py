@@ -71,15 +71,43 @@ COLUMNS: dict[str, Any] = {
     "goal_y": InstanceRecord.goal_y,
 }
 ALIASES = {"size": "width", "sg_distance": "sg_euclidean", "sweep": "sweep_id"}
-_TEXT = {"preset", "instance_id", "setting", "planner", "planner_version", "params_hash",
-         "heuristic", "status", "error", "generator", "group_key"}  # fmt: skip
+_TEXT = {
+    "preset",
+    "instance_id",
+    "setting",
+    "planner",
+    "planner_version",
+    "params_hash",
+    "heuristic",
+    "status",
+    "error",
+    "generator",
+    "group_key",
+}
 #: Columns a plain row listing shows, in order.
 ROW_COLUMNS = (
-    "sweep_id", "preset", "setting", "instance_id", "planner", "status", "solving_time_ms",
-    "solving_time_ms_std", "memory_kb", "path_cost", "optimal_cost", "suboptimality",
-    "expansions", "width", "height", "density", "sg_euclidean", "walls", "wall_length",
-    "group_key", "error",
-)  # fmt: skip
+    "sweep_id",
+    "preset",
+    "setting",
+    "instance_id",
+    "planner",
+    "status",
+    "solving_time_ms",
+    "solving_time_ms_std",
+    "memory_kb",
+    "path_cost",
+    "optimal_cost",
+    "suboptimality",
+    "expansions",
+    "width",
+    "height",
+    "density",
+    "sg_euclidean",
+    "walls",
+    "wall_length",
+    "group_key",
+    "error",
+)
 _FILTER = re.compile(r"^\s*([A-Za-z_]+)\s*(<=|>=|!=|=|<|>)\s*(.*?)\s*$")
 
 
@@ -100,12 +128,15 @@ class Filter:
 
     def clause(self) -> ColumnElement[bool]:
         _, col = _column(self.column)
+        clause: ColumnElement[bool]
         if self.op == "=":
-            return col.in_(self.values) if len(self.values) > 1 else col == self.values[0]
-        if self.op == "!=":
-            return col.not_in(self.values)
-        v = self.values[0]
-        return {"<": col < v, "<=": col <= v, ">": col > v, ">=": col >= v}[self.op]  # type: ignore[no-any-return]
+            clause = col.in_(self.values) if len(self.values) > 1 else col == self.values[0]
+        elif self.op == "!=":
+            clause = col.not_in(self.values)
+        else:
+            v = self.values[0]
+            clause = {"<": col < v, "<=": col <= v, ">": col > v, ">=": col >= v}[self.op]
+        return clause
 
 
 def parse_filter(text: str) -> Filter:
@@ -157,8 +188,13 @@ def result_rows(
     """Result rows with their instance features, ordered by sweep, setting, instance, planner."""
     keys = [_column(c)[0] for c in columns]
     stmt = _base(sweeps, filters).add_columns(*(COLUMNS[k].label(k) for k in keys))
-    stmt = stmt.order_by(ResultRecord.sweep_id, ResultRecord.setting, ResultRecord.instance_id,
-                         ResultRecord.planner, ResultRecord.id)  # fmt: skip
+    stmt = stmt.order_by(
+        ResultRecord.sweep_id,
+        ResultRecord.setting,
+        ResultRecord.instance_id,
+        ResultRecord.planner,
+        ResultRecord.id,
+    )
     stmt = stmt.offset(offset)
     if limit is not None:
         stmt = stmt.limit(limit)
@@ -205,7 +241,9 @@ def grouped_results(
         raise QueryError(f"metric must be numeric, {metric!r} is not")
     gkeys = [_column(g)[0] for g in group_by]
     stmt = _base(sweeps, filters).add_columns(
-        *(COLUMNS[k].label(k) for k in gkeys), mcol.label("_metric"), ResultRecord.status.label("_status")
+        *(COLUMNS[k].label(k) for k in gkeys),
+        mcol.label("_metric"),
+        ResultRecord.status.label("_status"),
     )
     groups: dict[tuple[Any, ...], tuple[list[float], list[str]]] = {}
     for r in session.execute(stmt):
@@ -233,7 +271,9 @@ def grouped_results(
     return out[offset:end]
 
 
-def _sweep_dict(s: SweepRecord, done: int, statuses: dict[str, int] | None = None) -> dict[str, Any]:
+def _sweep_dict(
+    s: SweepRecord, done: int, statuses: dict[str, int] | None = None
+) -> dict[str, Any]:
     d: dict[str, Any] = {
         "id": s.id,
         "preset": s.preset,
@@ -250,9 +290,13 @@ def _sweep_dict(s: SweepRecord, done: int, statuses: dict[str, int] | None = Non
     return d
 
 
-def list_sweeps(session: Session, *, offset: int = 0, limit: int | None = None) -> list[dict[str, Any]]:
+def list_sweeps(
+    session: Session, *, offset: int = 0, limit: int | None = None
+) -> list[dict[str, Any]]:
     """Every sweep, oldest first, with how many of its planned runs are stored."""
-    stmt_counts = select(ResultRecord.sweep_id, func.count(ResultRecord.id)).group_by(ResultRecord.sweep_id)
+    stmt_counts = select(ResultRecord.sweep_id, func.count(ResultRecord.id)).group_by(
+        ResultRecord.sweep_id
+    )
     counts = {int(k): int(v) for k, v in session.execute(stmt_counts)}
     stmt = select(SweepRecord).order_by(SweepRecord.id).offset(offset)
     if limit is not None:

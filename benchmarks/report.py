@@ -39,9 +39,16 @@ X_LABELS = {
     "wall_length": "Wall length",
 }
 NAMES = {
-    "dstar": "D*", "dstar_lite": "D* Lite", "lpastar": "LPA*", "lrtastar": "LRTA*",
-    "rtaastar": "RTAA*", "arastar": "ARA*", "astar": "A*", "dijkstra": "Dijkstra", "jps": "JPS",
-}  # fmt: skip
+    "dstar": "D*",
+    "dstar_lite": "D* Lite",
+    "lpastar": "LPA*",
+    "lrtastar": "LRTA*",
+    "rtaastar": "RTAA*",
+    "arastar": "ARA*",
+    "astar": "A*",
+    "dijkstra": "Dijkstra",
+    "jps": "JPS",
+}
 
 
 @dataclass
@@ -73,10 +80,24 @@ def aggregate(session: Session, sweep_id: int) -> Aggregates:
         value_of = {s.label: s.value for s in get_preset(preset_name).settings}
     except KeyError:
         value_of = {}
-    cols = ("setting", "planner", "status", "solving_time_ms", "memory_kb", "path_cost",
-            "width", "height", "density", "sg_euclidean", "walls", "wall_length")  # fmt: skip
+    cols = (
+        "setting",
+        "planner",
+        "status",
+        "solving_time_ms",
+        "memory_kb",
+        "path_cost",
+        "width",
+        "height",
+        "density",
+        "sg_euclidean",
+        "walls",
+        "wall_length",
+    )
     rows = result_rows(session, sweeps=[sweep_id], columns=cols, limit=None)
-    raw: dict[str, dict[str, dict[Any, list[float]]]] = defaultdict(lambda: defaultdict(lambda: defaultdict(list)))
+    raw: dict[str, dict[str, dict[Any, list[float]]]] = defaultdict(
+        lambda: defaultdict(lambda: defaultdict(list))
+    )
     failures: dict[str, int] = defaultdict(int)
     feats: dict[Any, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     planners: set[str] = set()
@@ -96,7 +117,10 @@ def aggregate(session: Session, sweep_id: int) -> Aggregates:
                 feats[x][f].append(float(r[f]))
     data = {
         m: {
-            p: {x: (statistics.fmean(v), statistics.pstdev(v) if len(v) > 1 else 0.0, len(v)) for x, v in xs.items()}
+            p: {
+                x: (statistics.fmean(v), statistics.pstdev(v) if len(v) > 1 else 0.0, len(v))
+                for x, v in xs.items()
+            }
             for p, xs in by_p.items()
         }
         for m, by_p in raw.items()
@@ -132,7 +156,9 @@ def _plot(agg: Aggregates, metric: str, label: str, out: Path) -> list[Path]:
         ax.set_xticks(list(range(len(agg.xs))), [str(x) for x in agg.xs], rotation=30, ha="right")
     ax.set_xlabel(X_LABELS.get(agg.varied, agg.varied))
     ax.set_ylabel(label)
-    ax.set_title(f"{label.split(' (')[0]} vs. {X_LABELS.get(agg.varied, agg.varied).split(' (')[0]}")
+    ax.set_title(
+        f"{label.split(' (')[0]} vs. {X_LABELS.get(agg.varied, agg.varied).split(' (')[0]}"
+    )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
@@ -160,14 +186,16 @@ def _fmt(v: float | None, digits: int = 3) -> str:
 def table_markdown(aggs: Sequence[Aggregates]) -> str:
     """Table 1 layout: each planner on each setting; best per column in bold, the
     paper rule's pick marked with a dagger."""
-    head = ("| Algorithm | Number of walls | Wall length | Obstacle density | Grid size | s/g distance "
-            "| Path cost | Memory allocation (KB) | Solving time (ms) | failed |")  # fmt: skip
+    head = (
+        "| Algorithm | Number of walls | Wall length | Obstacle density | Grid size "
+        "| s/g distance | Path cost | Memory allocation (KB) | Solving time (ms) | failed |"
+    )
     lines = [head, "|" + "---|" * 10]
     for agg in aggs:
         lines.append(f"| **{agg.preset}** (sweep {agg.sweep_id}) |||||||||| ")
         for x in agg.xs:
             f = agg.per_setting.get(x, {})
-            best = {}
+            best: dict[str, float | None] = {}
             for m, _ in METRICS:
                 vals = [agg.mean(m, p, x) for p in agg.planners]
                 present = [v for v in vals if v is not None]
@@ -178,7 +206,8 @@ def table_markdown(aggs: Sequence[Aggregates]) -> str:
                 for m, _ in METRICS:
                     v = agg.mean(m, p, x)
                     s = _fmt(v)
-                    if v is not None and best[m] is not None and v <= best[m] * (1 + 1e-9):
+                    b = best[m]
+                    if v is not None and b is not None and v <= b * (1 + 1e-9):
                         s = f"**{s}**"
                     if paper_pick(m, sg) == p:
                         s += " †"
@@ -195,9 +224,11 @@ def table_markdown(aggs: Sequence[Aggregates]) -> str:
                     + f" | {n_fail if n_fail else ''} |"
                 )
     lines.append("")
-    lines.append("Means over each setting's instances of the per-instance medians (time) "
-                 "or single values (memory, cost); **bold**: best in the setting; †: the "
-                 "paper's Algorithm 1 pick for that metric (D = 140).")  # fmt: skip
+    lines.append(
+        "Means over each setting's instances of the per-instance medians (time) "
+        "or single values (memory, cost); **bold**: best in the setting; †: the "
+        "paper's Algorithm 1 pick for that metric (D = 140)."
+    )
     return "\n".join(lines)
 
 
@@ -259,8 +290,10 @@ def _extreme_everywhere(
                 continue
             op, ov = other
             ok = mine >= ov * (1 - tie_rel) if worst else mine <= ov * (1 + tie_rel)
-            parts.append(f"{x}: {NAMES.get(planner, planner)} {mine:.3g} vs {'max' if worst else 'min'} "
-                         f"{NAMES.get(op, op)} {ov:.3g}")  # fmt: skip
+            parts.append(
+                f"{x}: {NAMES.get(planner, planner)} {mine:.3g} vs {'max' if worst else 'min'} "
+                f"{NAMES.get(op, op)} {ov:.3g}"
+            )
             if not ok:
                 bad.append(str(x))
         if not parts:
@@ -272,7 +305,9 @@ def _extreme_everywhere(
     return check
 
 
-def _crossover(before: str, after: str, threshold: float) -> Callable[[Aggregates], tuple[bool | None, str]]:
+def _crossover(
+    before: str, after: str, threshold: float
+) -> Callable[[Aggregates], tuple[bool | None, str]]:
     def check(agg: Aggregates) -> tuple[bool | None, str]:
         if (msg := _need(agg, "solving_time_ms", [before, after])) is not None:
             return None, msg
@@ -286,12 +321,16 @@ def _crossover(before: str, after: str, threshold: float) -> Callable[[Aggregate
             if best[0] != want:
                 bad.append(str(x))
         verdict = not bad
-        return verdict, ("holds at every distance" if verdict else f"fails at {', '.join(bad)}") + "; " + "; ".join(parts)
+        return verdict, (
+            "holds at every distance" if verdict else f"fails at {', '.join(bad)}"
+        ) + "; " + "; ".join(parts)
 
     return check
 
 
-def _compare(a: str, b: str, metric: str, xs: Callable[[Any], bool]) -> Callable[[Aggregates], tuple[bool | None, str]]:
+def _compare(
+    a: str, b: str, metric: str, xs: Callable[[Any], bool]
+) -> Callable[[Aggregates], tuple[bool | None, str]]:
     """``a`` below ``b`` on ``metric`` at every setting selected by ``xs``."""
 
     def check(agg: Aggregates) -> tuple[bool | None, str]:
@@ -309,7 +348,9 @@ def _compare(a: str, b: str, metric: str, xs: Callable[[Any], bool]) -> Callable
                 bad.append(str(x))
         if not parts:
             return None, "no settings to compare"
-        return not bad, ("at every setting" if not bad else f"fails at {', '.join(bad)}") + "; " + "; ".join(parts)
+        return not bad, (
+            "at every setting" if not bad else f"fails at {', '.join(bad)}"
+        ) + "; " + "; ".join(parts)
 
     return check
 
@@ -330,20 +371,28 @@ def _increases(metric: str) -> Callable[[Aggregates], tuple[bool | None, str]]:
                 bad.append(NAMES.get(p, p))
         if not parts:
             return None, "no data"
-        return not bad, ("for every planner" if not bad else f"not for {', '.join(bad)}") + "; " + "; ".join(parts)
+        return not bad, (
+            "for every planner" if not bad else f"not for {', '.join(bad)}"
+        ) + "; " + "; ".join(parts)
 
     return check
 
 
-def _stable(planner: str, metric: str, ratio: float) -> Callable[[Aggregates], tuple[bool | None, str]]:
+def _stable(
+    planner: str, metric: str, ratio: float
+) -> Callable[[Aggregates], tuple[bool | None, str]]:
     def check(agg: Aggregates) -> tuple[bool | None, str]:
         series = [agg.mean(metric, planner, x) for x in agg.xs]
         vals = [v for v in series if v is not None]
         if len(vals) < 2:
             return None, f"no {metric} data for {planner}"
         r = max(vals) / min(vals) if min(vals) > 0 else math.inf
-        return r <= ratio, f"max/min over sizes = {r:.2f} (stable means <= {ratio:g}); " + ", ".join(
-            f"{x}: {v:.3g}" for x, v in zip(agg.xs, series, strict=True) if v is not None
+        return (
+            r <= ratio,
+            f"max/min over sizes = {r:.2f} (stable means <= {ratio:g}); "
+            + ", ".join(
+                f"{x}: {v:.3g}" for x, v in zip(agg.xs, series, strict=True) if v is not None
+            ),
         )
 
     return check
@@ -354,82 +403,217 @@ def _always(x: Any) -> bool:
 
 
 CLAIMS: tuple[Claim, ...] = (
-    Claim("4, grid size", "RTAA* is the fastest planner at grid size 50", "paper-grid-size",
-          _extreme_everywhere("rtaastar", "solving_time_ms", xs=lambda x: x == 50)),
-    Claim("4, grid size", "ARA*'s solving time is stable across grid sizes", "paper-grid-size",
-          _stable("arastar", "solving_time_ms", 2.0)),
-    Claim("4, grid size", "LRTA* has the highest solving time at every size (vs ARA*, RTAA*, D* Lite, LPA*)",
-          "paper-grid-size", _extreme_everywhere("lrtastar", "solving_time_ms", worst=True, exclude=("dstar",))),
-    Claim("4, grid size", "D* Lite is faster than LPA* at every grid size", "paper-grid-size",
-          _compare("dstar_lite", "lpastar", "solving_time_ms", _always)),
-    Claim("4, grid size", "D* Lite gives the lowest path cost at every grid size", "paper-grid-size",
-          _extreme_everywhere("dstar_lite", "path_cost")),
-    Claim("4, grid size", "D* Lite (with LPA*) needs the least memory at every grid size", "paper-grid-size",
-          _extreme_everywhere("dstar_lite", "memory_kb", tie_rel=0.05)),
-    Claim("4, distance", "ARA* is fastest below distance 140, RTAA* from 140 on", "paper-distance",
-          _crossover("arastar", "rtaastar", 140.0)),
-    Claim("4, distance", "Solving time grows with the start-goal distance for every planner", "paper-distance",
-          _increases("solving_time_ms")),
-    Claim("4, distance", "Path cost grows with the start-goal distance for every planner", "paper-distance",
-          _increases("path_cost")),
-    Claim("4, distance", "D* Lite gives the lowest path cost at every distance", "paper-distance",
-          _extreme_everywhere("dstar_lite", "path_cost")),
-    Claim("4, distance", "D* Lite allocates the least memory at every distance", "paper-distance",
-          _extreme_everywhere("dstar_lite", "memory_kb")),
-    Claim("4, distance", "D* allocates the most memory at every distance", "paper-distance",
-          _extreme_everywhere("dstar", "memory_kb", worst=True)),
-    Claim("4, density", "RTAA* is the fastest planner at every obstacle density", "paper-density",
-          _extreme_everywhere("rtaastar", "solving_time_ms")),
-    Claim("4, density", "Path cost grows with obstacle density for every planner", "paper-density",
-          _increases("path_cost")),
-    Claim("4, density", "D* Lite gives the lowest path cost at every density", "paper-density",
-          _extreme_everywhere("dstar_lite", "path_cost")),
-    Claim("4, density", "D* Lite allocates the least memory at every density", "paper-density",
-          _extreme_everywhere("dstar_lite", "memory_kb")),
-    Claim("4, density", "D* allocates the most memory at every density", "paper-density",
-          _extreme_everywhere("dstar", "memory_kb", worst=True)),
-    Claim("4, walls", "Path cost grows as walls are added, for every planner", "paper-walls",
-          _increases("path_cost")),
-    Claim("4, walls", "LRTA* has the highest solving time with walls", "paper-walls",
-          _extreme_everywhere("lrtastar", "solving_time_ms", worst=True)),
-    Claim("4, walls", "D* Lite gives the lowest path cost with walls", "paper-walls",
-          _extreme_everywhere("dstar_lite", "path_cost")),
-    Claim("4, walls", "D* allocates the most memory with walls", "paper-walls",
-          _extreme_everywhere("dstar", "memory_kb", worst=True)),
-    Claim("4, walls", "LPA* allocates the least memory with walls", "paper-walls",
-          _extreme_everywhere("lpastar", "memory_kb")),
-    Claim("4, wall length", "ARA* has the lowest solving time at every wall length", "paper-wall-length",
-          _extreme_everywhere("arastar", "solving_time_ms")),
-    Claim("4, wall length", "LRTA* has the highest solving time at every wall length", "paper-wall-length",
-          _extreme_everywhere("lrtastar", "solving_time_ms", worst=True)),
-    Claim("4, wall length", "Solving time grows with wall length for every planner", "paper-wall-length",
-          _increases("solving_time_ms")),
-    Claim("4, wall length", "Path cost grows with wall length for every planner", "paper-wall-length",
-          _increases("path_cost")),
-    Claim("4, wall length", "D* allocates the most memory at every wall length", "paper-wall-length",
-          _extreme_everywhere("dstar", "memory_kb", worst=True)),
-    Claim("4, wall length", "D* Lite gives the lowest path cost at every wall length", "paper-wall-length",
-          _extreme_everywhere("dstar_lite", "path_cost")),
-    Claim("6, conclusion", "ARA* is faster than RTAA* on grids larger than 100", "paper-grid-size",
-          _compare("arastar", "rtaastar", "solving_time_ms", lambda x: float(x) > 100)),
-    Claim("6, conclusion", "RTAA* is faster than ARA* on small grids (<= 100)", "paper-grid-size",
-          _compare("rtaastar", "arastar", "solving_time_ms", lambda x: float(x) <= 100)),
-)  # fmt: skip
+    Claim(
+        "4, grid size",
+        "RTAA* is the fastest planner at grid size 50",
+        "paper-grid-size",
+        _extreme_everywhere("rtaastar", "solving_time_ms", xs=lambda x: x == 50),
+    ),
+    Claim(
+        "4, grid size",
+        "ARA*'s solving time is stable across grid sizes",
+        "paper-grid-size",
+        _stable("arastar", "solving_time_ms", 2.0),
+    ),
+    Claim(
+        "4, grid size",
+        "LRTA* has the highest solving time at every size (vs ARA*, RTAA*, D* Lite, LPA*)",
+        "paper-grid-size",
+        _extreme_everywhere("lrtastar", "solving_time_ms", worst=True, exclude=("dstar",)),
+    ),
+    Claim(
+        "4, grid size",
+        "D* Lite is faster than LPA* at every grid size",
+        "paper-grid-size",
+        _compare("dstar_lite", "lpastar", "solving_time_ms", _always),
+    ),
+    Claim(
+        "4, grid size",
+        "D* Lite gives the lowest path cost at every grid size",
+        "paper-grid-size",
+        _extreme_everywhere("dstar_lite", "path_cost"),
+    ),
+    Claim(
+        "4, grid size",
+        "D* Lite (with LPA*) needs the least memory at every grid size",
+        "paper-grid-size",
+        _extreme_everywhere("dstar_lite", "memory_kb", tie_rel=0.05),
+    ),
+    Claim(
+        "4, distance",
+        "ARA* is fastest below distance 140, RTAA* from 140 on",
+        "paper-distance",
+        _crossover("arastar", "rtaastar", 140.0),
+    ),
+    Claim(
+        "4, distance",
+        "Solving time grows with the start-goal distance for every planner",
+        "paper-distance",
+        _increases("solving_time_ms"),
+    ),
+    Claim(
+        "4, distance",
+        "Path cost grows with the start-goal distance for every planner",
+        "paper-distance",
+        _increases("path_cost"),
+    ),
+    Claim(
+        "4, distance",
+        "D* Lite gives the lowest path cost at every distance",
+        "paper-distance",
+        _extreme_everywhere("dstar_lite", "path_cost"),
+    ),
+    Claim(
+        "4, distance",
+        "D* Lite allocates the least memory at every distance",
+        "paper-distance",
+        _extreme_everywhere("dstar_lite", "memory_kb"),
+    ),
+    Claim(
+        "4, distance",
+        "D* allocates the most memory at every distance",
+        "paper-distance",
+        _extreme_everywhere("dstar", "memory_kb", worst=True),
+    ),
+    Claim(
+        "4, density",
+        "RTAA* is the fastest planner at every obstacle density",
+        "paper-density",
+        _extreme_everywhere("rtaastar", "solving_time_ms"),
+    ),
+    Claim(
+        "4, density",
+        "Path cost grows with obstacle density for every planner",
+        "paper-density",
+        _increases("path_cost"),
+    ),
+    Claim(
+        "4, density",
+        "D* Lite gives the lowest path cost at every density",
+        "paper-density",
+        _extreme_everywhere("dstar_lite", "path_cost"),
+    ),
+    Claim(
+        "4, density",
+        "D* Lite allocates the least memory at every density",
+        "paper-density",
+        _extreme_everywhere("dstar_lite", "memory_kb"),
+    ),
+    Claim(
+        "4, density",
+        "D* allocates the most memory at every density",
+        "paper-density",
+        _extreme_everywhere("dstar", "memory_kb", worst=True),
+    ),
+    Claim(
+        "4, walls",
+        "Path cost grows as walls are added, for every planner",
+        "paper-walls",
+        _increases("path_cost"),
+    ),
+    Claim(
+        "4, walls",
+        "LRTA* has the highest solving time with walls",
+        "paper-walls",
+        _extreme_everywhere("lrtastar", "solving_time_ms", worst=True),
+    ),
+    Claim(
+        "4, walls",
+        "D* Lite gives the lowest path cost with walls",
+        "paper-walls",
+        _extreme_everywhere("dstar_lite", "path_cost"),
+    ),
+    Claim(
+        "4, walls",
+        "D* allocates the most memory with walls",
+        "paper-walls",
+        _extreme_everywhere("dstar", "memory_kb", worst=True),
+    ),
+    Claim(
+        "4, walls",
+        "LPA* allocates the least memory with walls",
+        "paper-walls",
+        _extreme_everywhere("lpastar", "memory_kb"),
+    ),
+    Claim(
+        "4, wall length",
+        "ARA* has the lowest solving time at every wall length",
+        "paper-wall-length",
+        _extreme_everywhere("arastar", "solving_time_ms"),
+    ),
+    Claim(
+        "4, wall length",
+        "LRTA* has the highest solving time at every wall length",
+        "paper-wall-length",
+        _extreme_everywhere("lrtastar", "solving_time_ms", worst=True),
+    ),
+    Claim(
+        "4, wall length",
+        "Solving time grows with wall length for every planner",
+        "paper-wall-length",
+        _increases("solving_time_ms"),
+    ),
+    Claim(
+        "4, wall length",
+        "Path cost grows with wall length for every planner",
+        "paper-wall-length",
+        _increases("path_cost"),
+    ),
+    Claim(
+        "4, wall length",
+        "D* allocates the most memory at every wall length",
+        "paper-wall-length",
+        _extreme_everywhere("dstar", "memory_kb", worst=True),
+    ),
+    Claim(
+        "4, wall length",
+        "D* Lite gives the lowest path cost at every wall length",
+        "paper-wall-length",
+        _extreme_everywhere("dstar_lite", "path_cost"),
+    ),
+    Claim(
+        "6, conclusion",
+        "ARA* is faster than RTAA* on grids larger than 100",
+        "paper-grid-size",
+        _compare("arastar", "rtaastar", "solving_time_ms", lambda x: float(x) > 100),
+    ),
+    Claim(
+        "6, conclusion",
+        "RTAA* is faster than ARA* on small grids (<= 100)",
+        "paper-grid-size",
+        _compare("rtaastar", "arastar", "solving_time_ms", lambda x: float(x) <= 100),
+    ),
+)
 
 
 def check_claims(aggs: Sequence[Aggregates]) -> list[dict[str, Any]]:
     """Each claim against the sweep of its preset (the newest, if several)."""
     by_preset = {a.preset: a for a in sorted(aggs, key=lambda a: a.sweep_id)}
-    out = []
+    out: list[dict[str, Any]] = []
     for c in CLAIMS:
         agg = by_preset.get(c.preset)
         if agg is None:
-            out.append({"section": c.where, "claim": c.text, "preset": c.preset, "holds": None,
-                        "detail": "preset not in the report's sweeps"})  # fmt: skip
+            out.append(
+                {
+                    "section": c.where,
+                    "claim": c.text,
+                    "preset": c.preset,
+                    "holds": None,
+                    "detail": "preset not in the report's sweeps",
+                }
+            )
             continue
         holds, detail = c.check(agg)
-        out.append({"section": c.where, "claim": c.text, "preset": c.preset, "sweep": agg.sweep_id,
-                    "holds": holds, "detail": detail})  # fmt: skip
+        out.append(
+            {
+                "section": c.where,
+                "claim": c.text,
+                "preset": c.preset,
+                "sweep": agg.sweep_id,
+                "holds": holds,
+                "detail": detail,
+            }
+        )
     return out
 
 
@@ -472,13 +656,24 @@ def write_report(session: Session, sweep_ids: Sequence[int], out: Path) -> dict[
             f"- sweep {s['id']} `{s['preset']}`: {s['done']}/{s['planned']} runs, {s['status']}, "
             f"repeats {s['repeats']}, planners {', '.join(s['planners'])}; "
             f"{prov.get('cpu_model', '?')} x{prov.get('cpu_count', '?')}, gridpilot "
-            f"{prov.get('gridpilot_version', '?')}, numpy {prov.get('numpy', '?')}, numba {prov.get('numba', '?')}; "
+            f"{prov.get('gridpilot_version', '?')}, numpy {prov.get('numpy', '?')}, "
+            f"numba {prov.get('numba', '?')}; "
             f"{prov.get('started_at', '?')} .. {prov.get('finished_at', '?')}"
         )
     lines += ["", "## Figures", ""]
     for agg in aggs:
         for metric, label in METRICS:
             lines.append(f"![{label} vs {agg.varied}]({agg.preset}-{metric}.svg)")
-    lines += ["", "## Table (paper's Table 1 layout)", "", table, "", "## The paper's claims", "", claims, ""]
+    lines += [
+        "",
+        "## Table (paper's Table 1 layout)",
+        "",
+        table,
+        "",
+        "## The paper's claims",
+        "",
+        claims,
+        "",
+    ]
     (out / "README.md").write_text("\n".join(lines), encoding="utf-8")
     return {"figures": figures, "claims": checked, "out": str(out)}

@@ -409,11 +409,28 @@ def _open_sweep(
 
 def _row(sweep_id: int, task: Task, outcome: Outcome) -> dict[str, Any]:
     keep = (
-        "status", "error", "repeats", "solving_time_ms", "solving_time_ms_mean", "solving_time_ms_std",
-        "solving_time_ms_min", "solving_time_ms_max", "memory_kb", "path_cost", "path_length",
-        "suboptimality", "expansions", "generated", "touched", "peak_open", "lookahead_iterations",
-        "replans", "solutions", "extras", "wall_time_s",
-    )  # fmt: skip
+        "status",
+        "error",
+        "repeats",
+        "solving_time_ms",
+        "solving_time_ms_mean",
+        "solving_time_ms_std",
+        "solving_time_ms_min",
+        "solving_time_ms_max",
+        "memory_kb",
+        "path_cost",
+        "path_length",
+        "suboptimality",
+        "expansions",
+        "generated",
+        "touched",
+        "peak_open",
+        "lookahead_iterations",
+        "replans",
+        "solutions",
+        "extras",
+        "wall_time_s",
+    )
     row = {k: outcome.get(k) for k in keep}
     row.update(
         sweep_id=sweep_id,

@@ -38,4 +38,4 @@ __all__ = [
 
 # The benchmark tables register on Base.metadata when this package is imported, so
 # the migrations (and their models-match test) see them.
-from benchmarks.db import results as results  # noqa: E402
+from benchmarks.db import results as results

@@ -181,7 +181,8 @@ def _insert_ignore(session: Session, model: type[Base], values: dict[str, Any]) 
         session.add(model(**values))
         session.flush()
         return True
-    return bool(session.execute(stmt).rowcount)
+    result: Any = session.execute(stmt)
+    return bool(result.rowcount)
 
 
 def put_instance(session: Session, *, instance: Instance) -> str:

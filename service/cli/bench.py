@@ -19,8 +19,12 @@ __all__ = ["register"]
 
 
 def _add_db(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--db", metavar="URL", default=None,
-                   help="database URL (default: GRIDPILOT_DATABASE_URL or ./gridpilot.sqlite3)")  # fmt: skip
+    p.add_argument(
+        "--db",
+        metavar="URL",
+        default=None,
+        help="database URL (default: GRIDPILOT_DATABASE_URL or ./gridpilot.sqlite3)",
+    )
 
 
 def _csv_list(text: str) -> list[str]:
@@ -33,7 +37,9 @@ def _sweep_ids(text: str) -> list[int] | None:
     try:
         return [int(t) for t in _csv_list(text)]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected sweep ids like 3 or 1,2,5 or 'all', got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected sweep ids like 3 or 1,2,5 or 'all', got {text!r}"
+        ) from None
 
 
 def register(subparsers: Any) -> None:
@@ -42,22 +48,36 @@ def register(subparsers: Any) -> None:
 
     p = sub.add_parser("presets", help="list the sweep presets with their parameters")
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.add_argument("--ms-per-call", type=float, default=1.0,
-                   help="assumed plan() time for the estimate (default 1 ms)")  # fmt: skip
+    p.add_argument(
+        "--ms-per-call",
+        type=float,
+        default=1.0,
+        help="assumed plan() time for the estimate (default 1 ms)",
+    )
     p.add_argument("--workers", type=int, default=2, help="workers for the estimate (default 2)")
     p.set_defaults(handler=_presets)
 
     p = sub.add_parser("run", help="run (or resume) a sweep")
-    p.add_argument("--preset", help="preset name, several comma-separated, or 'paper' for all five")
-    p.add_argument("--planners", type=_csv_list, help="comma-separated planner names (default: the preset's)")
+    p.add_argument(
+        "--preset", help="preset name, several comma-separated, or 'paper' for all five"
+    )
+    p.add_argument(
+        "--planners", type=_csv_list, help="comma-separated planner names (default: the preset's)"
+    )
     p.add_argument("--instances", type=int, help="instances per setting (default: the preset's)")
     p.add_argument("--repeats", type=int, help="timed repeats per run (default: the preset's)")
     p.add_argument("--workers", type=int, help="worker processes (default: CPU count)")
     p.add_argument("--executor", choices=("local", "dask"), default="local")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler (default: a LocalCluster)")
+    p.add_argument(
+        "--scheduler", metavar="ADDRESS", help="Dask scheduler (default: a LocalCluster)"
+    )
     p.add_argument("--resume", type=int, metavar="SWEEP_ID", help="continue this sweep")
-    p.add_argument("--new", action="store_true", help="start a new sweep even if an unfinished one matches")
-    p.add_argument("--report", metavar="DIR", type=Path, help="write the report of the sweeps run here")
+    p.add_argument(
+        "--new", action="store_true", help="start a new sweep even if an unfinished one matches"
+    )
+    p.add_argument(
+        "--report", metavar="DIR", type=Path, help="write the report of the sweeps run here"
+    )
     _add_db(p)
     p.set_defaults(handler=_run)
 
@@ -68,8 +88,13 @@ def register(subparsers: Any) -> None:
 
     p = sub.add_parser("results", help="query results, optionally grouped")
     p.add_argument("--sweep", type=_sweep_ids, default=None, help="sweep ids (default: all)")
-    p.add_argument("--where", action="append", default=[], metavar="FILTER",
-                   help="column=value, column<=number, planner=astar|dijkstra; repeatable")  # fmt: skip
+    p.add_argument(
+        "--where",
+        action="append",
+        default=[],
+        metavar="FILTER",
+        help="column=value, column<=number, planner=astar|dijkstra; repeatable",
+    )
     p.add_argument("--group-by", type=_csv_list, default=None, metavar="COLUMNS")
     p.add_argument("--metric", default="solving_time_ms", help="metric to aggregate (grouped)")
     p.add_argument("--limit", type=int, default=None, help="at most this many rows")
@@ -78,9 +103,13 @@ def register(subparsers: Any) -> None:
     _add_db(p)
     p.set_defaults(handler=_results)
 
-    p = sub.add_parser("report", help="figures, Table-1-style table and the paper's claims checked")
+    p = sub.add_parser(
+        "report", help="figures, Table-1-style table and the paper's claims checked"
+    )
     p.add_argument("--sweep", type=_sweep_ids, required=True, help="sweep ids, or 'all'")
-    p.add_argument("--out", type=Path, default=Path("report"), help="output folder (default ./report)")
+    p.add_argument(
+        "--out", type=Path, default=Path("report"), help="output folder (default ./report)"
+    )
     _add_db(p)
     p.set_defaults(handler=_report)
 
@@ -96,16 +125,29 @@ def _presets(args: argparse.Namespace) -> int:
         est = estimate_seconds([name], ms_per_call=args.ms_per_call, workers=args.workers)
         print(f"{name}: {p.description}")
         print(f"  varied: {p.varied}; settings: {', '.join(s.label for s in p.settings)}")
-        print(f"  instances: {p.count_instances()} ({p.instances_per_setting} per setting), "
-              f"repeats {p.repeats}, heuristic {p.heuristic}, time limit {p.time_limit_ms:g} ms")  # fmt: skip
-        print(f"  planners: {', '.join(p.planners)}" + (f" (+ {', '.join(p.references)} if installed)" if p.references else ""))
+        print(
+            f"  instances: {p.count_instances()} ({p.instances_per_setting} per setting), "
+            f"repeats {p.repeats}, heuristic {p.heuristic}, time limit {p.time_limit_ms:g} ms"
+        )
+        print(
+            f"  planners: {', '.join(p.planners)}"
+            + (f" (+ {', '.join(p.references)} if installed)" if p.references else "")
+        )
         if p.planner_settings:
-            print("  planner settings: " + "; ".join(f"{k} {dict(v)}" for k, v in p.planner_settings.items()))
-        print(f"  estimate: {est / 60:.1f} min at {args.ms_per_call:g} ms per plan() call, {args.workers} workers")
+            print(
+                "  planner settings: "
+                + "; ".join(f"{k} {dict(v)}" for k, v in p.planner_settings.items())
+            )
+        print(
+            f"  estimate: {est / 60:.1f} min at {args.ms_per_call:g} ms per plan() call, "
+            f"{args.workers} workers"
+        )
         print(f"  rationale: {p.rationale}")
     total = estimate_seconds(PAPER_PRESETS, ms_per_call=args.ms_per_call, workers=args.workers)
-    print(f"\nfull paper experiment (`--preset paper`, six paper planners): {total / 60:.1f} min "
-          f"estimated at {args.ms_per_call:g} ms per call on {args.workers} workers")  # fmt: skip
+    print(
+        f"\nfull paper experiment (`--preset paper`, six paper planners): {total / 60:.1f} min "
+        f"estimated at {args.ms_per_call:g} ms per call on {args.workers} workers"
+    )
     return 0
 
 
@@ -117,7 +159,9 @@ def _run(args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
     logging.getLogger("alembic").setLevel(logging.WARNING)
     if args.resume is None and not args.preset:
-        print("gridpilot: error: bench run needs --preset NAME or --resume SWEEP_ID", file=sys.stderr)
+        print(
+            "gridpilot: error: bench run needs --preset NAME or --resume SWEEP_ID", file=sys.stderr
+        )
         return 2
     executor = make_executor(args.executor, workers=args.workers, scheduler=args.scheduler)
     common: dict[str, Any] = {"db_url": args.db, "executor": executor}
@@ -125,14 +169,21 @@ def _run(args: argparse.Namespace) -> int:
         summaries = [run_sweep(resume=args.resume, **common)]
     else:
         summaries = run_preset(
-            args.preset, planners=args.planners, instances=args.instances, repeats=args.repeats,
-            new=args.new, **common,
-        )  # fmt: skip
+            args.preset,
+            planners=args.planners,
+            instances=args.instances,
+            repeats=args.repeats,
+            new=args.new,
+            **common,
+        )
     bad = 0
     for s in summaries:
         statuses = ", ".join(f"{k} {v}" for k, v in sorted(s.statuses.items())) or "nothing new"
-        print(f"sweep {s.sweep_id} ({s.preset}): {s.planned} runs planned, {s.already_done} already done, "
-              f"{s.written} written ({statuses}) in {s.seconds:.1f} s")  # fmt: skip
+        print(
+            f"sweep {s.sweep_id} ({s.preset}): {s.planned} runs planned, "
+            f"{s.already_done} already done, "
+            f"{s.written} written ({statuses}) in {s.seconds:.1f} s"
+        )
         for f in s.failures:
             print(f"  instance not made: {f['setting']} seed {f['seed']}: {f['reason']}")
         bad += len(s.failures)
@@ -219,12 +270,22 @@ def _results(args: argparse.Namespace) -> int:
         with _with_session(args.db) as session:
             if args.group_by:
                 rows = grouped_results(
-                    session, group_by=args.group_by, metric=args.metric, sweeps=args.sweep,
-                    filters=filters, offset=args.offset, limit=args.limit,
-                )  # fmt: skip
+                    session,
+                    group_by=args.group_by,
+                    metric=args.metric,
+                    sweeps=args.sweep,
+                    filters=filters,
+                    offset=args.offset,
+                    limit=args.limit,
+                )
             else:
-                rows = result_rows(session, sweeps=args.sweep, filters=filters, offset=args.offset,
-                                   limit=args.limit)  # fmt: skip
+                rows = result_rows(
+                    session,
+                    sweeps=args.sweep,
+                    filters=filters,
+                    offset=args.offset,
+                    limit=args.limit,
+                )
     except QueryError as exc:
         print(f"gridpilot: error: {exc}", file=sys.stderr)
         return 2
@@ -249,5 +310,8 @@ def _report(args: argparse.Namespace) -> int:
     held = sum(1 for c in out["claims"] if c["holds"] is True)
     failed = sum(1 for c in out["claims"] if c["holds"] is False)
     print(f"{len(out['figures'])} figure files, table.md, claims.md and README.md in {out['out']}")
-    print(f"paper claims: {held} hold, {failed} do not, {len(out['claims']) - held - failed} not checked")
+    print(
+        f"paper claims: {held} hold, {failed} do not, "
+        f"{len(out['claims']) - held - failed} not checked"
+    )
     return 0

@@ -16,8 +16,12 @@ def register(subparsers: Any) -> None:
         ("current", _current, "print the database's schema revision and the newest one"),
     ):
         p = sub.add_parser(name, help=text)
-        p.add_argument("--db", metavar="URL", default=None,
-                       help="database URL (default: GRIDPILOT_DATABASE_URL or ./gridpilot.sqlite3)")  # fmt: skip
+        p.add_argument(
+            "--db",
+            metavar="URL",
+            default=None,
+            help="database URL (default: GRIDPILOT_DATABASE_URL or ./gridpilot.sqlite3)",
+        )
         p.set_defaults(handler=handler)
 
 
@@ -32,7 +36,10 @@ def _upgrade(args: argparse.Namespace) -> int:
         after = current_revision(engine)
     finally:
         engine.dispose()
-    print(f"database at revision {after}" + (f" (was {before})" if before != after else " (up to date)"))
+    print(
+        f"database at revision {after}"
+        + (f" (was {before})" if before != after else " (up to date)")
+    )
     return 0
 
 

@@ -84,12 +84,16 @@ def sweep(sweep_id: int, session: BenchSession) -> dict[str, Any]:
 @router.get("/results", response_model=ResultPage, summary="Benchmark results")
 def results(
     session: BenchSession,
-    sweep: Annotated[list[int] | None, Query(description="sweep ids (repeatable); all if absent")] = None,
+    sweep: Annotated[
+        list[int] | None, Query(description="sweep ids (repeatable); all if absent")
+    ] = None,
     where: Annotated[
         list[str] | None,
         Query(description="filters like density>=0.2, planner=astar|dijkstra (repeatable)"),
     ] = None,
-    group_by: Annotated[str | None, Query(description="comma-separated columns, e.g. planner,density")] = None,
+    group_by: Annotated[
+        str | None, Query(description="comma-separated columns, e.g. planner,density")
+    ] = None,
     metric: Annotated[str, Query(description="metric aggregated per group")] = "solving_time_ms",
     offset: Annotated[int, Query(ge=0)] = 0,
     limit: Annotated[int, Query(ge=1, le=10_000)] = 100,
@@ -98,9 +102,15 @@ def results(
         filters = [parse_filter(w) for w in where or []]
         if group_by:
             cols = [c.strip() for c in group_by.split(",") if c.strip()]
-            groups = grouped_results(session, group_by=cols, metric=metric, sweeps=sweep, filters=filters)
+            groups = grouped_results(
+                session, group_by=cols, metric=metric, sweeps=sweep, filters=filters
+            )
             return ResultPage(
-                total=len(groups), offset=offset, limit=limit, grouped=True, items=groups[offset : offset + limit]
+                total=len(groups),
+                offset=offset,
+                limit=limit,
+                grouped=True,
+                items=groups[offset : offset + limit],
             )
         total = count_results(session, sweeps=sweep, filters=filters)
         rows = result_rows(session, sweeps=sweep, filters=filters, offset=offset, limit=limit)

@@ -32,10 +32,14 @@ def _rows(url: str, sweep_id: int) -> list[tuple[Any, ...]]:
     try:
         with make_session_factory(engine)() as s:
             stmt = select(
-                ResultRecord.instance_id, ResultRecord.planner, ResultRecord.params_hash,
-                ResultRecord.status, ResultRecord.path_cost, ResultRecord.expansions,
+                ResultRecord.instance_id,
+                ResultRecord.planner,
+                ResultRecord.params_hash,
+                ResultRecord.status,
+                ResultRecord.path_cost,
+                ResultRecord.expansions,
                 ResultRecord.repeats,
-            ).where(ResultRecord.sweep_id == sweep_id)  # fmt: skip
+            ).where(ResultRecord.sweep_id == sweep_id)
             return sorted(tuple(r) for r in s.execute(stmt))
     finally:
         engine.dispose()
@@ -64,34 +68,84 @@ def test_smoke_writes_expected_rows_and_groups(
     sweep = _sweep(database_url, 1)
     assert sweep.status == "finished" and sweep.planned == SMOKE_ROWS
     prov = sweep.provenance
-    for key in ("gridpilot_version", "python", "numpy", "numba", "cpu_model", "cpu_count",
-                "started_at", "finished_at", "preset", "planners"):  # fmt: skip
+    for key in (
+        "gridpilot_version",
+        "python",
+        "numpy",
+        "numba",
+        "cpu_model",
+        "cpu_count",
+        "started_at",
+        "finished_at",
+        "preset",
+        "planners",
+    ):
         assert key in prov, key
     assert prov["planners"]["astar"]["version"]
 
-    args = ["bench", "results", "--db", database_url, "--group-by", "planner,size", "--format", "json"]
+    args = [
+        "bench",
+        "results",
+        "--db",
+        database_url,
+        "--group-by",
+        "planner,size",
+        "--format",
+        "json",
+    ]
     assert main(args) == 0
     groups = json.loads(capsys.readouterr().out)
     assert [(g["planner"], g["width"], g["n"]) for g in groups] == [
-        ("astar", 16, 2), ("astar", 24, 2), ("dijkstra", 16, 2), ("dijkstra", 24, 2),
-    ]  # fmt: skip
+        ("astar", 16, 2),
+        ("astar", 24, 2),
+        ("dijkstra", 16, 2),
+        ("dijkstra", 24, 2),
+    ]
     assert all(g["metric"] == "solving_time_ms" and g["mean"] > 0 for g in groups)
 
-    args = ["bench", "results", "--db", database_url, "--group-by", "planner",
-            "--metric", "path_cost", "--where", "size>=20", "--format", "json"]  # fmt: skip
+    args = [
+        "bench",
+        "results",
+        "--db",
+        database_url,
+        "--group-by",
+        "planner",
+        "--metric",
+        "path_cost",
+        "--where",
+        "size>=20",
+        "--format",
+        "json",
+    ]
     assert main(args) == 0
     groups = json.loads(capsys.readouterr().out)
     assert [g["n"] for g in groups] == [2, 2]
     # Both planners are optimal: the same mean path cost on the same instances.
     assert groups[0]["mean"] == pytest.approx(groups[1]["mean"])
 
-    assert main(["bench", "results", "--db", database_url, "--where", "planner=astar", "--format", "csv"]) == 0
+    assert (
+        main(
+            [
+                "bench",
+                "results",
+                "--db",
+                database_url,
+                "--where",
+                "planner=astar",
+                "--format",
+                "csv",
+            ]
+        )
+        == 0
+    )
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[0].startswith("sweep_id,") and len(lines) == 1 + 4
 
     assert main(["bench", "sweeps", "--db", database_url, "--format", "json"]) == 0
     sweeps = json.loads(capsys.readouterr().out)
-    assert [(s["id"], s["done"], s["planned"], s["status"]) for s in sweeps] == [(1, 8, 8, "finished")]
+    assert [(s["id"], s["done"], s["planned"], s["status"]) for s in sweeps] == [
+        (1, 8, 8, "finished")
+    ]
 
 
 def test_resume_skips_what_is_done(tmp_path: Path) -> None:
@@ -122,14 +176,26 @@ def _count(url: str) -> int:
 @pytest.mark.slow
 def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path: Path) -> None:
     # Enough repeats that each run takes a noticeable time, so the kill lands mid-sweep.
-    cmd = ["bench", "run", "--preset", "paper-walls", "--planners", "dijkstra,astar",
-           "--repeats", "400", "--workers", "1"]  # fmt: skip
+    cmd = [
+        "bench",
+        "run",
+        "--preset",
+        "paper-walls",
+        "--planners",
+        "dijkstra,astar",
+        "--repeats",
+        "400",
+        "--workers",
+        "1",
+    ]
     killed = f"sqlite:///{tmp_path / 'killed.sqlite3'}"
     total = 6 * 2
     proc = subprocess.Popen(
-        _gridpilot(*cmd, "--db", killed), start_new_session=True,
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
+        _gridpilot(*cmd, "--db", killed),
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.monotonic() + 120
         while _count(killed) < 1:
@@ -167,19 +233,48 @@ def test_dask_local_cluster_gives_the_local_rows(tmp_path: Path) -> None:
     local = f"sqlite:///{tmp_path / 'local.sqlite3'}"
     dask = f"sqlite:///{tmp_path / 'dask.sqlite3'}"
     assert main(["bench", "run", "--preset", "smoke", "--db", local, "--workers", "2"]) == 0
-    assert main(["bench", "run", "--preset", "smoke", "--db", dask, "--executor", "dask", "--workers", "2"]) == 0
+    assert (
+        main(
+            [
+                "bench",
+                "run",
+                "--preset",
+                "smoke",
+                "--db",
+                dask,
+                "--executor",
+                "dask",
+                "--workers",
+                "2",
+            ]
+        )
+        == 0
+    )
     a, b = _rows(local, 1), _rows(dask, 1)
     assert len(a) == SMOKE_ROWS and a == b
     assert _sweep(dask, 1).provenance["executor"]["executor"] == "dask"
 
 
-def _task(planner: str, grid: Grid, start: tuple[int, int], goal: tuple[int, int], **kw: Any) -> Task:
+def _task(
+    planner: str, grid: Grid, start: tuple[int, int], goal: tuple[int, int], **kw: Any
+) -> Task:
     fields: dict[str, Any] = {
-        "instance_id": "x", "setting": "s", "planner": planner, "params": {}, "params_hash": "h",
-        "width": grid.width, "height": grid.height, "bits": grid.to_bits(), "start": start,
-        "goal": goal, "movement": "8-connected", "heuristic": "euclidean", "repeats": 2,
-        "time_limit_ms": None, "optimal_cost": None,
-    }  # fmt: skip
+        "instance_id": "x",
+        "setting": "s",
+        "planner": planner,
+        "params": {},
+        "params_hash": "h",
+        "width": grid.width,
+        "height": grid.height,
+        "bits": grid.to_bits(),
+        "start": start,
+        "goal": goal,
+        "movement": "8-connected",
+        "heuristic": "euclidean",
+        "repeats": 2,
+        "time_limit_ms": None,
+        "optimal_cost": None,
+    }
     fields.update(kw)
     return Task(**fields)
 
