@@ -42,7 +42,9 @@ def upgrade() -> None:
         sa.Column("group_key", sa.String(length=255), nullable=False),
         sa.Column("features", sa.JSON(), nullable=False),
         sa.Column("created_at", sa.DateTime(timezone=True), nullable=False),
-        sa.ForeignKeyConstraint(["grid_id"], ["grids.id"], name=op.f("fk_instances_grid_id_grids")),
+        sa.ForeignKeyConstraint(
+            ["grid_id"], ["grids.id"], name=op.f("fk_instances_grid_id_grids")
+        ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_instances")),
     )
     with op.batch_alter_table("instances", schema=None) as batch_op:
@@ -104,7 +106,10 @@ def upgrade() -> None:
             ["instance_id"], ["instances.id"], name=op.f("fk_results_instance_id_instances")
         ),
         sa.ForeignKeyConstraint(
-            ["sweep_id"], ["sweeps.id"], name=op.f("fk_results_sweep_id_sweeps"), ondelete="CASCADE"
+            ["sweep_id"],
+            ["sweeps.id"],
+            name=op.f("fk_results_sweep_id_sweeps"),
+            ondelete="CASCADE",
         ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_results")),
         sa.UniqueConstraint(
