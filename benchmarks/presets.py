@@ -171,8 +171,8 @@ def _walls(label: str, value: int, walls: int, length: int) -> Setting:
 
 
 _GRID_SIZES = (50, 100, 150, 200, 250, 300)
-_DISTANCES = (20.0, 50.0, 80.0, 110.0, 140.0, 170.0, 200.0, 230.0, 260.0)
-_DENSITIES = (0.05, 0.10, 0.15, 0.20, 0.25, 0.30, 0.35, 0.40)
+_DISTANCES = (20.0, 60.0, 100.0, 140.0, 180.0, 220.0, 260.0)
+_DENSITIES = (0.05, 0.10, 0.15, 0.20, 0.25, 0.30, 0.35)
 #: MovingAI maps of the shipped sample, one per family (the 1024x1024 sc1 map and the
 #: maze are left out of the default preset: real-time planners wander for minutes there).
 _MOVINGAI_MAPS = (
@@ -215,8 +215,9 @@ def _build() -> dict[str, Preset]:
             instances_per_setting=10,
             rationale=(
                 "The paper fixes size 300 and density 0.25 and reports a crossover near 140 "
-                "without stating its range; we sweep 20..260 in steps of 30 so 140 sits in the "
-                "middle, with four settings on either side."
+                "without stating its range; we sweep 20..260 in steps of 40, so 140 sits in "
+                "the middle with three settings on either side (seven settings keep the full "
+                "experiment inside its 15-minute budget on two cores)."
             ),
         ),
         Preset(
@@ -229,9 +230,9 @@ def _build() -> dict[str, Preset]:
             instances_per_setting=10,
             rationale=(
                 "The paper discusses densities 0.20, 0.25 and 0.35 (Table 1) without a range; "
-                "we sweep 0.05..0.40 in steps of 0.05. Above ~0.41 the free cells stop "
-                "percolating under 4-connectivity (site threshold 0.593), so a distance of 140 "
-                "inside one component becomes rare."
+                "we sweep 0.05..0.35 in steps of 0.05, ending at the densest value it names. "
+                "Much above 0.4 the free cells stop percolating under 4-connectivity (site "
+                "threshold 0.593 free), so a distance of 140 inside one component gets rare."
             ),
         ),
         Preset(
@@ -275,7 +276,7 @@ def _build() -> dict[str, Preset]:
         ),
         Preset(
             name="smoke",
-            description="Tiny instances for tests: two random grids and one walled grid",
+            description="Tiny instances for tests: two random settings, two instances each",
             varied="size",
             settings=(
                 _random("N=16", 16, 16, 0.2, 8.0),
