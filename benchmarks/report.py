@@ -31,6 +31,8 @@ METRICS = (
     ("memory_kb", "Memory allocation (KB)"),
     ("path_cost", "Path cost"),
 )
+#: The paper's Table 1 column order.
+TABLE_METRICS = ("path_cost", "memory_kb", "solving_time_ms")
 X_LABELS = {
     "size": "Grid size N (N x N)",
     "sg_distance": "Start-goal distance",
@@ -76,10 +78,12 @@ def aggregate(session: Session, sweep_id: int) -> Aggregates:
         raise LookupError(f"no sweep {sweep_id}")
     preset_name = sweep["preset"]
     varied = sweep["config"].get("varied", "setting")
-    try:
-        value_of = {s.label: s.value for s in get_preset(preset_name).settings}
-    except KeyError:
-        value_of = {}
+    value_of: dict[str, Any] = dict(sweep["config"].get("settings") or {})
+    if not value_of:
+        try:
+            value_of = {s.label: s.value for s in get_preset(preset_name).settings}
+        except KeyError:
+            value_of = {}
     cols = (
         "setting",
         "planner",
@@ -196,14 +200,14 @@ def table_markdown(aggs: Sequence[Aggregates]) -> str:
         for x in agg.xs:
             f = agg.per_setting.get(x, {})
             best: dict[str, float | None] = {}
-            for m, _ in METRICS:
+            for m in TABLE_METRICS:
                 vals = [agg.mean(m, p, x) for p in agg.planners]
                 present = [v for v in vals if v is not None]
                 best[m] = min(present) if present else None
             sg = f.get("sg_euclidean", 0.0)
             for p in agg.planners:
                 cells = []
-                for m, _ in METRICS:
+                for m in TABLE_METRICS:
                     v = agg.mean(m, p, x)
                     s = _fmt(v)
                     b = best[m]

@@ -187,6 +187,8 @@ def _sweep_config(
         "heuristic": str(preset.heuristic),
         "time_limit_ms": preset.time_limit_ms,
         "varied": preset.varied,
+        # x-axis value of each setting, so reports need not consult the (changeable) preset
+        "settings": {s.label: s.value for s in preset.settings},
     }
     return config, notes
 

@@ -1,0 +1,95 @@
+"""Reports: claims as predicates over aggregates (decided on made-up numbers whose
+answer is known), and the files a report writes for a real sweep."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from benchmarks.db import make_engine, make_session_factory
+from benchmarks.executors import LocalExecutor
+from benchmarks.report import CLAIMS, Aggregates, check_claims, paper_pick, write_report
+from benchmarks.runner import run_sweep
+
+PAPER = ["dstar", "dstar_lite", "lpastar", "lrtastar", "rtaastar", "arastar"]
+
+
+def _agg(preset: str, varied: str, table: dict[str, dict[str, dict[Any, float]]]) -> Aggregates:
+    xs = sorted({x for by_p in table.values() for series in by_p.values() for x in series})
+    data = {
+        m: {p: {x: (v, 0.0, 10) for x, v in s.items()} for p, s in by_p.items()}
+        for m, by_p in table.items()
+    }
+    planners = sorted({p for by_p in table.values() for p in by_p})
+    return Aggregates(1, preset, varied, xs, planners, data, {}, {x: {} for x in xs})
+
+
+def _claim(text_start: str) -> Any:
+    [c] = [c for c in CLAIMS if c.text.startswith(text_start)]
+    return c
+
+
+def test_crossover_claim_decided_by_the_numbers() -> None:
+    claim = _claim("ARA* is fastest below distance 140")
+    times = {p: {20.0: 5.0, 100.0: 5.0, 140.0: 5.0, 260.0: 5.0} for p in PAPER}
+    times["arastar"] = {20.0: 1.0, 100.0: 2.0, 140.0: 9.0, 260.0: 9.0}
+    times["rtaastar"] = {20.0: 3.0, 100.0: 3.0, 140.0: 2.0, 260.0: 2.0}
+    holds, detail = claim.check(_agg("paper-distance", "sg_distance", {"solving_time_ms": times}))
+    assert holds is True and "fastest ARA*" in detail and "fastest RTAA*" in detail
+    times["arastar"][140.0] = 1.0  # ARA* still fastest at 140: the claim fails there
+    holds, detail = claim.check(_agg("paper-distance", "sg_distance", {"solving_time_ms": times}))
+    assert holds is False and "fails at 140.0" in detail
+
+
+def test_lowest_cost_claim_accepts_ties_and_rejects_a_cheaper_rival() -> None:
+    claim = _claim("D* Lite gives the lowest path cost at every density")
+    cost = {p: {0.1: 100.0, 0.3: 120.0} for p in PAPER}
+    cost["lrtastar"] = {0.1: 140.0, 0.3: 190.0}
+    assert claim.check(_agg("paper-density", "density", {"path_cost": cost}))[0] is True
+    cost["lpastar"] = {0.1: 99.0, 0.3: 120.0}
+    holds, detail = claim.check(_agg("paper-density", "density", {"path_cost": cost}))
+    assert holds is False and "fails at 0.1" in detail
+
+
+def test_claims_without_their_planner_are_not_checked() -> None:
+    only_astar = _agg("paper-density", "density", {"solving_time_ms": {"astar": {0.1: 1.0}}})
+    verdicts = check_claims([only_astar])
+    density = [v for v in verdicts if v["preset"] == "paper-density"]
+    assert density and all(v["holds"] is None for v in density)
+    others = [v for v in verdicts if v["preset"] != "paper-density"]
+    assert all(v["detail"] == "preset not in the report's sweeps" for v in others)
+
+
+def test_paper_rule() -> None:
+    assert paper_pick("path_cost", 10) == paper_pick("memory_kb", 500) == "dstar_lite"
+    assert paper_pick("solving_time_ms", 139.9) == "arastar"
+    assert paper_pick("solving_time_ms", 140.0) == "rtaastar"
+
+
+def test_every_claim_names_a_paper_preset() -> None:
+    from benchmarks.presets import PAPER_PRESETS
+
+    assert len(CLAIMS) >= 20
+    assert {c.preset for c in CLAIMS} == set(PAPER_PRESETS)
+
+
+@pytest.mark.slow
+def test_report_files_for_a_sweep(tmp_path: Path) -> None:
+    url = f"sqlite:///{tmp_path / 'r.sqlite3'}"
+    summary = run_sweep("smoke", db_url=url, executor=LocalExecutor(2))
+    engine = make_engine(url)
+    try:
+        with make_session_factory(engine)() as session:
+            out = write_report(session, [summary.sweep_id], tmp_path / "rep")
+    finally:
+        engine.dispose()
+    names = sorted(p.name for p in (tmp_path / "rep").iterdir())
+    for metric in ("solving_time_ms", "memory_kb", "path_cost"):
+        assert f"smoke-{metric}.png" in names and f"smoke-{metric}.svg" in names
+    assert {"README.md", "table.md", "claims.md"} <= set(names)
+    table = (tmp_path / "rep" / "table.md").read_text()
+    assert table.count("| A* |") == 2 and table.count("| Dijkstra |") == 2  # two settings
+    assert (tmp_path / "rep" / "smoke-path_cost.png").read_bytes()[:4] == b"\x89PNG"
+    assert len(out["claims"]) == len(CLAIMS)
