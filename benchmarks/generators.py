@@ -294,7 +294,7 @@ def personalised_instance(walls: int, wall_length: int, *, with_optimal: bool = 
 
 def movingai_instances(
     map_path: Path, per_map: int | None, *, root: Path | None = None
-) -> Iterator[Instance]:
+) -> Iterator[Instance | GenerationFailure]:
     """Scenario rows of one MovingAI map as instances, ``per_map`` spread over buckets.
 
     The scenario's optimal length is the instance's optimal cost; the parameters name
@@ -312,6 +312,15 @@ def movingai_instances(
         "wall_length": None,
     }
     for sc in spread_over_buckets(scen, per_map):
+        if not (grid.is_free(sc.start) and grid.is_free(sc.goal)):
+            # Legacy rows for other unit types put an endpoint on water or trees.
+            yield GenerationFailure(
+                "movingai",
+                {"map": rel, "scenario_line": sc.line},
+                None,
+                f"scenario line {sc.line}: start {sc.start} or goal {sc.goal} is not passable",
+            )
+            continue
         yield Instance(
             generator="movingai",
             params={"map": rel, "scenario_line": sc.line, "bucket": sc.bucket},

@@ -152,8 +152,9 @@ def test_movingai_instances_carry_optimal_lengths(movingai: object) -> None:
 
     root = Path(str(movingai))
     path = root / "dao" / "arena.map"
-    items = list(movingai_instances(path, 12, root=root))
-    assert len(items) == 12
+    made = list(movingai_instances(path, 12, root=root))
+    items = [i for i in made if isinstance(i, Instance)]
+    assert len(items) == len(made) == 12
     assert len({i.key for i in items}) == 12
     buckets = [i.params["bucket"] for i in items]
     assert buckets == sorted(buckets) and buckets[-1] > buckets[0]  # spread over buckets
