@@ -29,6 +29,7 @@ from sqlalchemy import (
     UniqueConstraint,
     select,
 )
+from sqlalchemy import inspect as sa_inspect
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
@@ -43,8 +44,12 @@ __all__ = [
     "InstanceRecord",
     "ResultRecord",
     "SweepRecord",
+    "activate_calibration",
+    "active_calibration",
     "done_keys",
     "insert_result",
+    "list_calibrations",
+    "put_calibration",
     "put_instance",
 ]
 
@@ -173,16 +178,18 @@ class CalibrationRecord(Base):
 def _insert_ignore(session: Session, model: type[Base], values: dict[str, Any]) -> bool:
     """Insert unless a unique key exists already; ``True`` if a row was written."""
     dialect = session.get_bind().dialect.name
+    # RETURNING the key tells whether a row was written; rowcount is not reliable here
+    # (psycopg reports -1 for ON CONFLICT DO NOTHING through SQLAlchemy).
+    key = sa_inspect(model).primary_key[0]
     if dialect == "sqlite":
-        stmt: Any = sqlite.insert(model).values(values).on_conflict_do_nothing()
+        stmt: Any = sqlite.insert(model).values(values).on_conflict_do_nothing().returning(key)
     elif dialect == "postgresql":
-        stmt = postgresql.insert(model).values(values).on_conflict_do_nothing()
+        stmt = postgresql.insert(model).values(values).on_conflict_do_nothing().returning(key)
     else:  # pragma: no cover - other backends: plain insert, caller handles conflicts
         session.add(model(**values))
         session.flush()
         return True
-    result: Any = session.execute(stmt)
-    return bool(result.rowcount)
+    return session.execute(stmt).first() is not None
 
 
 def put_instance(session: Session, *, instance: Instance) -> str:
@@ -236,3 +243,61 @@ def done_keys(session: Session, *, sweep_id: int) -> set[tuple[str, str, str]]:
         )
     )
     return {(r[0], r[1], r[2]) for r in rows}
+
+
+def put_calibration(
+    session: Session,
+    *,
+    method: str,
+    model: dict[str, Any],
+    sweeps: list[int],
+    planner_versions: dict[str, str],
+    scores: dict[str, Any] | None = None,
+    note: str | None = None,
+    activate: bool = False,
+) -> CalibrationRecord:
+    """Store a fitted selector; ``activate`` makes it the only active one."""
+    record = CalibrationRecord(
+        method=method,
+        model=model,
+        sweeps=list(sweeps),
+        planner_versions=dict(planner_versions),
+        scores=scores,
+        note=note,
+        active=False,
+        created_at=utcnow(),
+    )
+    session.add(record)
+    session.flush()
+    if activate:
+        activate_calibration(session, calibration_id=record.id)
+    return record
+
+
+def activate_calibration(session: Session, *, calibration_id: int) -> CalibrationRecord:
+    """Make this calibration the active one (every other one inactive)."""
+    record = session.get(CalibrationRecord, calibration_id)
+    if record is None:
+        raise LookupError(f"no calibration {calibration_id}")
+    for other in session.scalars(select(CalibrationRecord).where(CalibrationRecord.active)):
+        other.active = False
+    # Flush the deactivations first so at most one row is ever active.
+    session.flush()
+    record.active = True
+    session.flush()
+    return record
+
+
+def active_calibration(session: Session) -> CalibrationRecord | None:
+    """The active calibration, if any."""
+    stmt = (
+        select(CalibrationRecord)
+        .where(CalibrationRecord.active)
+        .order_by(CalibrationRecord.id.desc())
+    )
+    return session.scalars(stmt).first()
+
+
+def list_calibrations(session: Session) -> list[CalibrationRecord]:
+    """Every calibration, oldest first."""
+    return list(session.scalars(select(CalibrationRecord).order_by(CalibrationRecord.id)))
