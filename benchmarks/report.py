@@ -135,7 +135,7 @@ def aggregate(session: Session, sweep_id: int) -> Aggregates:
     return Aggregates(sweep_id, preset_name, varied, xs, order, data, dict(failures), per_setting)
 
 
-def _plot(agg: Aggregates, metric: str, label: str, out: Path) -> list[Path]:
+def _plot(agg: Aggregates, metric: str, label: str, out: Path, name: str) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -166,7 +166,7 @@ def _plot(agg: Aggregates, metric: str, label: str, out: Path) -> list[Path]:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    stem = out / f"{agg.preset}-{metric}"
+    stem = out / f"{name}-{metric}"
     paths = [stem.with_suffix(".png"), stem.with_suffix(".svg")]
     fig.savefig(paths[0], dpi=120)
     # A fixed hash salt keeps the SVG byte-identical between runs on the same data.
@@ -638,14 +638,31 @@ def claims_markdown(checked: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def _duration_s(prov: dict[str, Any]) -> float | None:
+    from datetime import datetime
+
+    try:
+        start = datetime.fromisoformat(str(prov["started_at"]))
+        end = datetime.fromisoformat(str(prov["finished_at"]))
+    except (KeyError, ValueError):
+        return None
+    return (end - start).total_seconds()
+
+
 def write_report(session: Session, sweep_ids: Sequence[int], out: Path) -> dict[str, Any]:
     """Figures (PNG + SVG), ``table.md``, ``claims.md`` and ``README.md`` into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     aggs = [aggregate(session, s) for s in sweep_ids]
+    presets = [a.preset for a in aggs]
+    # File names are the preset's; a preset seen twice gets its sweep id appended.
+    names = {
+        a.sweep_id: a.preset if presets.count(a.preset) == 1 else f"{a.preset}-s{a.sweep_id}"
+        for a in aggs
+    }
     figures: list[str] = []
     for agg in aggs:
         for metric, label in METRICS:
-            figures.extend(p.name for p in _plot(agg, metric, label, out))
+            figures.extend(p.name for p in _plot(agg, metric, label, out, names[agg.sweep_id]))
     table = table_markdown(aggs)
     checked = check_claims(aggs)
     claims = claims_markdown(checked)
@@ -653,9 +670,12 @@ def write_report(session: Session, sweep_ids: Sequence[int], out: Path) -> dict[
     (out / "claims.md").write_text(claims + "\n", encoding="utf-8")
     sweeps = [get_sweep(session, sweep_id=s) for s in sweep_ids]
     lines = ["# Benchmark report", ""]
+    total_s = 0.0
     for s in sweeps:
         assert s is not None
         prov = s["provenance"]
+        took = _duration_s(prov)
+        total_s += took or 0.0
         lines.append(
             f"- sweep {s['id']} `{s['preset']}`: {s['done']}/{s['planned']} runs, {s['status']}, "
             f"repeats {s['repeats']}, planners {', '.join(s['planners'])}; "
@@ -663,11 +683,17 @@ def write_report(session: Session, sweep_ids: Sequence[int], out: Path) -> dict[
             f"{prov.get('gridpilot_version', '?')}, numpy {prov.get('numpy', '?')}, "
             f"numba {prov.get('numba', '?')}; "
             f"{prov.get('started_at', '?')} .. {prov.get('finished_at', '?')}"
+            + (
+                f" ({took:.0f} s" + (", resumed" if prov.get("resumes") else "") + ")"
+                if took
+                else ""
+            )
         )
+    lines += ["", f"Total wall time of these sweeps: {total_s:.0f} s ({total_s / 60:.1f} min)."]
     lines += ["", "## Figures", ""]
     for agg in aggs:
         for metric, label in METRICS:
-            lines.append(f"![{label} vs {agg.varied}]({agg.preset}-{metric}.svg)")
+            lines.append(f"![{label} vs {agg.varied}]({names[agg.sweep_id]}-{metric}.svg)")
     lines += [
         "",
         "## Table (paper's Table 1 layout)",

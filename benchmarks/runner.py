@@ -226,6 +226,7 @@ class _Progress:
 
     def __init__(self, total: int, initial: int, label: str, stream: TextIO) -> None:
         self.total, self.done, self.label, self.stream = total, initial, label, stream
+        self.initial = initial
         self.t0 = time.monotonic()
         self.last = 0.0
         self.bar: Any = None
@@ -243,8 +244,12 @@ class _Progress:
         now = time.monotonic()
         if now - self.last >= 5.0 or self.done == self.total:
             self.last = now
+            elapsed = now - self.t0
+            new = self.done - self.initial
+            left = self.total - self.done
+            eta = f", ETA {elapsed / new * left:.0f} s" if new and left else ""
             print(
-                f"[{self.label}] {self.done}/{self.total} runs ({now - self.t0:.0f} s)",
+                f"[{self.label}] {self.done}/{self.total} runs ({elapsed:.0f} s{eta})",
                 file=self.stream,
                 flush=True,
             )
