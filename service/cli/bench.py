@@ -176,7 +176,6 @@ def _run(args: argparse.Namespace) -> int:
             new=args.new,
             **common,
         )
-    bad = 0
     for s in summaries:
         statuses = ", ".join(f"{k} {v}" for k, v in sorted(s.statuses.items())) or "nothing new"
         print(
@@ -186,7 +185,9 @@ def _run(args: argparse.Namespace) -> int:
         )
         for f in s.failures:
             print(f"  instance not made: {f['setting']} seed {f['seed']}: {f['reason']}")
-        bad += len(s.failures)
+    if len(summaries) > 1:
+        total = sum(s.seconds for s in summaries)
+        print(f"{len(summaries)} sweeps in {total:.0f} s ({total / 60:.1f} min)")
     if args.report is not None:
         from benchmarks.db.base import make_engine, make_session_factory
         from benchmarks.report import write_report
