@@ -55,6 +55,8 @@ def register(subparsers: Any) -> None:
         help="assumed plan() time for the estimate (default 1 ms)",
     )
     p.add_argument("--workers", type=int, default=2, help="workers for the estimate (default 2)")
+    # Every bench command takes --db; listing presets reads no database, so it is unused.
+    _add_db(p)
     p.set_defaults(handler=_presets)
 
     p = sub.add_parser("run", help="run (or resume) a sweep")
