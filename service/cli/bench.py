@@ -167,8 +167,23 @@ def _run(args: argparse.Namespace) -> int:
         return 2
     executor = make_executor(args.executor, workers=args.workers, scheduler=args.scheduler)
     common: dict[str, Any] = {"db_url": args.db, "executor": executor}
+    from benchmarks.presets import presets
+
+    if args.preset:
+        unknown = [n for n in args.preset.split(",") if n.strip() not in {*presets(), "paper"}]
+        if unknown:
+            print(
+                f"gridpilot: error: unknown preset {unknown[0]!r}; choose from "
+                f"{', '.join(presets())} or 'paper'",
+                file=sys.stderr,
+            )
+            return 2
     if args.resume is not None:
-        summaries = [run_sweep(resume=args.resume, **common)]
+        try:
+            summaries = [run_sweep(resume=args.resume, **common)]
+        except LookupError as exc:
+            print(f"gridpilot: error: {exc}", file=sys.stderr)
+            return 2
     else:
         summaries = run_preset(
             args.preset,

@@ -81,3 +81,23 @@ def test_db_upgrade_command(tmp_path: object, capsys: pytest.CaptureFixture[str]
     assert f"database at revision {head_revision()} (was None)" in capsys.readouterr().out
     assert main(["db", "upgrade", "--db", url]) == 0
     assert "(up to date)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--preset", "nope"], "unknown preset 'nope'"),
+        (["--resume", "77"], "no sweep 77"),
+        (["--preset", "smoke", "--planners", "zzz"], "unknown planner 'zzz'"),
+        ([], "needs --preset NAME or --resume SWEEP_ID"),
+    ],
+    ids=["unknown-preset", "unknown-sweep", "unknown-planner", "nothing-to-run"],
+)
+def test_bench_run_rejects_bad_requests(
+    argv: list[str], message: str, tmp_path: object, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from pathlib import Path
+
+    url = f"sqlite:///{Path(str(tmp_path)) / 'e.sqlite3'}"
+    assert main(["bench", "run", "--db", url, *argv]) == 2
+    assert message in capsys.readouterr().err
