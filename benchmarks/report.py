@@ -21,7 +21,7 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
-from benchmarks.presets import get_preset
+from benchmarks.presets import PAPER_PLANNERS, get_preset
 from benchmarks.queries import get_sweep, result_rows
 
 __all__ = ["CLAIMS", "METRICS", "Aggregates", "Claim", "aggregate", "check_claims", "write_report"]
@@ -31,6 +31,7 @@ METRICS = (
     ("memory_kb", "Memory allocation (KB)"),
     ("path_cost", "Path cost"),
 )
+_PAPER = frozenset(PAPER_PLANNERS)
 #: The paper's Table 1 column order.
 TABLE_METRICS = ("path_cost", "memory_kb", "solving_time_ms")
 X_LABELS = {
@@ -152,7 +153,9 @@ def _plot(agg: Aggregates, metric: str, label: str, out: Path, name: str) -> lis
         mean = [series[x][0] for x in xs]
         std = [series[x][1] for x in xs]
         px = [pos[x] for x in xs]
-        (line,) = ax.plot(px, mean, marker="o", ms=3, label=NAMES.get(p, p))
+        # References (A*, Dijkstra, JPS) are dashed: they are not among the paper's six.
+        style = "-" if p in _PAPER else "--"
+        (line,) = ax.plot(px, mean, style, marker="o", ms=3, label=NAMES.get(p, p))
         lo = [m - s for m, s in zip(mean, std, strict=True)]
         hi = [m + s for m, s in zip(mean, std, strict=True)]
         ax.fill_between(px, lo, hi, color=line.get_color(), alpha=0.15, linewidth=0)
