@@ -3,12 +3,10 @@ grouped, paged), answered by :mod:`benchmarks.queries` like ``gridpilot bench``.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, HTTPException, Query, Request
+from fastapi import APIRouter, HTTPException, Query
 from pydantic import BaseModel, Field
-from sqlalchemy.orm import Session
 
 from benchmarks.queries import (
     QueryError,
@@ -19,22 +17,11 @@ from benchmarks.queries import (
     parse_filter,
     result_rows,
 )
+from service.deps import SessionDep
 
-__all__ = ["ResultPage", "SweepOut", "get_session", "router"]
+__all__ = ["ResultPage", "SweepOut", "router"]
 
 router = APIRouter(prefix="/v1/benchmarks", tags=["benchmarks"])
-
-
-def get_session(request: Request) -> Iterator[Session]:
-    """A database session from the app's state (``app.state.gridpilot.sessions``)."""
-    state = getattr(request.app.state, "gridpilot", None)
-    if state is None:
-        raise HTTPException(503, "the service is starting; retry shortly")
-    with state.sessions() as session:
-        yield session
-
-
-BenchSession = Annotated[Session, Depends(get_session)]
 
 
 class SweepOut(BaseModel):
@@ -66,7 +53,7 @@ class ResultPage(BaseModel):
 
 @router.get("/sweeps", response_model=list[SweepOut], summary="List benchmark sweeps")
 def sweeps(
-    session: BenchSession,
+    session: SessionDep,
     offset: Annotated[int, Query(ge=0)] = 0,
     limit: Annotated[int, Query(ge=1, le=1000)] = 100,
 ) -> list[dict[str, Any]]:
@@ -74,7 +61,7 @@ def sweeps(
 
 
 @router.get("/sweeps/{sweep_id}", response_model=SweepOut, summary="One sweep with provenance")
-def sweep(sweep_id: int, session: BenchSession) -> dict[str, Any]:
+def sweep(sweep_id: int, session: SessionDep) -> dict[str, Any]:
     found = get_sweep(session, sweep_id=sweep_id)
     if found is None:
         raise HTTPException(404, f"no sweep {sweep_id}; GET /v1/benchmarks/sweeps lists them")
@@ -83,7 +70,7 @@ def sweep(sweep_id: int, session: BenchSession) -> dict[str, Any]:
 
 @router.get("/results", response_model=ResultPage, summary="Benchmark results")
 def results(
-    session: BenchSession,
+    session: SessionDep,
     sweep: Annotated[
         list[int] | None, Query(description="sweep ids (repeatable); all if absent")
     ] = None,

@@ -26,6 +26,8 @@ from benchmarks.db.results import (
 )
 from benchmarks.generators import personalised_instance
 
+pytest_plugins = ["db_fixtures"]
+
 
 @pytest.fixture
 def migrated(database_url: str) -> Iterator[Engine]:

@@ -26,6 +26,8 @@ from service.cli import main
 
 SMOKE_ROWS = 4 * 2  # two settings x two instances, astar and dijkstra
 
+pytest_plugins = ["db_fixtures"]
+
 
 def _rows(url: str, sweep_id: int) -> list[tuple[Any, ...]]:
     engine = make_engine(url)

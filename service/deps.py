@@ -1,0 +1,46 @@
+"""``Annotated`` dependency aliases: what a route can ask for."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Annotated
+
+from fastapi import Depends, Request
+from sqlalchemy.orm import Session
+
+from plugins.registry import Registry
+from service.problems import ServiceUnavailableError
+from service.settings import Settings
+from service.state import ServiceState
+
+__all__ = ["RegistryDep", "SessionDep", "SettingsDep", "StateDep"]
+
+
+async def get_state(request: Request) -> ServiceState:
+    state: ServiceState | None = getattr(request.app.state, "gridpilot", None)
+    if state is None:
+        raise ServiceUnavailableError("the service is starting; retry shortly")
+    return state
+
+
+# Async on purpose: FastAPI runs a plain ``def`` dependency in a thread, a hop the
+# hot path does not need for reading app state.
+StateDep = Annotated[ServiceState, Depends(get_state)]
+
+
+async def get_settings(state: StateDep) -> Settings:
+    return state.settings
+
+
+async def get_registry(state: StateDep) -> Registry:
+    return state.registry
+
+
+def get_session(state: StateDep) -> Iterator[Session]:
+    with state.sessions() as session:
+        yield session
+
+
+SettingsDep = Annotated[Settings, Depends(get_settings)]
+RegistryDep = Annotated[Registry, Depends(get_registry)]
+SessionDep = Annotated[Session, Depends(get_session)]
