@@ -110,3 +110,26 @@ def test_bad_queries_are_422_with_a_reason(client: BenchClient, params: dict[str
     r = client.get("/v1/benchmarks/results", params=params)
     assert r.status_code == 422
     assert r.json()["detail"]
+
+
+@pytest.mark.slow
+def test_the_service_app_serves_benchmarks(tmp_path: Path) -> None:
+    """Through ``create_app``: its lifespan's database, problem+json for a missing sweep."""
+    from service_helpers import InProcess, make_settings
+
+    from service.app import create_app
+
+    settings = make_settings(tmp_path)
+    run_sweep("smoke", db_url=settings.database_url, executor=LocalExecutor(1), planners=["astar"])
+    served = InProcess(create_app(settings))
+    try:
+        r = served.get("/v1/benchmarks/sweeps")
+        assert r.status_code == 200 and [s["done"] for s in r.json()] == [4]
+        r = served.get("/v1/benchmarks/results", params={"group_by": "planner"})
+        assert r.status_code == 200 and r.json()["items"][0]["n"] == 4
+        missing = served.get("/v1/benchmarks/sweeps/42")
+        assert missing.status_code == 404
+        assert missing.headers["content-type"].startswith("application/problem+json")
+        assert "/v1/benchmarks/results" in served.get("/openapi.json").json()["paths"]
+    finally:
+        served.close()
