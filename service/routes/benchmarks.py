@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, HTTPException, Query
+from fastapi import APIRouter, HTTPException, Path, Query
 from pydantic import BaseModel, Field
 
 from benchmarks.queries import (
@@ -18,72 +18,114 @@ from benchmarks.queries import (
     result_rows,
 )
 from service.deps import SessionDep
+from service.routes.responses import problems
 
 __all__ = ["ResultPage", "SweepOut", "router"]
 
 router = APIRouter(prefix="/v1/benchmarks", tags=["benchmarks"])
 
 
+# SQL engines take bounded integers; beyond these nothing can match anyway.
+_MAX_OFFSET = _MAX_ID = 2**31 - 1
+
+
 class SweepOut(BaseModel):
     """A sweep: preset, progress, planners (and, for one sweep, config and provenance)."""
 
-    id: int
-    preset: str
-    status: str
-    planned: int
-    done: int
-    started_at: str | None
-    finished_at: str | None
-    planners: list[str]
-    repeats: int | None
-    statuses: dict[str, int] | None = None
-    config: dict[str, Any] | None = None
-    provenance: dict[str, Any] | None = None
+    id: int = Field(description="Sweep id.")
+    preset: str = Field(description="Preset the sweep ran, e.g. paper-distance.")
+    status: str = Field(description="running, incomplete or finished.")
+    planned: int = Field(description="Planner runs the sweep consists of.")
+    done: int = Field(description="Runs with a stored result (failures included).")
+    started_at: str | None = Field(description="When the sweep started (ISO 8601).")
+    finished_at: str | None = Field(description="When it last finished (ISO 8601), if it did.")
+    planners: list[str] = Field(description="Planners run on every instance.")
+    repeats: int | None = Field(description="Timed repeats per run.")
+    statuses: dict[str, int] | None = Field(
+        default=None, description="Result rows by status (found, no_path, error, ...)."
+    )
+    config: dict[str, Any] | None = Field(
+        default=None, description="Preset, planners, parameters, repeats, heuristic, settings."
+    )
+    provenance: dict[str, Any] | None = Field(
+        default=None, description="Versions, CPU model and count, start and end time, notes."
+    )
 
 
 class ResultPage(BaseModel):
     """A page of result rows, or of groups when ``group_by`` was given."""
 
-    total: int = Field(description="rows (or groups) matching, before paging")
-    offset: int
-    limit: int
-    grouped: bool
-    items: list[dict[str, Any]]
+    total: int = Field(description="Rows (or groups) matching, before paging.")
+    offset: int = Field(description="Index of the first item on this page.")
+    limit: int = Field(description="Most items a page holds.")
+    grouped: bool = Field(description="Whether the items are groups (group_by given).")
+    items: list[dict[str, Any]] = Field(
+        description="Result rows with instance features, or groups with n, n_found and "
+        "mean/std/median/min/max of the metric."
+    )
 
 
-@router.get("/sweeps", response_model=list[SweepOut], summary="List benchmark sweeps")
+@router.get(
+    "/sweeps",
+    response_model=list[SweepOut],
+    summary="List benchmark sweeps",
+    description="Every sweep, oldest first, with how many of its planned runs are stored.",
+    responses=problems(422, 503),
+)
 def sweeps(
     session: SessionDep,
-    offset: Annotated[int, Query(ge=0)] = 0,
-    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
+    offset: Annotated[
+        int, Query(ge=0, le=_MAX_OFFSET, description="Index of the first sweep.")
+    ] = 0,
+    limit: Annotated[int, Query(ge=1, le=1000, description="Most sweeps to return.")] = 100,
 ) -> list[dict[str, Any]]:
     return list_sweeps(session, offset=offset, limit=limit)
 
 
-@router.get("/sweeps/{sweep_id}", response_model=SweepOut, summary="One sweep with provenance")
-def sweep(sweep_id: int, session: SessionDep) -> dict[str, Any]:
+@router.get(
+    "/sweeps/{sweep_id}",
+    response_model=SweepOut,
+    summary="One sweep with provenance",
+    description="A sweep's configuration, provenance and result counts by status.",
+    responses=problems(404, 422, 503),
+)
+def sweep(
+    sweep_id: Annotated[int, Path(ge=0, le=_MAX_ID, description="Sweep id.")], session: SessionDep
+) -> dict[str, Any]:
     found = get_sweep(session, sweep_id=sweep_id)
     if found is None:
         raise HTTPException(404, f"no sweep {sweep_id}; GET /v1/benchmarks/sweeps lists them")
     return found
 
 
-@router.get("/results", response_model=ResultPage, summary="Benchmark results")
+@router.get(
+    "/results",
+    response_model=ResultPage,
+    summary="Benchmark results",
+    description=(
+        "Result rows joined with their instance's features, filtered by `where` "
+        "(`column OP value`, OP one of = != < <= > >=, `a|b` for any of), or grouped by "
+        "`group_by` columns with aggregates of `metric`; paged by offset and limit."
+    ),
+    responses=problems(422, 503),
+)
 def results(
     session: SessionDep,
     sweep: Annotated[
-        list[int] | None, Query(description="sweep ids (repeatable); all if absent")
+        list[int] | None, Query(description="Sweep ids (repeatable); all if absent.")
     ] = None,
     where: Annotated[
         list[str] | None,
-        Query(description="filters like density>=0.2, planner=astar|dijkstra (repeatable)"),
+        Query(description="Filters like density>=0.2, planner=astar|dijkstra (repeatable)."),
     ] = None,
     group_by: Annotated[
-        str | None, Query(description="comma-separated columns, e.g. planner,density")
+        str | None, Query(description="Comma-separated columns, e.g. planner,density.")
     ] = None,
-    metric: Annotated[str, Query(description="metric aggregated per group")] = "solving_time_ms",
-    offset: Annotated[int, Query(ge=0)] = 0,
-    limit: Annotated[int, Query(ge=1, le=10_000)] = 100,
+    metric: Annotated[str, Query(description="Metric aggregated per group.")] = "solving_time_ms",
+    offset: Annotated[
+        int, Query(ge=0, le=_MAX_OFFSET, description="Index of the first item.")
+    ] = 0,
+    limit: Annotated[int, Query(ge=1, le=10_000, description="Most items to return.")] = 100,
 ) -> ResultPage:
     try:
         filters = [parse_filter(w) for w in where or []]
