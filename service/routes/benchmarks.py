@@ -127,6 +127,10 @@ def results(
     ] = 0,
     limit: Annotated[int, Query(ge=1, le=10_000, description="Most items to return.")] = 100,
 ) -> ResultPage:
+    # Checked here: FastAPI does not apply item bounds to a repeated query parameter.
+    bad = [s for s in sweep or [] if not 0 <= s <= _MAX_ID]
+    if bad:
+        raise HTTPException(422, f"sweep ids must be 0..{_MAX_ID}, got {bad[0]}")
     try:
         filters = [parse_filter(w) for w in where or []]
         if group_by:

@@ -133,3 +133,9 @@ def test_the_service_app_serves_benchmarks(tmp_path: Path) -> None:
         assert "/v1/benchmarks/results" in served.get("/openapi.json").json()["paths"]
     finally:
         served.close()
+
+
+def test_out_of_range_ids_are_422(client: BenchClient) -> None:
+    assert client.get("/v1/benchmarks/results", params={"sweep": 2**63}).status_code == 422
+    assert client.get(f"/v1/benchmarks/sweeps/{2**63}").status_code == 422
+    assert client.get("/v1/benchmarks/results", params={"offset": 2**63}).status_code == 422
