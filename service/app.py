@@ -112,4 +112,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(routes.maps.router)
     app.include_router(routes.planners.router)
     app.include_router(routes.health.router)
+    app.include_router(routes.benchmarks.router)
     return app
