@@ -1,0 +1,88 @@
+"""``gridpilot calibrate`` and ``gridpilot calibrations`` on a database with known sweeps."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from benchmarks.db import make_engine, make_session_factory
+from benchmarks.db.migrate import upgrade
+from service.cli import main
+from tests.benchmarks.calibration_data import add_sweep
+
+
+@pytest.fixture
+def url(tmp_path: Path) -> str:
+    url = f"sqlite:///{tmp_path / 'cli.sqlite3'}"
+    engine = make_engine(url)
+    upgrade(engine)
+    with make_session_factory(engine).begin() as session:
+        add_sweep(session, times={"astar": 1.0, "dijkstra": 2.0})
+        add_sweep(session, times={"astar": 3.0, "dijkstra": 2.0})
+    engine.dispose()
+    return url
+
+
+def test_calibrate_evaluate_activate_and_list(
+    url: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    report = tmp_path / "out" / "calibration.md"
+    args = ["calibrate", "--db", url, "--sweeps", "1", "--evaluate", "--activate"]
+    assert main([*args, "--report", str(report)]) == 0
+    out = capsys.readouterr().out
+    assert "calibration 1 (threshold, active) fitted on 16 results from sweeps [1]" in out
+    assert "solving_time: always astar" in out
+    header = next(line for line in out.splitlines() if line.startswith("priority"))
+    assert "gap closed" in header
+    for selector in ("paper", "threshold", "tree", "sbs", "vbs"):
+        assert any(line.split()[1:2] == [selector] for line in out.splitlines()[3:]), selector
+    text = report.read_text(encoding="utf-8")
+    assert "| Algorithm | Number of walls |" in text and "| solving_time | tree |" in text
+
+    assert main(["calibrate", "--db", url, "--sweeps", "2", "--method", "tree", "--json"]) == 0
+    second = json.loads(capsys.readouterr().out)
+    assert second["id"] == 2 and second["method"] == "tree" and not second["active"]
+    assert second["model"]["rules"]["solving_time"]["root"]["planner"] == "dijkstra"
+
+    assert main(["calibrations", "--db", url]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split()[:2] == ["2", "tree"] and "ACTIVE" not in lines[0]
+    assert lines[1].split()[:2] == ["1", "threshold"] and "ACTIVE" in lines[1]
+    # Synthetic rows carry version "?", which no installed planner has: flagged stale.
+    assert "STALE: astar, dijkstra" in lines[1]
+
+
+def test_calibrate_without_results_fails_clearly(
+    url: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["calibrate", "--db", url, "--sweeps", "9"]) == 2
+    assert "no benchmark results in sweeps [9]" in capsys.readouterr().err
+
+
+def test_plan_by_priority_uses_the_active_calibration(
+    url: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    grid = tmp_path / "grid.txt"
+    grid.write_text("........\n..##....\n........\n", encoding="ascii")
+    plan = ["plan", "--map", str(grid), "--start", "0,0", "--goal", "7,2", "--no-memory"]
+    by_priority = [*plan, "--priority", "solving_time", "--db", url]
+    assert main([*by_priority, "--json"]) == 0
+    paper = json.loads(capsys.readouterr().out)
+    assert paper["planner"] == "arastar" and paper["selection"]["selector"] == "paper"
+
+    assert main(["calibrate", "--db", url, "--sweeps", "2", "--activate"]) == 0
+    capsys.readouterr()
+    assert main([*by_priority, "--json"]) == 0
+    calibrated = json.loads(capsys.readouterr().out)
+    assert calibrated["planner"] == "dijkstra" and calibrated["status"] == "found"
+    assert calibrated["selection"]["selector"] == "calibration:1"
+    assert main(by_priority) == 0
+    out = capsys.readouterr().out
+    assert "selected    dijkstra for solving_time by calibration:1" in out
+    # A named planner is not second-guessed, and cannot be combined with a priority.
+    assert main([*plan, "--planner", "astar", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["selection"] == {"method": "explicit"}
+    with pytest.raises(SystemExit):
+        main([*by_priority, "--planner", "astar"])
