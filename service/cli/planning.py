@@ -186,13 +186,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from plugins.formats import load_grid_file
     from plugins.harness import measure
 
-    planner = _planner(args.planner)
-    params = _params(planner, args.param)
     grid = _load_map(args.map, load_grid_file, args.max_cells)
     problem = Problem(
         grid, args.start, args.goal, Movement(args.movement), Heuristic(args.heuristic)
     )
     problem.check()
+    decision = _decide(args, problem)
+    planner = _planner(decision.planner if decision is not None else args.planner or "astar")
+    params = _params(planner, args.param)
     m = measure(planner, problem, params, _budget(args), repeats=args.repeats, memory=args.memory)
     metrics = m.metrics.as_dict()
     path = [[int(x), int(y)] for x, y in m.result.path]
@@ -209,9 +210,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "heuristic": args.heuristic,
                 "path": path,
                 "metrics": metrics,
+                "selection": _selection_json(decision),
             }
         )
         return 0
+    if decision is not None:
+        print(f"selected    {decision.planner} for {decision.priority} by {decision.selector}")
+        print(f"rule        {decision.rule}")
+        if decision.alternatives:
+            print(f"instead of  {', '.join(decision.alternatives)}")
     print(f"planner     {planner.name} {planner.version} ({planner.family})")
     print(f"map         {args.map} ({grid.width}x{grid.height}, density {grid.density:.3f})")
     print(f"query       {args.start} -> {args.goal}, {args.movement}, {args.heuristic} heuristic")
@@ -226,6 +233,32 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if path and len(path) <= 40:
         print("path        " + " ".join(f"({x},{y})" for x, y in path))
     return 0
+
+
+def _decide(args: argparse.Namespace, problem: Any) -> Any:
+    """The selector's decision for ``--priority`` (``None`` when a planner is named):
+    the active calibration in ``--db``, else the paper's rule, as the service does."""
+    if args.priority is None:
+        return None
+    from benchmarks.calibration_store import active_selector
+    from selector import Priority
+
+    return active_selector(url=args.db).select(problem, Priority(args.priority))
+
+
+def _selection_json(decision: Any) -> dict[str, Any]:
+    if decision is None:
+        return {"method": "explicit"}
+    return {
+        "method": "selector",
+        "selector": decision.selector,
+        "priority": str(decision.priority),
+        "planner": decision.planner,
+        "rule": decision.rule,
+        "features": dict(decision.features),
+        "thresholds": dict(decision.thresholds),
+        "alternatives": list(decision.alternatives),
+    }
 
 
 def _load_map(path: str, loader: Any, max_cells: int) -> Grid:
@@ -377,7 +410,21 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--map", required=True, metavar="FILE", help="MovingAI .map or text rows")
     p.add_argument("--start", required=True, type=parse_cell, metavar="X,Y")
     p.add_argument("--goal", required=True, type=parse_cell, metavar="X,Y")
-    p.add_argument("--planner", default="astar", metavar="NAME", help="default: astar")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--planner", default=None, metavar="NAME", help="default: astar")
+    which.add_argument(
+        "--priority",
+        choices=("path_cost", "memory", "solving_time"),
+        default=None,
+        help="let the selector pick the planner (the active calibration, else the paper's rule)",
+    )
+    p.add_argument(
+        "--db",
+        metavar="URL",
+        default=None,
+        help="database holding the calibrations, for --priority (default: GRIDPILOT_DATABASE_URL"
+        " or ./gridpilot.sqlite3)",
+    )
     p.add_argument(
         "--heuristic", choices=[h.value for h in Heuristic], default=Heuristic.OCTILE.value
     )
