@@ -21,6 +21,7 @@ from benchmarks.db.migrate import head_revision, is_at_head, upgrade
 from service import routes
 from service.pool import WorkerPool
 from service.problems import install_problem_handlers
+from service.selection import ActiveSelector
 from service.settings import Settings
 from service.state import MapCache, ServiceState
 from service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
@@ -61,11 +62,13 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
         raise
     if pool.warm_report:
         warm_report = pool.warm_report
+    sessions = make_session_factory(engine)
     return ServiceState(
         settings=settings,
         registry=registry,
         engine=engine,
-        sessions=make_session_factory(engine),
+        sessions=sessions,
+        selector=ActiveSelector(sessions),
         pool=pool,
         telemetry=telemetry,
         maps=MapCache(settings.map_cache_size),
@@ -113,4 +116,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(routes.planners.router)
     app.include_router(routes.health.router)
     app.include_router(routes.benchmarks.router)
+    app.include_router(routes.calibrations.router)
     return app

@@ -1,0 +1,170 @@
+"""Selector calibrations over HTTP: list, show, fit from sweeps, activate.
+
+A calibration fitted on planner versions that are no longer installed (or on planners
+that are gone) is flagged ``stale``, with the planners that changed; it still works,
+but its picks describe planners that no longer exist as measured.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, HTTPException, Path, status
+from pydantic import BaseModel, Field
+from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
+
+from benchmarks.calibration_store import (
+    CalibrationNotFoundError,
+    activate_calibration,
+    calibrate,
+    calibration_summary,
+    get_calibration,
+    list_calibrations,
+)
+from service.deps import StateDep
+from service.routes.responses import problems
+from service.selection import ActiveSelector
+from service.state import ServiceState
+
+__all__ = ["CalibrationOut", "CalibrationRequest", "router"]
+
+router = APIRouter(prefix="/v1/calibrations", tags=["calibrations"])
+
+#: Ids are database integers: anything beyond 32 bits cannot name a calibration.
+_ID_MAX = 2**31 - 1
+CalibrationId = Annotated[int, Path(ge=1, le=_ID_MAX, description="A calibration's id.")]
+
+
+class CalibrationOut(BaseModel):
+    """A stored calibration and its provenance."""
+
+    id: int = Field(description="The calibration's id.")
+    method: str = Field(description="threshold or tree.")
+    active: bool = Field(description="Whether priority requests use it now.")
+    sweeps: list[int] = Field(description="The sweeps it was fitted from.")
+    planner_versions: dict[str, str] = Field(description="Planner versions in its data.")
+    created_at: str = Field(description="When it was fitted (ISO 8601, UTC).")
+    note: str | None = Field(None, description="Free text stored with it.")
+    stale: bool = Field(description="Some planner it was fitted on changed or is gone.")
+    stale_planners: dict[str, dict[str, str | None]] = Field(
+        description="planner -> {fitted, installed} versions, for the ones that differ."
+    )
+    scores: dict[str, Any] | None = Field(
+        None, description="Cross-validated evaluation, when it was evaluated."
+    )
+    model: dict[str, Any] | None = Field(
+        None, description="The fitted rules (JSON), on the single-calibration routes."
+    )
+
+
+class CalibrationRequest(BaseModel):
+    """Fit a calibration from benchmark sweeps."""
+
+    sweeps: list[Annotated[int, Field(ge=1, le=_ID_MAX)]] | None = Field(
+        None, description="Sweep ids (default: all sweeps)."
+    )
+    method: Literal["threshold", "tree"] = Field(
+        "threshold",
+        description="threshold: the paper's rule with D re-fitted; tree: a cost-sensitive tree.",
+    )
+    activate: bool = Field(False, description="Make it the active calibration.")
+    evaluate: bool = Field(False, description="Cross-validate and store the scores.")
+    note: str | None = Field(None, description="Free text stored with it.")
+
+
+def _installed(state: ServiceState) -> dict[str, str]:
+    return {info.name: str(info.planner.version) for info in state.registry}
+
+
+def _out(state: ServiceState, record: Any, *, model: bool) -> dict[str, Any]:
+    out = calibration_summary(record, installed=_installed(state))
+    if not model:
+        out["model"] = None
+    return out
+
+
+def _refresh(state: ServiceState) -> None:
+    if isinstance(state.selector, ActiveSelector):
+        state.selector.invalidate()
+
+
+def _not_found(exc: CalibrationNotFoundError) -> HTTPException:
+    return HTTPException(status.HTTP_404_NOT_FOUND, str(exc))
+
+
+@router.get(
+    "",
+    response_model=list[CalibrationOut],
+    summary="List calibrations",
+    responses=problems(503),
+)
+def calibrations(state: StateDep) -> list[dict[str, Any]]:
+    """Every stored calibration, newest first (without the model)."""
+    with state.sessions() as session:
+        return [_out(state, r, model=False) for r in list_calibrations(session)]
+
+
+@router.get(
+    "/{calibration_id}",
+    response_model=CalibrationOut,
+    summary="One calibration",
+    responses=problems(404, 503),
+)
+def calibration(calibration_id: CalibrationId, state: StateDep) -> dict[str, Any]:
+    """A calibration with its fitted rules."""
+    with state.sessions() as session:
+        try:
+            return _out(state, get_calibration(session, calibration_id=calibration_id), model=True)
+        except CalibrationNotFoundError as exc:
+            raise _not_found(exc) from None
+
+
+def _fit(state: ServiceState, body: CalibrationRequest) -> dict[str, Any]:
+    session: Session
+    with state.sessions.begin() as session:
+        fitted = calibrate(
+            session,
+            sweep_ids=body.sweeps,
+            method=body.method,
+            evaluate=body.evaluate,
+            activate=body.activate,
+            note=body.note,
+        )
+        return _out(state, fitted.record, model=True)
+
+
+@router.post(
+    "",
+    response_model=CalibrationOut,
+    status_code=status.HTTP_201_CREATED,
+    summary="Fit a calibration from sweeps",
+    responses=problems(422, 503),
+)
+async def create(body: CalibrationRequest, state: StateDep) -> dict[str, Any]:
+    """Fit ``method`` on the sweeps' results, store it, and activate it if asked.
+    Fitting is CPU work: it runs off the event loop."""
+    try:
+        out = await run_in_threadpool(_fit, state, body)
+    except ValueError as exc:  # no results in those sweeps, too few groups to evaluate
+        raise HTTPException(422, str(exc)) from None
+    _refresh(state)
+    return out
+
+
+@router.post(
+    "/{calibration_id}/activate",
+    response_model=CalibrationOut,
+    summary="Make a calibration the active one",
+    responses=problems(404, 503),
+)
+def activate(calibration_id: CalibrationId, state: StateDep) -> dict[str, Any]:
+    """From now on priority requests use this calibration (one is active at a time)."""
+    with state.sessions.begin() as session:
+        try:
+            record = activate_calibration(session, calibration_id=calibration_id)
+        except CalibrationNotFoundError as exc:
+            raise _not_found(exc) from None
+        out = _out(state, record, model=False)
+    _refresh(state)
+    return out
