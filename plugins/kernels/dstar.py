@@ -61,6 +61,7 @@ from plugins.errors import (
     PlannerFault,
 )
 from plugins.grid import Cell, Grid
+from plugins.kernels.changes import affected_vertices, max_affected_vertices
 from plugins.kernels.heap import heap_arrays, heap_pop, heap_push
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import SearchSpace, heuristic
@@ -72,8 +73,6 @@ __all__ = [
     "NEW",
     "OPEN",
     "DStarSession",
-    "affected_edges",
-    "max_affected_edges",
 ]
 
 NEW, OPEN, CLOSED = 0, 1, 2
@@ -95,45 +94,6 @@ _UNLIMITED = Budget()
 _heap_push = njit(inline="always")(heap_push.py_func)
 _heap_pop = njit(inline="always")(heap_pop.py_func)
 _COUNTERS = 4  # expansions, generated, peak open, touched (states ever made non-NEW)
-
-
-# -- shared: which edges a cell toggle affects ------------------------------------------
-
-
-def max_affected_edges(side_a: NDArray[np.int64]) -> int:
-    """Capacity :func:`affected_edges` needs for a neighbour table."""
-    n_moves = side_a.shape[0]
-    with_sides = int(np.count_nonzero(side_a))
-    return int(2 * n_moves + 2 * with_sides)
-
-
-@njit(cache=True)
-def affected_edges(offsets, side_a, side_b, p, tails, heads):  # type: ignore[no-untyped-def]
-    """Directed edges ``tail -> head`` whose cost depends on whether cell ``p`` is free.
-
-    Those are the edges into and out of ``p`` and, without corner cutting, the
-    diagonals between two of ``p``'s side neighbours that pass by ``p``. Both
-    directions of each are listed; legality now is not checked (a toggle can make an
-    edge legal or illegal). Returns the count written into ``tails``/``heads``.
-    """
-    n = 0
-    for k in range(offsets.shape[0]):
-        q = p + offsets[k]
-        tails[n] = p
-        heads[n] = q
-        tails[n + 1] = q
-        heads[n + 1] = p
-        n += 2
-    for k in range(offsets.shape[0]):
-        if side_a[k] == 0:
-            continue
-        # The diagonal a -> a + offsets[k] passes by a + side_a[k] and a + side_b[k].
-        for s in (side_a[k], side_b[k]):
-            a = p - s
-            tails[n] = a
-            heads[n] = a + offsets[k]
-            n += 1
-    return n
 
 
 # -- compiled core ---------------------------------------------------------------------
@@ -324,16 +284,17 @@ def _process(  # type: ignore[no-untyped-def]
 @njit(cache=True)
 def _modify_cell(  # type: ignore[no-untyped-def]
     free, offsets, side_a, side_b, wp, hkind, robot, focus_id, d_curr,
-    h, kk, tag, r, k1, k2, items, pos, heap_size, counters, p, now_free, tails, heads,
+    h, kk, tag, r, k1, k2, items, pos, heap_size, counters, p, now_free, affected,
 ):  # fmt: skip
     """Toggle cell ``p`` and MODIFY-COST every edge that changes with it."""
     free[p] = now_free
-    n = affected_edges(offsets, side_a, side_b, p, tails, heads)
+    n = affected_vertices(offsets, side_a, side_b, p, affected)
     size = heap_size[0]
     for i in range(n):
-        # Arc tail -> head changed: the paper queues the state the arc leads to
+        # An arc changed that leads to x (the graph is symmetric, so the arcs' heads
+        # are the affected vertices): the paper queues the state the arc leads to
         # (its cost is what the tail's h is built on), if it is CLOSED.
-        x = heads[i]
+        x = affected[i]
         if tag[x] == CLOSED:
             size = _insert(
                 x, h[x], wp, hkind, robot, focus_id, d_curr,
@@ -420,9 +381,7 @@ class DStarSession:
         self._k1, self._k2, self._items, self._pos = heap_arrays(n, n)
         self._heap_size = np.zeros(1, dtype=np.int64)
         self._counters = np.zeros(_COUNTERS, dtype=np.int64)
-        cap = max_affected_edges(space.side_a)
-        self._tails = np.empty(cap, dtype=np.int64)
-        self._heads = np.empty(cap, dtype=np.int64)
+        self._affected = np.empty(max_affected_vertices(space.offsets), dtype=np.int64)
         self._trace_buf = np.empty(n, dtype=np.int64)
         self._focus_id = 0
         self._d_curr = 0.0
@@ -509,7 +468,7 @@ class DStarSession:
                 self._hkind, robot, self._focus_id, self._d_curr,
                 self._h, self._k, self._tag, self._r, self._k1, self._k2, self._items,
                 self._pos, self._heap_size, self._counters, p, now_free,
-                self._tails, self._heads,
+                self._affected,
             )  # fmt: skip
 
         def step(limit: int) -> int:

@@ -21,7 +21,8 @@ condition ``rhs(s_start) > g(s_start)``), without it once ``rhs == g`` (LPA*).
 :func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled.
 Every edge whose legality reads that cell changes: the edges into and out of it
 and, without corner cutting, the diagonals between two of its side neighbours,
-which pass it. The neighbour table says which (:func:`affected_vertices`): vertex
+which pass it. The neighbour table says which
+(:func:`plugins.kernels.changes.affected_vertices`): vertex
 ``u`` has an out-edge ``k`` that reads cell ``x`` when ``x`` is ``u``,
 ``u + offsets[k]``, ``u + side_a[k]`` or ``u + side_b[k]``. For each such ``u``
 (other than the source) ``rhs(u)`` is recomputed from scratch under the new costs
@@ -50,6 +51,7 @@ from plugins.errors import (
     UnsupportedChangeError,
 )
 from plugins.grid import Cell, Grid
+from plugins.kernels.changes import affected_vertices, max_affected_vertices
 from plugins.kernels.heap import heap_arrays, heap_push, heap_remove
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import SearchSpace, heuristic
@@ -60,7 +62,6 @@ __all__ = [
     "TRACE_BROKEN",
     "TRACE_NO_PATH",
     "IncrementalSession",
-    "affected_vertices",
     "apply_cell_change",
     "compute_shortest_path",
     "trace_path",
@@ -235,41 +236,6 @@ def _refresh(
 
 
 @njit(cache=True)
-def affected_vertices(offsets: I64, side_a: I64, side_b: I64, x: int, out: I64) -> int:
-    """Every vertex with an out-edge whose legality reads cell ``x``; returns the count.
-
-    ``u`` is listed when ``x`` is ``u`` itself, the target ``u + offsets[k]`` of one of
-    its moves (by symmetry these also cover every edge out of ``x``), or a side cell
-    ``u + side_a[k]`` / ``u + side_b[k]`` that a diagonal of ``u`` squeezes past. Each
-    vertex once; ``out`` needs ``1 + 3 * len(offsets)`` slots.
-    """
-    n = 0
-    out[n] = x
-    n += 1
-    for k in range(offsets.shape[0]):
-        for j in range(3):
-            if j == 0:
-                u = x - offsets[k]
-            elif j == 1:
-                if side_a[k] == 0:
-                    continue
-                u = x - side_a[k]
-            else:
-                if side_b[k] == 0:
-                    continue
-                u = x - side_b[k]
-            seen = False
-            for i in range(n):
-                if out[i] == u:
-                    seen = True
-                    break
-            if not seen:
-                out[n] = u
-                n += 1
-    return n
-
-
-@njit(cache=True)
 def apply_cell_change(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
     source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
@@ -374,7 +340,7 @@ class IncrementalSession:
         self._counters = np.zeros(COUNTERS, dtype=np.int64)
         self._stamp = np.zeros(n, dtype=np.int32)
         self._trace = np.empty(n, dtype=np.int64)
-        self._scratch = np.empty(1 + 3 * len(self._space.offsets), dtype=np.int64)
+        self._scratch = np.empty(max_affected_vertices(self._space.offsets), dtype=np.int64)
         self._km = 0.0
         self._searches = 0
         source = self._space.goal if backward else self._space.start

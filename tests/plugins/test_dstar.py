@@ -30,7 +30,7 @@ from plugins.errors import (
 from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
 from plugins.grid import Cell, Grid, Heuristic, Movement
 from plugins.harness import validate_path
-from plugins.kernels.dstar import affected_edges, max_affected_edges
+from plugins.kernels.changes import affected_vertices, max_affected_vertices
 from plugins.kernels.slicing import SLICE_EXPANSIONS
 from plugins.kernels.space import SearchSpace
 from plugins.registry import load_registry
@@ -171,17 +171,18 @@ def test_movingai_scenarios(movingai: Path, map_path: Path) -> None:
     assert checked == min(SCEN_PER_MAP, len(usable))
 
 
-# -- the shared affected-edges helper ------------------------------------------------------
+# -- the shared affected-vertices helper, as D* uses it ---------------------------------
 
 
 @pytest.mark.parametrize("movement", MOVEMENTS, ids=lambda m: m.value)
-def test_affected_edges_are_exactly_the_edges_a_toggle_changes(movement: Movement) -> None:
+def test_affected_vertices_hold_both_ends_of_every_edge_a_toggle_changes(
+    movement: Movement,
+) -> None:
     space = SearchSpace.from_problem(Problem(Grid.empty(5, 5), (0, 0), (4, 4), movement))
     p = space.index((2, 2))
-    tails = np.empty(max_affected_edges(space.side_a), dtype=np.int64)
-    heads = np.empty_like(tails)
-    n = affected_edges(space.offsets, space.side_a, space.side_b, p, tails, heads)
-    listed = set(zip(tails[:n].tolist(), heads[:n].tolist(), strict=True))
+    out = np.empty(max_affected_vertices(space.offsets), dtype=np.int64)
+    n = affected_vertices(space.offsets, space.side_a, space.side_b, p, out)
+    listed = set(out[:n].tolist())
 
     def legal_edges(free: NDArray[np.uint8]) -> set[tuple[int, int]]:
         edges = set()
@@ -198,12 +199,11 @@ def test_affected_edges_are_exactly_the_edges_a_toggle_changes(movement: Movemen
     toggled = space.free.copy()
     toggled[p] = 0
     changed = before ^ legal_edges(toggled)
-    assert changed <= listed
-    # Every listed edge really passes through or by p, and both directions are there.
-    assert {(b, a) for a, b in listed} == listed
-    expected = {"8-connected": 24, "8-connected-corner-cutting": 16, "4-connected": 8}
+    # D* queues the head of every changed arc: all of them must be listed, and on an
+    # empty grid every listed vertex is the head of some changed arc.
+    assert {b for _, b in changed} == listed == {a for a, _ in changed}
+    expected = {"8-connected": 9, "8-connected-corner-cutting": 9, "4-connected": 5}
     assert n == expected[movement.value] == len(listed)
-    assert changed == listed  # on an empty grid every listed edge was legal
 
 
 # -- sessions ----------------------------------------------------------------------------

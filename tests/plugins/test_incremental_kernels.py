@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from plugins.contract import Problem
 from plugins.grid import Cell, Grid, Movement
-from plugins.kernels.incremental import affected_vertices
+from plugins.kernels.changes import affected_vertices, max_affected_vertices
 from plugins.kernels.space import SearchSpace
 
 
@@ -51,7 +51,7 @@ def test_affected_vertices_cover_every_changed_edge(
     blocked = rng.random((6, 7)) < density
     space = SearchSpace.from_problem(Problem(Grid(blocked), (0, 0), (0, 0), movement))
     before = out_edges(blocked, movement)
-    scratch = np.empty(1 + 3 * len(space.offsets), dtype=np.int64)
+    scratch = np.empty(max_affected_vertices(space.offsets), dtype=np.int64)
     for y in range(6):
         for x in range(7):
             toggled = blocked.copy()
