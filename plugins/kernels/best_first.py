@@ -61,8 +61,9 @@ def _best_first_kernel(
     dxs: I64, dys: I64, sides: I64, g: F64, parent: I32,
     k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64, counters: I64, limit: int,
 ) -> int:  # fmt: skip
-    # One function on purpose: passing arrays to helper functions makes numba
-    # reference-count them on every call, which cost more than the search itself.
+    # One function on purpose: heap.py's push/pop even with inline="always" (and pos
+    # initialised to -1) measured 211 / 239 ns per expansion at 500 / 1000 against
+    # 184 / 204 for these hand-inlined loops (pos + 1 encoding, zero-initialised).
     # Straight moves need no side check, and a diagonal's side cells are straight
     # neighbours already read (kept as bits), so each cell is read once.
     size = heap_size[0]

@@ -88,11 +88,6 @@ FOCUS_SHRINK = 1.0 / (1.0 + 1e-6)
 INF = np.inf
 _UNLIMITED = Budget()
 
-# heap.py's push and pop, compiled once more to be inlined into the kernels below:
-# numba reference-counts every array handed to a call that is not inlined, and on
-# this hot path that bookkeeping cost more than the search itself.
-_heap_push = njit(inline="always")(heap_push.py_func)
-_heap_pop = njit(inline="always")(heap_pop.py_func)
 _COUNTERS = 4  # expansions, generated, peak open, touched (states ever made non-NEW)
 
 
@@ -147,7 +142,7 @@ def _insert(  # type: ignore[no-untyped-def]
     kk[x] = kx
     tag[x] = OPEN
     r[x] = focus_id
-    size = _heap_push(k1, k2, items, pos, size, x, kx + _g(x, robot, wp, hkind) + d_curr, kx)
+    size = heap_push(k1, k2, items, pos, size, x, kx + _g(x, robot, wp, hkind) + d_curr, kx)
     counters[1] += 1
     if size > counters[2]:
         counters[2] = size
@@ -171,7 +166,7 @@ def _process(  # type: ignore[no-untyped-def]
                 break
             r[top] = focus_id
             key = kk[top] + _g(top, robot, wp, hkind) + d_curr
-            size = _heap_push(k1, k2, items, pos, size, top, key, kk[top])
+            size = heap_push(k1, k2, items, pos, size, top, key, kk[top])
         fval = INF
         kval = INF
         if size > 0:
@@ -193,7 +188,7 @@ def _process(  # type: ignore[no-untyped-def]
             return PAUSED
 
         # PROCESS-STATE on the top state x, with val = (fval, kval).
-        x, size = _heap_pop(k1, k2, items, pos, size)
+        x, size = heap_pop(k1, k2, items, pos, size)
         tag[x] = CLOSED
         done += 1
         counters[0] += 1

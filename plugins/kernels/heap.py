@@ -3,10 +3,12 @@ on ``(k1, k2)``, with ``pos[item]`` giving an item's slot (``-1`` when absent), 
 keys can be decreased, increased or removed in O(log n).
 
 Sifts move a hole rather than swapping (one write per level instead of three), and
-:func:`heap_push` and :func:`heap_pop` do their sifting in their own bodies: numba
-reference-counts every array passed to a nested call, which on a hot path costs
-more than the sift itself. A kernel that needs the last few nanoseconds inlines the
-same loops (see :mod:`plugins.kernels.best_first`).
+:func:`heap_push` and :func:`heap_pop` do their sifting in their own bodies and are
+``inline="always"``: numba then splices them into the calling kernel at the IR level,
+so the arrays are not reference-counted per call (which on a hot path costs more
+than the sift itself). Called from Python they are ordinary compiled functions.
+:mod:`plugins.kernels.best_first` keeps a hand-inlined copy of the same loops: it
+measured faster still (see the comment there).
 """
 
 from __future__ import annotations
@@ -85,7 +87,7 @@ def _sift_down(k1: F64, k2: F64, items: I32, pos: I32, i: int, size: int) -> Non
     pos[item] = i
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heap_push(
     k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float
 ) -> int:
@@ -118,7 +120,7 @@ def heap_push(
     return size
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heap_pop(k1: F64, k2: F64, items: I32, pos: I32, size: int) -> tuple[int, int]:
     """Remove the minimum; returns ``(item, new_size)``. ``size`` must be positive."""
     top = items[0]
