@@ -70,9 +70,9 @@ class ARAStarPlanner(Planner):
             return self
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
-        problem.check()
         t0 = time.perf_counter_ns()
-        deadline = budget.deadline_ns()
+        deadline = budget.deadline_ns()  # the limit counts from the call, setup included
+        problem.check()
         space = SearchSpace.from_problem(problem)
         n = space.size
         g = np.full(n, np.inf, dtype=np.float64)

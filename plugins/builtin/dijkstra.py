@@ -28,6 +28,10 @@ class DijkstraPlanner(Planner):
         pass
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        deadline = budget.deadline_ns()  # the limit counts from the call, setup included
         problem.check()
         space = SearchSpace.from_problem(problem)
-        return plan_result(space, best_first_search(space, budget, weight=1.0, use_heuristic=False))
+        outcome = best_first_search(
+            space, budget, weight=1.0, use_heuristic=False, deadline_ns=deadline
+        )
+        return plan_result(space, outcome)

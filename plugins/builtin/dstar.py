@@ -45,9 +45,9 @@ class DStarPlanner(Planner):
         )
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
-        return DStarSession(problem, planner=self.name, focussed=params.focussed).replan(
-            budget=budget
-        )
+        deadline = budget.deadline_ns()  # the limit counts from the call, setup included
+        session = DStarSession(problem, planner=self.name, focussed=params.focussed)
+        return session.replan(budget=budget, deadline_ns=deadline)
 
     def open_session(self, problem: Problem, params: Params) -> PlannerSession:
         """A session whose first ``replan()`` is the initial search (``replans == 0``)."""

@@ -45,6 +45,7 @@ class JPSPlanner(Planner):
         pass
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        deadline = budget.deadline_ns()  # the limit counts from the call, setup included
         if problem.movement not in self.supported_movements:
             raise UnsupportedMovementError(
                 self.name, str(problem.movement), sorted(str(m) for m in self.supported_movements)
@@ -72,7 +73,7 @@ class JPSPlanner(Planner):
                 )
             )  # fmt: skip
 
-        code = run_in_slices(step, lambda: int(counters[0]), budget)
+        code = run_in_slices(step, lambda: int(counters[0]), budget, deadline)
         path = np.zeros((0, 2), dtype=np.int64)
         if code == FOUND:
             status = Status.FOUND

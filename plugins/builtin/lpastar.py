@@ -38,4 +38,5 @@ class LPAStarPlanner(Planner):
         return IncrementalSession(problem, planner=self.name, backward=False)
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
-        return self.open_session(problem, params).replan(budget=budget)
+        deadline = budget.deadline_ns()  # the limit counts from the call, setup included
+        return self.open_session(problem, params).replan(budget=budget, deadline_ns=deadline)

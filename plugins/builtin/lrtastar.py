@@ -41,8 +41,13 @@ class LRTAStarPlanner(Planner):
         )
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        deadline = budget.deadline_ns()  # the limit counts from the call, setup included
         problem.check()
         space = SearchSpace.from_problem(problem)
         return realtime_search(
-            space, rule=LEARN_DIJKSTRA, lookahead=params.lookahead, budget=budget
+            space,
+            rule=LEARN_DIJKSTRA,
+            lookahead=params.lookahead,
+            budget=budget,
+            deadline_ns=deadline,
         )

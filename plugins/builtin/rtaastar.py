@@ -41,6 +41,9 @@ class RTAAStarPlanner(Planner):
         )
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+        deadline = budget.deadline_ns()  # the limit counts from the call, setup included
         problem.check()
         space = SearchSpace.from_problem(problem)
-        return realtime_search(space, rule=LEARN_RTAA, lookahead=params.lookahead, budget=budget)
+        return realtime_search(
+            space, rule=LEARN_RTAA, lookahead=params.lookahead, budget=budget, deadline_ns=deadline
+        )

@@ -224,7 +224,12 @@ class BestFirstOutcome:
 
 
 def best_first_search(
-    space: SearchSpace, budget: Budget, *, weight: float, use_heuristic: bool = True
+    space: SearchSpace,
+    budget: Budget,
+    *,
+    weight: float,
+    use_heuristic: bool = True,
+    deadline_ns: int | None = None,
 ) -> BestFirstOutcome:
     """Search from ``space.start`` to ``space.goal`` within ``budget``.
 
@@ -233,7 +238,13 @@ def best_first_search(
     ``parent``, ``pos`` and the open list (``k1``, ``k2``, ``items``). Only ``pos``
     is initialised, by ``np.zeros``, whose pages the OS zeroes on first touch, so a
     short search on a large grid does not pay for the whole grid.
+
+    ``deadline_ns`` (absolute ``perf_counter_ns``) replaces the budget's time limit
+    counted from here: a planner passes the one it took at ``plan()`` entry, so the
+    allocations count against the limit.
     """
+    if deadline_ns is None:
+        deadline_ns = budget.deadline_ns()
     n = space.size
     mode = _mode(space)
     g = np.empty(n, dtype=np.float64)
@@ -260,7 +271,7 @@ def best_first_search(
             )
         )  # fmt: skip
 
-    code = run_in_slices(step, lambda: int(counters[0]), budget)
+    code = run_in_slices(step, lambda: int(counters[0]), budget, deadline_ns)
     return BestFirstOutcome(
         code=code,
         g_raw=g,

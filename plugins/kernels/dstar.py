@@ -425,6 +425,8 @@ class DStarSession:
         changes: Sequence[CellChange] = (),
         start: Cell | None = None,
         budget: Budget = _UNLIMITED,
+        *,
+        deadline_ns: int | None = None,
     ) -> PlanResult:
         """Move the robot to ``start``, apply ``changes``, and continue the search.
 
@@ -437,11 +439,14 @@ class DStarSession:
         BlockedEndpointError
             The new start is on a blocked cell.
 
-        Nothing is applied unless every check passes.
+        Nothing is applied unless every check passes. ``deadline_ns`` (absolute
+        ``perf_counter_ns``) replaces the budget's time limit counted from here: a
+        planner's ``plan()`` passes the one it took on entry, before the session
+        allocated its arrays.
         """
         new_start = self._check(changes, start)
         space = self._space
-        deadline = budget.deadline_ns()
+        deadline = budget.deadline_ns() if deadline_ns is None else deadline_ns
         self._counters[0] = self._counters[1] = self._counters[2] = 0
         if new_start != self._start:
             if self._hkind != 0:

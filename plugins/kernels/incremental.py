@@ -407,6 +407,8 @@ class IncrementalSession:
         changes: Sequence[CellChange] = (),
         start: Cell | None = None,
         budget: Budget = _NO_LIMITS,
+        *,
+        deadline_ns: int | None = None,
     ) -> PlanResult:
         """Apply a moved start (D* Lite only) and cell changes, then continue the search.
 
@@ -421,11 +423,14 @@ class IncrementalSession:
         UnsupportedChangeError
             LPA* was given a start other than its own.
 
-        Nothing is applied unless every check passes.
+        Nothing is applied unless every check passes. ``deadline_ns`` (absolute
+        ``perf_counter_ns``) replaces the budget's time limit counted from here: a
+        planner's ``plan()`` passes the one it took on entry, before the session
+        allocated its arrays.
         """
         new_start = self._check(changes, start)
         space = self._space
-        deadline = budget.deadline_ns()
+        deadline = budget.deadline_ns() if deadline_ns is None else deadline_ns
         self._counters[:] = 0
         mark = self._searches + 1
         if new_start != self._start:

@@ -337,6 +337,7 @@ def realtime_search(
     lookahead: int,
     budget: Budget,
     on_iteration: Callable[[IterationView], None] | None = None,
+    deadline_ns: int | None = None,
 ) -> PlanResult:
     """Run lookahead iterations from ``space.start`` until the agent is at the goal.
 
@@ -353,6 +354,9 @@ def realtime_search(
     on_iteration
         Debug hook, called after every iteration with an :class:`IterationView`
         (tests use it to watch the learned h); ``None`` in normal use.
+    deadline_ns
+        Absolute ``perf_counter_ns`` deadline replacing the budget's time limit
+        counted from here (a planner passes the one it took at ``plan()`` entry).
 
     Returns
     -------
@@ -364,10 +368,8 @@ def realtime_search(
     """
     if lookahead < 1:
         raise ValueError("lookahead must be at least 1")
-    start_ns = time.perf_counter_ns()
-    deadline_ns = (
-        None if budget.time_limit_ms is None else start_ns + int(budget.time_limit_ms * 1e6)
-    )
+    if deadline_ns is None:
+        deadline_ns = budget.deadline_ns()
     n = space.size
     cap = min(n, 8 * lookahead + 1)
     h = np.zeros(n, dtype=np.float64)
