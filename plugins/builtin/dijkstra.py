@@ -5,8 +5,7 @@ from __future__ import annotations
 from typing import ClassVar
 
 from plugins.contract import Budget, Family, Planner, PlanResult, Problem
-from plugins.kernels.best_first import best_first_search, plan_result
-from plugins.kernels.space import SearchSpace
+from plugins.kernels.best_first import plan_best_first
 
 __all__ = ["DijkstraPlanner"]
 
@@ -28,10 +27,4 @@ class DijkstraPlanner(Planner):
         pass
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
-        deadline = budget.deadline_ns()  # the limit counts from the call, setup included
-        problem.check()
-        space = SearchSpace.from_problem(problem)
-        outcome = best_first_search(
-            space, budget, weight=1.0, use_heuristic=False, deadline_ns=deadline
-        )
-        return plan_result(space, outcome)
+        return plan_best_first(problem, budget, weight=1.0, use_heuristic=False)

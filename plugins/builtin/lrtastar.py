@@ -4,11 +4,8 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-import pydantic
-
 from plugins.contract import Budget, Family, Planner, PlanResult, Problem
-from plugins.kernels.realtime import LEARN_DIJKSTRA, realtime_search
-from plugins.kernels.space import SearchSpace
+from plugins.kernels.realtime import LEARN_DIJKSTRA, LookaheadParams, plan_realtime
 
 __all__ = ["LRTAStarPlanner"]
 
@@ -35,19 +32,8 @@ class LRTAStarPlanner(Planner):
     family: ClassVar[Family] = Family.REAL_TIME
     description: ClassVar[str] = "LSS-LRTA*: real-time search, A* lookahead, Dijkstra learning"
 
-    class Params(Planner.Params):
-        lookahead: int = pydantic.Field(
-            250, ge=1, le=1_000_000, description="most A* expansions per lookahead iteration"
-        )
+    class Params(LookaheadParams):
+        pass
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
-        deadline = budget.deadline_ns()  # the limit counts from the call, setup included
-        problem.check()
-        space = SearchSpace.from_problem(problem)
-        return realtime_search(
-            space,
-            rule=LEARN_DIJKSTRA,
-            lookahead=params.lookahead,
-            budget=budget,
-            deadline_ns=deadline,
-        )
+        return plan_realtime(problem, budget, rule=LEARN_DIJKSTRA, lookahead=params.lookahead)

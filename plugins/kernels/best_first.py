@@ -14,12 +14,12 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, PlanResult, Status
+from plugins.contract import Budget, PlanResult, Problem, Status
 from plugins.grid import SQRT2, Movement
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import H_ZERO, SearchSpace, heuristic, neighbour_table
 
-__all__ = ["BestFirstOutcome", "best_first_search", "plan_result", "status_of"]
+__all__ = ["BestFirstOutcome", "best_first_search", "plan_best_first", "plan_result", "status_of"]
 
 #: ``pos[p]`` says what a state is: ``UNSEEN`` (0, so ``np.zeros`` initialises it
 #: without touching memory), ``CLOSED``, or ``slot + 1`` while it is on the open
@@ -304,3 +304,20 @@ def plan_result(space: SearchSpace, outcome: BestFirstOutcome) -> PlanResult:
         touched=outcome.touched,
         peak_open=outcome.peak_open,
     )
+
+
+def plan_best_first(
+    problem: Problem, budget: Budget, *, weight: float, use_heuristic: bool = True
+) -> PlanResult:
+    """The whole ``plan()`` of a best-first planner (A*, Dijkstra).
+
+    The deadline is taken first, so the input checks, the padded grid and the
+    working arrays all count against the time limit.
+    """
+    deadline = budget.deadline_ns()
+    problem.check()
+    space = SearchSpace.from_problem(problem)
+    outcome = best_first_search(
+        space, budget, weight=weight, use_heuristic=use_heuristic, deadline_ns=deadline
+    )
+    return plan_result(space, outcome)

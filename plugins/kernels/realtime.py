@@ -42,10 +42,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import pydantic
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, PlanResult, Status
+from plugins.contract import Budget, Planner, PlanResult, Problem, Status
 from plugins.kernels.heap import heap_pop, heap_push
 from plugins.kernels.space import SQRT2, SearchSpace, heuristic
 
@@ -53,7 +54,9 @@ __all__ = [
     "LEARN_DIJKSTRA",
     "LEARN_RTAA",
     "IterationView",
+    "LookaheadParams",
     "effective_h",
+    "plan_realtime",
     "realtime_search",
 ]
 
@@ -464,4 +467,22 @@ def realtime_search(
             "trajectory_moves": float(length - 1),
             "flood_visits": float(flood[F_VISITS]),
         },
+    )
+
+
+class LookaheadParams(Planner.Params):
+    """The parameters LRTA* and RTAA* share: the lookahead, 250 as in the paper."""
+
+    lookahead: int = pydantic.Field(
+        250, ge=1, le=1_000_000, description="most A* expansions per lookahead iteration"
+    )
+
+
+def plan_realtime(problem: Problem, budget: Budget, *, rule: int, lookahead: int) -> PlanResult:
+    """The whole ``plan()`` of a real-time planner; the deadline is taken first."""
+    deadline = budget.deadline_ns()
+    problem.check()
+    space = SearchSpace.from_problem(problem)
+    return realtime_search(
+        space, rule=rule, lookahead=lookahead, budget=budget, deadline_ns=deadline
     )
