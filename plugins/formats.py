@@ -189,7 +189,9 @@ def parse_scenarios(text: str, *, width: int, height: int) -> list[Scenario]:
             continue
         fields = line.split()
         if len(fields) != 9:
-            raise GridFormatError(f"scenario row has {len(fields)} fields, expected 9", line=number)
+            raise GridFormatError(
+                f"scenario row has {len(fields)} fields, expected 9", line=number
+            )
         try:
             bucket, w, h, sx, sy, gx, gy = (int(f) for f in (fields[0], *fields[2:8]))
             length = float(fields[8])
@@ -205,7 +207,9 @@ def parse_scenarios(text: str, *, width: int, height: int) -> list[Scenario]:
 
 def read_scenarios(path: str | Path, grid: Grid) -> list[Scenario]:
     """Read a ``.scen`` file for ``grid``."""
-    return parse_scenarios(Path(path).read_text(encoding="ascii"), width=grid.width, height=grid.height)
+    return parse_scenarios(
+        Path(path).read_text(encoding="ascii"), width=grid.width, height=grid.height
+    )
 
 
 def spread_over_buckets(scenarios: Iterable[Scenario], limit: int | None) -> list[Scenario]:

@@ -92,7 +92,9 @@ class Grid:
         object.__setattr__(self, "_hash", h.hexdigest())
 
     @classmethod
-    def from_array(cls, array: NDArray[np.generic], *, max_cells: int | None = DEFAULT_MAX_CELLS) -> Grid:
+    def from_array(
+        cls, array: NDArray[np.generic], *, max_cells: int | None = DEFAULT_MAX_CELLS
+    ) -> Grid:
         """Build from any 2-D array; non-zero cells are blocked."""
         array = np.asarray(array)
         if array.ndim != 2:
@@ -177,4 +179,6 @@ class Grid:
         return hash(self._hash)
 
     def __repr__(self) -> str:
-        return f"Grid({self.width}x{self.height}, density={self.density:.3f}, hash={self._hash[:12]})"
+        return (
+            f"Grid({self.width}x{self.height}, density={self.density:.3f}, hash={self._hash[:12]})"
+        )

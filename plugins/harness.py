@@ -31,6 +31,8 @@ from plugins.kernels.flood import reachable
 
 __all__ = ["Metrics", "measure", "path_cost", "validate_path"]
 
+_NO_LIMITS = Budget()  # frozen, so one shared default is safe
+
 
 def _cell(row: NDArray[np.int64]) -> tuple[int, int]:
     # Plain ints, so messages read "(3, 4)" rather than numpy scalar reprs.
@@ -60,7 +62,7 @@ def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") 
         raise PlannerFault(planner, f"path step {i} {_cell(path[i])} is on a blocked cell")
     d = np.diff(path, axis=0)
     adx, ady = np.abs(d[:, 0]), np.abs(d[:, 1])
-    not_adjacent = (np.maximum(adx, ady) != 1)
+    not_adjacent = np.maximum(adx, ady) != 1
     if problem.movement is Movement.FOUR:
         not_adjacent |= (adx + ady) != 1
     if not_adjacent.any():
@@ -91,9 +93,13 @@ def validate_path(problem: Problem, result: PlanResult, *, planner: str = "?") -
         if len(path) == 0:
             raise PlannerFault(planner, "status is found but the path is empty")
         if tuple(path[0]) != tuple(problem.start):
-            raise PlannerFault(planner, f"path starts at {_cell(path[0])}, not at the start {problem.start}")
+            raise PlannerFault(
+                planner, f"path starts at {_cell(path[0])}, not at the start {problem.start}"
+            )
         if tuple(path[-1]) != tuple(problem.goal):
-            raise PlannerFault(planner, f"path ends at {_cell(path[-1])}, not at the goal {problem.goal}")
+            raise PlannerFault(
+                planner, f"path ends at {_cell(path[-1])}, not at the goal {problem.goal}"
+            )
         return path_cost(problem, path, planner=planner)
     if result.status is Status.NO_PATH:
         if len(path):
@@ -143,7 +149,12 @@ class Metrics:
             out[name] = value
         out["status"] = str(self.status)
         out["solutions"] = [
-            {"epsilon": s.epsilon, "cost": s.cost, "elapsed_ms": s.elapsed_ms, "expansions": s.expansions}
+            {
+                "epsilon": s.epsilon,
+                "cost": s.cost,
+                "elapsed_ms": s.elapsed_ms,
+                "expansions": s.expansions,
+            }
             for s in self.solutions
         ]
         out["extras"] = dict(self.extras)
@@ -158,7 +169,9 @@ class Measurement:
     metrics: Metrics
 
 
-def _timed(planner: Planner, problem: Problem, params: Any, budget: Budget) -> tuple[PlanResult, float]:
+def _timed(
+    planner: Planner, problem: Problem, params: Any, budget: Budget
+) -> tuple[PlanResult, float]:
     t0 = time.perf_counter_ns()
     result = planner.plan(problem, params, budget)
     return result, (time.perf_counter_ns() - t0) / 1e6
@@ -184,7 +197,7 @@ def measure(
     planner: Planner,
     problem: Problem,
     params: Any = None,
-    budget: Budget = Budget(),
+    budget: Budget = _NO_LIMITS,
     *,
     repeats: int = 1,
     warmup: bool = True,

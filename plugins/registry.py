@@ -100,7 +100,9 @@ def _check_contract(name: str, obj: object) -> Planner:
     if declared != name:
         raise TypeError(f"Planner.name is {declared!r} but the entry point is named {name!r}")
     if not isinstance(getattr(cls, "family", None), Family):
-        raise TypeError(f"Planner.family must be a plugins.contract.Family, got {cls.__dict__.get('family')!r}")
+        raise TypeError(
+            f"Planner.family must be a plugins.contract.Family, got {cls.__dict__.get('family')!r}"
+        )
     if not (isinstance(cls.Params, type) and issubclass(cls.Params, pydantic.BaseModel)):
         raise TypeError("Planner.Params must be a pydantic model")
     if cls.plan is Planner.plan:
@@ -145,7 +147,9 @@ def load_registry(*, strict: bool = False, group: str = ENTRY_POINT_GROUP) -> Re
             planner = _load_one(ep)
         except PluginLoadError as exc:
             if strict:
-                raise PluginLoadError(f"plugin {ep.name!r} ({ep.value}, {dist_name}): {exc}") from exc
+                raise PluginLoadError(
+                    f"plugin {ep.name!r} ({ep.value}, {dist_name}): {exc}"
+                ) from exc
             detail = str(exc)
             if exc.__cause__ is not None and not isinstance(exc.__cause__, PluginLoadError):
                 detail += "\n" + "".join(traceback.format_exception(exc.__cause__)[-3:])

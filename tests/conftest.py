@@ -14,7 +14,9 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def movingai_dir() -> Path:
-    return Path(os.environ.get("GRIDPILOT_MOVINGAI_DIR", REPO.parent / "shared" / "data" / "movingai"))
+    return Path(
+        os.environ.get("GRIDPILOT_MOVINGAI_DIR", REPO.parent / "shared" / "data" / "movingai")
+    )
 
 
 def movingai_maps() -> list[Path]:

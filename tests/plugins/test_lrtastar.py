@@ -5,11 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from tests.conftest import movingai_maps
 from realtime_cases import realtime_checks
 
 from plugins.builtin.lrtastar import LRTAStarPlanner
 from plugins.kernels.realtime import LEARN_DIJKSTRA
+from tests.conftest import movingai_maps
 
 
 class TestLRTAStarPlanner(realtime_checks(LRTAStarPlanner, LEARN_DIJKSTRA)):  # type: ignore[misc]

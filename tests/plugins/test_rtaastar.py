@@ -5,11 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from tests.conftest import movingai_maps
 from realtime_cases import realtime_checks
 
 from plugins.builtin.rtaastar import RTAAStarPlanner
 from plugins.kernels.realtime import LEARN_RTAA
+from tests.conftest import movingai_maps
 
 
 class TestRTAAStarPlanner(realtime_checks(RTAAStarPlanner, LEARN_RTAA)):  # type: ignore[misc]
