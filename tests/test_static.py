@@ -1,0 +1,160 @@
+"""The repository's static checks as tests: ruff, ruff format, mypy, and import direction.
+
+ruff and mypy run as subprocesses of this interpreter (``python -m ruff`` /
+``python -m mypy``) with the settings in ``pyproject.toml``; a failure names the
+files that fail and shows the tool's output. They come with the ``dev`` extra, so in
+CI they run; where one is not installed its test is skipped and says so.
+
+The import-direction test reads every module's imports with :mod:`ast` (imports
+inside functions included) and holds the layering of DESIGN.md section 1:
+``service -> benchmarks -> selector -> plugins``, no HTTP or SQL below the service
+layer, and no planner module importing another planner's module.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+#: What the static tools check: the source packages, the migrations and the tests.
+SOURCE = [p for p in ("plugins", "selector", "benchmarks", "service", "migrations", "tests")
+          if (REPO / p).is_dir()]  # fmt: skip
+
+
+def _tool(module: str) -> None:
+    if importlib.util.find_spec(module) is None:
+        pytest.skip(f"{module} is not installed (it comes with the 'dev' extra)")
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", *args], cwd=REPO, capture_output=True, text=True, timeout=900
+    )
+
+
+def _check(tool: str, proc: subprocess.CompletedProcess[str], pattern: str) -> None:
+    """Fail naming the files ``pattern`` (group 1) finds in the output, then the output."""
+    if proc.returncode == 0:
+        return
+    files = sorted({m.group(1) for m in re.finditer(pattern, proc.stdout, flags=re.MULTILINE)})
+    listed = "\n".join(f"  {f}" for f in files) or "  (none named: see the output)"
+    pytest.fail(
+        f"{tool} failed (exit {proc.returncode}) in:\n{listed}\n\n{proc.stdout}{proc.stderr}",
+        pytrace=False,
+    )
+
+
+def test_ruff_check() -> None:
+    _tool("ruff")
+    proc = _run("ruff", "check", "--output-format=concise", "--no-cache", *SOURCE)
+    _check("ruff check", proc, r"^([^\s:]+\.py):\d+:\d+:")
+
+
+def test_ruff_format() -> None:
+    _tool("ruff")
+    proc = _run("ruff", "format", "--check", "--no-cache", *SOURCE)
+    # Older ruff lists "Would reformat: path"; newer shows a diff headed "--> path:l:c".
+    _check("ruff format --check", proc, r"^(?:Would reformat: |\s*-->\s*)([^\s:]+)")
+
+
+@pytest.mark.slow
+def test_mypy_strict() -> None:
+    _tool("mypy")
+    # No paths: mypy checks the ``files`` pyproject.toml names, with its strict settings.
+    proc = _run("mypy", "--no-error-summary", "--show-error-codes")
+    _check("mypy", proc, r"^([^\s:]+\.py):\d+: error")
+
+
+# -- import direction -------------------------------------------------------------------
+
+
+def imported_modules(source: str, module: str) -> set[str]:
+    """Absolute names of everything ``source`` (the text of ``module``) imports."""
+    package = module.rsplit(".", 1)[0] if "." in module else ""
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: resolve against the importing module's package
+                parts = package.split(".") if package else []
+                base = parts[: len(parts) - (node.level - 1)]
+                prefix = ".".join([*base, node.module] if node.module else base)
+            else:
+                prefix = node.module or ""
+            names.add(prefix)
+            # "from pkg import mod" may import a module: keep the dotted names too.
+            names.update(f"{prefix}.{alias.name}" for alias in node.names)
+    return names
+
+
+def _modules(package: str) -> list[tuple[str, set[str]]]:
+    out = []
+    for path in sorted((REPO / package).rglob("*.py")):
+        # "pkg/__init__.py" is named "pkg.__init__": relative imports then resolve
+        # against "pkg", as they do at run time.
+        name = ".".join(path.relative_to(REPO).with_suffix("").parts)
+        out.append((name, imported_modules(path.read_text(encoding="utf-8"), name)))
+    return out
+
+
+def _hits(names: set[str], banned: tuple[str, ...]) -> list[str]:
+    return sorted(n for n in names if any(n == b or n.startswith(b + ".") for b in banned))
+
+
+LAYERS = {
+    "plugins": ("selector", "benchmarks", "service", "fastapi", "sqlalchemy", "alembic"),
+    "selector": ("benchmarks", "service", "fastapi", "sqlalchemy"),
+    "benchmarks": ("service",),
+}
+
+
+@pytest.mark.parametrize("package", sorted(LAYERS))
+def test_imports_point_one_way(package: str) -> None:
+    if not (REPO / package).is_dir():
+        pytest.skip(f"no {package}/ package yet")
+    wrong = {
+        module: hits
+        for module, names in _modules(package)
+        if (hits := _hits(names, LAYERS[package]))
+    }
+    assert not wrong, f"{package}/ must not import {LAYERS[package]}: {wrong}"
+
+
+def test_no_planner_module_imports_another() -> None:
+    planners = {
+        f"plugins.builtin.{p.stem}"
+        for p in (REPO / "plugins" / "builtin").glob("*.py")
+        if p.stem != "__init__"
+    }
+    assert planners, "no planner modules found under plugins/builtin"
+    wrong = {
+        module: hits
+        for module, names in _modules("plugins/builtin")
+        if module in planners and (hits := _hits(names, tuple(planners - {module})))
+    }
+    assert not wrong, f"planner modules import other planner modules: {wrong}"
+
+
+@pytest.mark.parametrize(
+    ("source", "module", "expected"),
+    [
+        ("import fastapi.routing", "plugins.grid", {"fastapi.routing"}),
+        ("from ..builtin import astar", "plugins.kernels.x", {"plugins.builtin.astar"}),
+        ("from .astar import X", "plugins.builtin.dstar", {"plugins.builtin.astar.X"}),
+        ("def f():\n    import sqlalchemy as sa\n", "selector.features", {"sqlalchemy"}),
+    ],
+    ids=["absolute", "relative-parent", "relative-sibling", "inside-a-function"],
+)
+def test_import_reader_sees_every_form(source: str, module: str, expected: set[str]) -> None:
+    # The direction tests are only as good as this reader: each form must be caught.
+    names = imported_modules(source, module)
+    assert expected <= names
+    assert _hits(names, tuple(n.split(".")[0] for n in expected))
