@@ -75,6 +75,12 @@ __all__ = [
     "DStarSession",
 ]
 
+# Annotations for the kernels (numba ignores them; mypy reads them).
+U8 = NDArray[np.uint8]
+I32 = NDArray[np.int32]
+I64 = NDArray[np.int64]
+F64 = NDArray[np.float64]
+
 NEW, OPEN, CLOSED = 0, 1, 2
 #: Tolerance on path-cost comparisons (see the module docstring).
 EPS = 1e-7
@@ -95,36 +101,38 @@ _COUNTERS = 4  # expansions, generated, peak open, touched (states ever made non
 
 
 @njit(cache=True, inline="always")
-def _cost(free, costs, side_a, side_b, p, k, q):  # type: ignore[no-untyped-def]
+def _cost(free: U8, costs: F64, side_a: I64, side_b: I64, p: int, k: int, q: int) -> float:
     if free[p] == 0 or free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
         return INF
-    return costs[k]
+    c: float = costs[k]
+    return c
 
 
 @njit(cache=True, inline="always")
-def _g(p, robot, wp, hkind):  # type: ignore[no-untyped-def]
+def _g(p: int, robot: int, wp: int, hkind: int) -> float:
     return heuristic(p, robot, wp, hkind) * FOCUS_SHRINK
 
 
 @njit(cache=True, inline="always")
-def _clearly_less(f1, k1, f2, k2):  # type: ignore[no-untyped-def]
+def _clearly_less(f1: float, k1: float, f2: float, k2: float) -> bool:
     # (f1, k1) < (f2, k2) lexicographically, with f values within EPS counted as a tie:
     # sums of the same costs in another order differ by rounding, never by EPS.
     return f1 < f2 - EPS or (f1 <= f2 + EPS and k1 < k2 - EPS)
 
 
 @njit(cache=True, inline="always")
-def _differs(a, b):  # type: ignore[no-untyped-def]
+def _differs(a: float, b: float) -> bool:
     if a == b:
         return False
     return abs(a - b) > EPS
 
 
 @njit(cache=True, inline="always")
-def _insert(  # type: ignore[no-untyped-def]
-    x, h_new, wp, hkind, robot, focus_id, d_curr,
-    h, kk, tag, r, k1, k2, items, pos, size, counters,
-):  # fmt: skip
+def _insert(
+    x: int, h_new: float, wp: int, hkind: int, robot: int, focus_id: int, d_curr: float,
+    h: F64, kk: F64, tag: U8, r: I32, k1: F64, k2: F64, items: I32, pos: I32, size: int,
+    counters: I64,
+) -> int:  # fmt: skip
     """The paper's INSERT(X, h_new); returns the new heap size."""
     t = tag[x]
     if t == NEW:
@@ -150,10 +158,11 @@ def _insert(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _process(  # type: ignore[no-untyped-def]
-    free, offsets, costs, side_a, side_b, wp, hkind, robot, focus_id, d_curr,
-    h, kk, tag, b, r, k1, k2, items, pos, heap_size, counters, limit,
-):  # fmt: skip
+def _process(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
+    robot: int, focus_id: int, d_curr: float, h: F64, kk: F64, tag: U8, b: I32, r: I32,
+    k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64, counters: I64, limit: int,
+) -> int:  # fmt: skip
     """Run PROCESS-STATE until the robot's path is settled, OPEN runs dry, or ``limit``."""
     size = heap_size[0]
     done = 0
@@ -277,10 +286,12 @@ def _process(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _modify_cell(  # type: ignore[no-untyped-def]
-    free, offsets, side_a, side_b, wp, hkind, robot, focus_id, d_curr,
-    h, kk, tag, r, k1, k2, items, pos, heap_size, counters, p, now_free, affected,
-):  # fmt: skip
+def _modify_cell(
+    free: U8, offsets: I64, side_a: I64, side_b: I64, wp: int, hkind: int, robot: int,
+    focus_id: int, d_curr: float, h: F64, kk: F64, tag: U8, r: I32, k1: F64, k2: F64,
+    items: I32, pos: I32, heap_size: I64, counters: I64, p: int, now_free: int,
+    affected: I64,
+) -> None:  # fmt: skip
     """Toggle cell ``p`` and MODIFY-COST every edge that changes with it."""
     free[p] = now_free
     n = affected_vertices(offsets, side_a, side_b, p, affected)
@@ -299,7 +310,10 @@ def _modify_cell(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _trace(free, offsets, costs, side_a, side_b, h, b, robot, goal, out):  # type: ignore[no-untyped-def]
+def _trace(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, h: F64, b: I32,
+    robot: int, goal: int, out: I64,
+) -> int:  # fmt: skip
     """Follow back-pointers from ``robot``; returns the length, or a negative code.
 
     -1: a pointer is missing, not a neighbour, or the chain loops; -2: an illegal
