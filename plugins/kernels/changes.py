@@ -7,15 +7,30 @@ are free too. So toggling cell ``x`` changes the cost of exactly the edges that 
 neighbours, which squeeze past it. The grid graph is symmetric (a move and its reverse
 read the same cells), so the tails and the heads of those edges are the same vertex
 set; every incremental planner repairs the vertices of that set.
+
+:func:`check_replan` is the input check every session's ``replan()`` makes before
+it applies anything, and :func:`current_grid` the grid a session's problem shows.
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["affected_vertices", "max_affected_vertices"]
+from plugins.contract import CellChange
+from plugins.errors import (
+    BlockedEndpointError,
+    EndpointChangeError,
+    OutOfBoundsError,
+    UnsupportedChangeError,
+)
+from plugins.grid import Cell, Grid
+from plugins.kernels.space import SearchSpace
+
+__all__ = ["affected_vertices", "check_replan", "current_grid", "max_affected_vertices"]
 
 I64 = NDArray[np.int64]
 
@@ -58,3 +73,45 @@ def affected_vertices(offsets: I64, side_a: I64, side_b: I64, x: int, out: I64) 
                 out[n] = u
                 n += 1
     return n
+
+
+def check_replan(
+    space: SearchSpace,
+    changes: Sequence[CellChange],
+    start: Cell | None,
+    *,
+    current_start: Cell,
+    goal: Cell,
+    fixed_start: tuple[str, str] | None = None,
+) -> Cell:
+    """Check a ``replan()``'s inputs against ``space``; returns the (new) start.
+
+    ``fixed_start`` is ``(planner, reason)`` for a search rooted at the start, which
+    then cannot move. Raises ``OutOfBoundsError`` (start or changed cell),
+    ``UnsupportedChangeError``, ``EndpointChangeError`` (a change on the new start or
+    the goal) or ``BlockedEndpointError`` (the new start is blocked), in that order.
+    """
+    new_start = current_start
+    if start is not None:
+        new_start = (int(start[0]), int(start[1]))
+        if not (0 <= new_start[0] < space.width and 0 <= new_start[1] < space.height):
+            raise OutOfBoundsError("start", new_start, space.width, space.height)
+        if fixed_start is not None and new_start != current_start:
+            raise UnsupportedChangeError(*fixed_start)
+    for change in changes:
+        cell = (int(change.cell[0]), int(change.cell[1]))
+        if not (0 <= cell[0] < space.width and 0 <= cell[1] < space.height):
+            raise OutOfBoundsError("changed cell", cell, space.width, space.height)
+        if cell == new_start:
+            raise EndpointChangeError("start", cell)
+        if cell == goal:
+            raise EndpointChangeError("goal", cell)
+    if space.free[space.index(new_start)] == 0:
+        raise BlockedEndpointError("start", new_start)
+    return new_start
+
+
+def current_grid(space: SearchSpace) -> Grid:
+    """The grid as ``space.free`` now has it (padding stripped)."""
+    free = space.free.reshape(space.height + 2, space.wp)[1:-1, 1:-1]
+    return Grid(free == 0)

@@ -43,15 +43,14 @@ from numba import njit
 from numpy.typing import NDArray
 
 from plugins.contract import EMPTY_PATH, Budget, CellChange, PlanResult, Problem, Status
-from plugins.errors import (
-    BlockedEndpointError,
-    EndpointChangeError,
-    OutOfBoundsError,
-    PlannerFault,
-    UnsupportedChangeError,
-)
+from plugins.errors import PlannerFault
 from plugins.grid import Cell, Grid
-from plugins.kernels.changes import affected_vertices, max_affected_vertices
+from plugins.kernels.changes import (
+    affected_vertices,
+    check_replan,
+    current_grid,
+    max_affected_vertices,
+)
 from plugins.kernels.heap import heap_arrays, heap_push, heap_remove
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import SearchSpace, heuristic
@@ -356,9 +355,7 @@ class IncrementalSession:
     def problem(self) -> Problem:
         """The problem as it stands after the changes and start moves applied so far."""
         if self._grid is None:
-            s = self._space
-            free = s.free.reshape(s.height + 2, s.wp)[1:-1, 1:-1]
-            self._grid = Grid(free == 0)
+            self._grid = current_grid(self._space)
         return Problem(self._grid, self._start, self._goal, self._movement, self._heuristic)
 
     @property
@@ -371,34 +368,6 @@ class IncrementalSession:
 
     def _target(self) -> int:
         return self._space.index(self._start) if self._backward else self._space.goal
-
-    # -- checks ----------------------------------------------------------------------
-
-    def _check(self, changes: Sequence[CellChange], start: Cell | None) -> Cell:
-        space = self._space
-        new_start = self._start
-        if start is not None:
-            start = (int(start[0]), int(start[1]))
-            if not (0 <= start[0] < space.width and 0 <= start[1] < space.height):
-                raise OutOfBoundsError("start", start, space.width, space.height)
-            if start != self._start and not self._backward:
-                raise UnsupportedChangeError(
-                    self._planner,
-                    "the start cannot move in an LPA* session (its search is rooted at "
-                    "the start); use D* Lite, or open a new session from the new start",
-                )
-            new_start = start
-        for change in changes:
-            cell = (int(change.cell[0]), int(change.cell[1]))
-            if not (0 <= cell[0] < space.width and 0 <= cell[1] < space.height):
-                raise OutOfBoundsError("changed cell", cell, space.width, space.height)
-            if cell == new_start:
-                raise EndpointChangeError("start", cell)
-            if cell == self._goal:
-                raise EndpointChangeError("goal", cell)
-        if space.free[space.index(new_start)] == 0:
-            raise BlockedEndpointError("start", new_start)
-        return new_start
 
     # -- replanning --------------------------------------------------------------------
 
@@ -428,7 +397,17 @@ class IncrementalSession:
         planner's ``plan()`` passes the one it took on entry, before the session
         allocated its arrays.
         """
-        new_start = self._check(changes, start)
+        fixed = None
+        if not self._backward:
+            fixed = (
+                self._planner,
+                "the start cannot move in an LPA* session (its search is rooted at "
+                "the start); use D* Lite, or open a new session from the new start",
+            )
+        new_start = check_replan(
+            self._space, changes, start, current_start=self._start, goal=self._goal,
+            fixed_start=fixed,
+        )  # fmt: skip
         space = self._space
         deadline = budget.deadline_ns() if deadline_ns is None else deadline_ns
         self._counters[:] = 0
