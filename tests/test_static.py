@@ -18,6 +18,7 @@ import importlib.util
 import re
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -64,11 +65,18 @@ def test_ruff_format() -> None:
     _check("ruff format --check", proc, r"^(?:Would reformat: |\s*-->\s*)([^\s:]+)")
 
 
+#: mypy's extra paths beyond pyproject's ``files``: test code held to the same bar.
+MYPY_EXTRA = ["tests/plugins"]
+
+
 @pytest.mark.slow
 def test_mypy_strict() -> None:
     _tool("mypy")
-    # No paths: mypy checks the ``files`` pyproject.toml names, with its strict settings.
-    proc = _run("mypy", "--no-error-summary", "--show-error-codes")
+    # pyproject's ``files`` (the source packages) plus MYPY_EXTRA, with its strict
+    # settings; paths on the command line replace ``files``, so both are passed.
+    with (REPO / "pyproject.toml").open("rb") as f:
+        files = list(tomllib.load(f)["tool"]["mypy"]["files"])
+    proc = _run("mypy", "--no-error-summary", "--show-error-codes", *files, *MYPY_EXTRA)
     _check("mypy", proc, r"^([^\s:]+\.py):\d+: error")
 
 
