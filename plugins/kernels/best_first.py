@@ -14,12 +14,12 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, PlanResult, Status
+from plugins.contract import Budget, PlanResult, Problem, Status
 from plugins.grid import SQRT2, Movement
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import H_ZERO, SearchSpace, heuristic, neighbour_table
 
-__all__ = ["BestFirstOutcome", "best_first_search", "plan_result", "status_of"]
+__all__ = ["BestFirstOutcome", "best_first_search", "plan_best_first", "plan_result", "status_of"]
 
 #: ``pos[p]`` says what a state is: ``UNSEEN`` (0, so ``np.zeros`` initialises it
 #: without touching memory), ``CLOSED``, or ``slot + 1`` while it is on the open
@@ -61,8 +61,9 @@ def _best_first_kernel(
     dxs: I64, dys: I64, sides: I64, g: F64, parent: I32,
     k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64, counters: I64, limit: int,
 ) -> int:  # fmt: skip
-    # One function on purpose: passing arrays to helper functions makes numba
-    # reference-count them on every call, which cost more than the search itself.
+    # One function on purpose: heap.py's push/pop even with inline="always" (and pos
+    # initialised to -1) measured 211 / 239 ns per expansion at 500 / 1000 against
+    # 184 / 204 for these hand-inlined loops (pos + 1 encoding, zero-initialised).
     # Straight moves need no side check, and a diagonal's side cells are straight
     # neighbours already read (kept as bits), so each cell is read once.
     size = heap_size[0]
@@ -223,7 +224,12 @@ class BestFirstOutcome:
 
 
 def best_first_search(
-    space: SearchSpace, budget: Budget, *, weight: float, use_heuristic: bool = True
+    space: SearchSpace,
+    budget: Budget,
+    *,
+    weight: float,
+    use_heuristic: bool = True,
+    deadline_ns: int | None = None,
 ) -> BestFirstOutcome:
     """Search from ``space.start`` to ``space.goal`` within ``budget``.
 
@@ -232,7 +238,13 @@ def best_first_search(
     ``parent``, ``pos`` and the open list (``k1``, ``k2``, ``items``). Only ``pos``
     is initialised, by ``np.zeros``, whose pages the OS zeroes on first touch, so a
     short search on a large grid does not pay for the whole grid.
+
+    ``deadline_ns`` (absolute ``perf_counter_ns``) replaces the budget's time limit
+    counted from here: a planner passes the one it took at ``plan()`` entry, so the
+    allocations count against the limit.
     """
+    if deadline_ns is None:
+        deadline_ns = budget.deadline_ns()
     n = space.size
     mode = _mode(space)
     g = np.empty(n, dtype=np.float64)
@@ -259,7 +271,7 @@ def best_first_search(
             )
         )  # fmt: skip
 
-    code = run_in_slices(step, lambda: int(counters[0]), budget)
+    code = run_in_slices(step, lambda: int(counters[0]), budget, deadline_ns)
     return BestFirstOutcome(
         code=code,
         g_raw=g,
@@ -292,3 +304,20 @@ def plan_result(space: SearchSpace, outcome: BestFirstOutcome) -> PlanResult:
         touched=outcome.touched,
         peak_open=outcome.peak_open,
     )
+
+
+def plan_best_first(
+    problem: Problem, budget: Budget, *, weight: float, use_heuristic: bool = True
+) -> PlanResult:
+    """The whole ``plan()`` of a best-first planner (A*, Dijkstra).
+
+    The deadline is taken first, so the input checks, the padded grid and the
+    working arrays all count against the time limit.
+    """
+    deadline = budget.deadline_ns()
+    problem.check()
+    space = SearchSpace.from_problem(problem)
+    outcome = best_first_search(
+        space, budget, weight=weight, use_heuristic=use_heuristic, deadline_ns=deadline
+    )
+    return plan_result(space, outcome)

@@ -54,13 +54,14 @@ from numba import njit
 from numpy.typing import NDArray
 
 from plugins.contract import Budget, CellChange, PlanResult, Problem, Status
-from plugins.errors import (
-    BlockedEndpointError,
-    EndpointChangeError,
-    OutOfBoundsError,
-    PlannerFault,
-)
+from plugins.errors import PlannerFault
 from plugins.grid import Cell, Grid
+from plugins.kernels.changes import (
+    affected_vertices,
+    check_replan,
+    current_grid,
+    max_affected_vertices,
+)
 from plugins.kernels.heap import heap_arrays, heap_pop, heap_push
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import SearchSpace, heuristic
@@ -72,9 +73,13 @@ __all__ = [
     "NEW",
     "OPEN",
     "DStarSession",
-    "affected_edges",
-    "max_affected_edges",
 ]
+
+# Annotations for the kernels (numba ignores them; mypy reads them).
+U8 = NDArray[np.uint8]
+I32 = NDArray[np.int32]
+I64 = NDArray[np.int64]
+F64 = NDArray[np.float64]
 
 NEW, OPEN, CLOSED = 0, 1, 2
 #: Tolerance on path-cost comparisons (see the module docstring).
@@ -89,87 +94,45 @@ FOCUS_SHRINK = 1.0 / (1.0 + 1e-6)
 INF = np.inf
 _UNLIMITED = Budget()
 
-# heap.py's push and pop, compiled once more to be inlined into the kernels below:
-# numba reference-counts every array handed to a call that is not inlined, and on
-# this hot path that bookkeeping cost more than the search itself.
-_heap_push = njit(inline="always")(heap_push.py_func)
-_heap_pop = njit(inline="always")(heap_pop.py_func)
 _COUNTERS = 4  # expansions, generated, peak open, touched (states ever made non-NEW)
-
-
-# -- shared: which edges a cell toggle affects ------------------------------------------
-
-
-def max_affected_edges(side_a: NDArray[np.int64]) -> int:
-    """Capacity :func:`affected_edges` needs for a neighbour table."""
-    n_moves = side_a.shape[0]
-    with_sides = int(np.count_nonzero(side_a))
-    return int(2 * n_moves + 2 * with_sides)
-
-
-@njit(cache=True)
-def affected_edges(offsets, side_a, side_b, p, tails, heads):  # type: ignore[no-untyped-def]
-    """Directed edges ``tail -> head`` whose cost depends on whether cell ``p`` is free.
-
-    Those are the edges into and out of ``p`` and, without corner cutting, the
-    diagonals between two of ``p``'s side neighbours that pass by ``p``. Both
-    directions of each are listed; legality now is not checked (a toggle can make an
-    edge legal or illegal). Returns the count written into ``tails``/``heads``.
-    """
-    n = 0
-    for k in range(offsets.shape[0]):
-        q = p + offsets[k]
-        tails[n] = p
-        heads[n] = q
-        tails[n + 1] = q
-        heads[n + 1] = p
-        n += 2
-    for k in range(offsets.shape[0]):
-        if side_a[k] == 0:
-            continue
-        # The diagonal a -> a + offsets[k] passes by a + side_a[k] and a + side_b[k].
-        for s in (side_a[k], side_b[k]):
-            a = p - s
-            tails[n] = a
-            heads[n] = a + offsets[k]
-            n += 1
-    return n
 
 
 # -- compiled core ---------------------------------------------------------------------
 
 
 @njit(cache=True, inline="always")
-def _cost(free, costs, side_a, side_b, p, k, q):  # type: ignore[no-untyped-def]
+def _cost(free: U8, costs: F64, side_a: I64, side_b: I64, p: int, k: int, q: int) -> float:
     if free[p] == 0 or free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
         return INF
-    return costs[k]
+    c: float = costs[k]
+    return c
 
 
 @njit(cache=True, inline="always")
-def _g(p, robot, wp, hkind):  # type: ignore[no-untyped-def]
+def _g(p: int, robot: int, wp: int, hkind: int) -> float:
     return heuristic(p, robot, wp, hkind) * FOCUS_SHRINK
 
 
 @njit(cache=True, inline="always")
-def _clearly_less(f1, k1, f2, k2):  # type: ignore[no-untyped-def]
+def _clearly_less(f1: float, k1: float, f2: float, k2: float) -> bool:
     # (f1, k1) < (f2, k2) lexicographically, with f values within EPS counted as a tie:
     # sums of the same costs in another order differ by rounding, never by EPS.
     return f1 < f2 - EPS or (f1 <= f2 + EPS and k1 < k2 - EPS)
 
 
 @njit(cache=True, inline="always")
-def _differs(a, b):  # type: ignore[no-untyped-def]
+def _differs(a: float, b: float) -> bool:
     if a == b:
         return False
     return abs(a - b) > EPS
 
 
 @njit(cache=True, inline="always")
-def _insert(  # type: ignore[no-untyped-def]
-    x, h_new, wp, hkind, robot, focus_id, d_curr,
-    h, kk, tag, r, k1, k2, items, pos, size, counters,
-):  # fmt: skip
+def _insert(
+    x: int, h_new: float, wp: int, hkind: int, robot: int, focus_id: int, d_curr: float,
+    h: F64, kk: F64, tag: U8, r: I32, k1: F64, k2: F64, items: I32, pos: I32, size: int,
+    counters: I64,
+) -> int:  # fmt: skip
     """The paper's INSERT(X, h_new); returns the new heap size."""
     t = tag[x]
     if t == NEW:
@@ -187,7 +150,7 @@ def _insert(  # type: ignore[no-untyped-def]
     kk[x] = kx
     tag[x] = OPEN
     r[x] = focus_id
-    size = _heap_push(k1, k2, items, pos, size, x, kx + _g(x, robot, wp, hkind) + d_curr, kx)
+    size = heap_push(k1, k2, items, pos, size, x, kx + _g(x, robot, wp, hkind) + d_curr, kx)
     counters[1] += 1
     if size > counters[2]:
         counters[2] = size
@@ -195,10 +158,11 @@ def _insert(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _process(  # type: ignore[no-untyped-def]
-    free, offsets, costs, side_a, side_b, wp, hkind, robot, focus_id, d_curr,
-    h, kk, tag, b, r, k1, k2, items, pos, heap_size, counters, limit,
-):  # fmt: skip
+def _process(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
+    robot: int, focus_id: int, d_curr: float, h: F64, kk: F64, tag: U8, b: I32, r: I32,
+    k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64, counters: I64, limit: int,
+) -> int:  # fmt: skip
     """Run PROCESS-STATE until the robot's path is settled, OPEN runs dry, or ``limit``."""
     size = heap_size[0]
     done = 0
@@ -211,7 +175,7 @@ def _process(  # type: ignore[no-untyped-def]
                 break
             r[top] = focus_id
             key = kk[top] + _g(top, robot, wp, hkind) + d_curr
-            size = _heap_push(k1, k2, items, pos, size, top, key, kk[top])
+            size = heap_push(k1, k2, items, pos, size, top, key, kk[top])
         fval = INF
         kval = INF
         if size > 0:
@@ -233,7 +197,7 @@ def _process(  # type: ignore[no-untyped-def]
             return PAUSED
 
         # PROCESS-STATE on the top state x, with val = (fval, kval).
-        x, size = _heap_pop(k1, k2, items, pos, size)
+        x, size = heap_pop(k1, k2, items, pos, size)
         tag[x] = CLOSED
         done += 1
         counters[0] += 1
@@ -322,18 +286,21 @@ def _process(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _modify_cell(  # type: ignore[no-untyped-def]
-    free, offsets, side_a, side_b, wp, hkind, robot, focus_id, d_curr,
-    h, kk, tag, r, k1, k2, items, pos, heap_size, counters, p, now_free, tails, heads,
-):  # fmt: skip
+def _modify_cell(
+    free: U8, offsets: I64, side_a: I64, side_b: I64, wp: int, hkind: int, robot: int,
+    focus_id: int, d_curr: float, h: F64, kk: F64, tag: U8, r: I32, k1: F64, k2: F64,
+    items: I32, pos: I32, heap_size: I64, counters: I64, p: int, now_free: int,
+    affected: I64,
+) -> None:  # fmt: skip
     """Toggle cell ``p`` and MODIFY-COST every edge that changes with it."""
     free[p] = now_free
-    n = affected_edges(offsets, side_a, side_b, p, tails, heads)
+    n = affected_vertices(offsets, side_a, side_b, p, affected)
     size = heap_size[0]
     for i in range(n):
-        # Arc tail -> head changed: the paper queues the state the arc leads to
+        # An arc changed that leads to x (the graph is symmetric, so the arcs' heads
+        # are the affected vertices): the paper queues the state the arc leads to
         # (its cost is what the tail's h is built on), if it is CLOSED.
-        x = heads[i]
+        x = affected[i]
         if tag[x] == CLOSED:
             size = _insert(
                 x, h[x], wp, hkind, robot, focus_id, d_curr,
@@ -343,7 +310,10 @@ def _modify_cell(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _trace(free, offsets, costs, side_a, side_b, h, b, robot, goal, out):  # type: ignore[no-untyped-def]
+def _trace(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, h: F64, b: I32,
+    robot: int, goal: int, out: I64,
+) -> int:  # fmt: skip
     """Follow back-pointers from ``robot``; returns the length, or a negative code.
 
     -1: a pointer is missing, not a neighbour, or the chain loops; -2: an illegal
@@ -420,9 +390,7 @@ class DStarSession:
         self._k1, self._k2, self._items, self._pos = heap_arrays(n, n)
         self._heap_size = np.zeros(1, dtype=np.int64)
         self._counters = np.zeros(_COUNTERS, dtype=np.int64)
-        cap = max_affected_edges(space.side_a)
-        self._tails = np.empty(cap, dtype=np.int64)
-        self._heads = np.empty(cap, dtype=np.int64)
+        self._affected = np.empty(max_affected_vertices(space.offsets), dtype=np.int64)
         self._trace_buf = np.empty(n, dtype=np.int64)
         self._focus_id = 0
         self._d_curr = 0.0
@@ -437,9 +405,7 @@ class DStarSession:
     def problem(self) -> Problem:
         """The problem as it stands after the changes and start moves applied so far."""
         if self._grid is None:
-            s = self._space
-            free = s.free.reshape(s.height + 2, s.wp)[1:-1, 1:-1]
-            self._grid = Grid(free == 0)
+            self._grid = current_grid(self._space)
         return Problem(self._grid, self._start, self._goal, self._movement, self._heuristic)
 
     @property
@@ -447,30 +413,13 @@ class DStarSession:
         """The accumulated focus bias: heuristic distance the robot moved, plus epsilons."""
         return self._d_curr
 
-    def _check(self, changes: Sequence[CellChange], start: Cell | None) -> Cell:
-        space = self._space
-        new_start = self._start
-        if start is not None:
-            new_start = (int(start[0]), int(start[1]))
-            if not (0 <= new_start[0] < space.width and 0 <= new_start[1] < space.height):
-                raise OutOfBoundsError("start", new_start, space.width, space.height)
-        for change in changes:
-            cell = (int(change.cell[0]), int(change.cell[1]))
-            if not (0 <= cell[0] < space.width and 0 <= cell[1] < space.height):
-                raise OutOfBoundsError("changed cell", cell, space.width, space.height)
-            if cell == new_start:
-                raise EndpointChangeError("start", cell)
-            if cell == self._goal:
-                raise EndpointChangeError("goal", cell)
-        if space.free[space.index(new_start)] == 0:
-            raise BlockedEndpointError("start", new_start)
-        return new_start
-
     def replan(
         self,
         changes: Sequence[CellChange] = (),
         start: Cell | None = None,
         budget: Budget = _UNLIMITED,
+        *,
+        deadline_ns: int | None = None,
     ) -> PlanResult:
         """Move the robot to ``start``, apply ``changes``, and continue the search.
 
@@ -483,11 +432,16 @@ class DStarSession:
         BlockedEndpointError
             The new start is on a blocked cell.
 
-        Nothing is applied unless every check passes.
+        Nothing is applied unless every check passes. ``deadline_ns`` (absolute
+        ``perf_counter_ns``) replaces the budget's time limit counted from here: a
+        planner's ``plan()`` passes the one it took on entry, before the session
+        allocated its arrays.
         """
-        new_start = self._check(changes, start)
+        new_start = check_replan(
+            self._space, changes, start, current_start=self._start, goal=self._goal
+        )
         space = self._space
-        deadline = budget.deadline_ns()
+        deadline = budget.deadline_ns() if deadline_ns is None else deadline_ns
         self._counters[0] = self._counters[1] = self._counters[2] = 0
         if new_start != self._start:
             if self._hkind != 0:
@@ -509,7 +463,7 @@ class DStarSession:
                 self._hkind, robot, self._focus_id, self._d_curr,
                 self._h, self._k, self._tag, self._r, self._k1, self._k2, self._items,
                 self._pos, self._heap_size, self._counters, p, now_free,
-                self._tails, self._heads,
+                self._affected,
             )  # fmt: skip
 
         def step(limit: int) -> int:

@@ -42,10 +42,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import pydantic
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, PlanResult, Status
+from plugins.contract import Budget, Planner, PlanResult, Problem, Status
 from plugins.kernels.heap import heap_pop, heap_push
 from plugins.kernels.space import SQRT2, SearchSpace, heuristic
 
@@ -53,7 +54,9 @@ __all__ = [
     "LEARN_DIJKSTRA",
     "LEARN_RTAA",
     "IterationView",
+    "LookaheadParams",
     "effective_h",
+    "plan_realtime",
     "realtime_search",
 ]
 
@@ -337,6 +340,7 @@ def realtime_search(
     lookahead: int,
     budget: Budget,
     on_iteration: Callable[[IterationView], None] | None = None,
+    deadline_ns: int | None = None,
 ) -> PlanResult:
     """Run lookahead iterations from ``space.start`` until the agent is at the goal.
 
@@ -353,6 +357,9 @@ def realtime_search(
     on_iteration
         Debug hook, called after every iteration with an :class:`IterationView`
         (tests use it to watch the learned h); ``None`` in normal use.
+    deadline_ns
+        Absolute ``perf_counter_ns`` deadline replacing the budget's time limit
+        counted from here (a planner passes the one it took at ``plan()`` entry).
 
     Returns
     -------
@@ -364,10 +371,8 @@ def realtime_search(
     """
     if lookahead < 1:
         raise ValueError("lookahead must be at least 1")
-    start_ns = time.perf_counter_ns()
-    deadline_ns = (
-        None if budget.time_limit_ms is None else start_ns + int(budget.time_limit_ms * 1e6)
-    )
+    if deadline_ns is None:
+        deadline_ns = budget.deadline_ns()
     n = space.size
     cap = min(n, 8 * lookahead + 1)
     h = np.zeros(n, dtype=np.float64)
@@ -462,4 +467,22 @@ def realtime_search(
             "trajectory_moves": float(length - 1),
             "flood_visits": float(flood[F_VISITS]),
         },
+    )
+
+
+class LookaheadParams(Planner.Params):
+    """The parameters LRTA* and RTAA* share: the lookahead, 250 as in the paper."""
+
+    lookahead: int = pydantic.Field(
+        250, ge=1, le=1_000_000, description="most A* expansions per lookahead iteration"
+    )
+
+
+def plan_realtime(problem: Problem, budget: Budget, *, rule: int, lookahead: int) -> PlanResult:
+    """The whole ``plan()`` of a real-time planner; the deadline is taken first."""
+    deadline = budget.deadline_ns()
+    problem.check()
+    space = SearchSpace.from_problem(problem)
+    return realtime_search(
+        space, rule=rule, lookahead=lookahead, budget=budget, deadline_ns=deadline
     )
