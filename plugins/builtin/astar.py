@@ -5,8 +5,7 @@ from __future__ import annotations
 from typing import ClassVar
 
 from plugins.contract import Budget, Family, Planner, PlanResult, Problem
-from plugins.kernels.best_first import best_first_search, plan_result
-from plugins.kernels.space import SearchSpace
+from plugins.kernels.best_first import plan_best_first
 
 __all__ = ["AStarPlanner"]
 
@@ -28,6 +27,4 @@ class AStarPlanner(Planner):
         pass
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
-        problem.check()
-        space = SearchSpace.from_problem(problem)
-        return plan_result(space, best_first_search(space, budget, weight=1.0))
+        return plan_best_first(problem, budget, weight=1.0)

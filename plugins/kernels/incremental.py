@@ -21,7 +21,8 @@ condition ``rhs(s_start) > g(s_start)``), without it once ``rhs == g`` (LPA*).
 :func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled.
 Every edge whose legality reads that cell changes: the edges into and out of it
 and, without corner cutting, the diagonals between two of its side neighbours,
-which pass it. The neighbour table says which (:func:`affected_vertices`): vertex
+which pass it. The neighbour table says which
+(:func:`plugins.kernels.changes.affected_vertices`): vertex
 ``u`` has an out-edge ``k`` that reads cell ``x`` when ``x`` is ``u``,
 ``u + offsets[k]``, ``u + side_a[k]`` or ``u + side_b[k]``. For each such ``u``
 (other than the source) ``rhs(u)`` is recomputed from scratch under the new costs
@@ -42,14 +43,14 @@ from numba import njit
 from numpy.typing import NDArray
 
 from plugins.contract import EMPTY_PATH, Budget, CellChange, PlanResult, Problem, Status
-from plugins.errors import (
-    BlockedEndpointError,
-    EndpointChangeError,
-    OutOfBoundsError,
-    PlannerFault,
-    UnsupportedChangeError,
-)
+from plugins.errors import PlannerFault
 from plugins.grid import Cell, Grid
+from plugins.kernels.changes import (
+    affected_vertices,
+    check_replan,
+    current_grid,
+    max_affected_vertices,
+)
 from plugins.kernels.heap import heap_arrays, heap_push, heap_remove
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import SearchSpace, heuristic
@@ -60,7 +61,6 @@ __all__ = [
     "TRACE_BROKEN",
     "TRACE_NO_PATH",
     "IncrementalSession",
-    "affected_vertices",
     "apply_cell_change",
     "compute_shortest_path",
     "trace_path",
@@ -235,41 +235,6 @@ def _refresh(
 
 
 @njit(cache=True)
-def affected_vertices(offsets: I64, side_a: I64, side_b: I64, x: int, out: I64) -> int:
-    """Every vertex with an out-edge whose legality reads cell ``x``; returns the count.
-
-    ``u`` is listed when ``x`` is ``u`` itself, the target ``u + offsets[k]`` of one of
-    its moves (by symmetry these also cover every edge out of ``x``), or a side cell
-    ``u + side_a[k]`` / ``u + side_b[k]`` that a diagonal of ``u`` squeezes past. Each
-    vertex once; ``out`` needs ``1 + 3 * len(offsets)`` slots.
-    """
-    n = 0
-    out[n] = x
-    n += 1
-    for k in range(offsets.shape[0]):
-        for j in range(3):
-            if j == 0:
-                u = x - offsets[k]
-            elif j == 1:
-                if side_a[k] == 0:
-                    continue
-                u = x - side_a[k]
-            else:
-                if side_b[k] == 0:
-                    continue
-                u = x - side_b[k]
-            seen = False
-            for i in range(n):
-                if out[i] == u:
-                    seen = True
-                    break
-            if not seen:
-                out[n] = u
-                n += 1
-    return n
-
-
-@njit(cache=True)
 def apply_cell_change(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
     source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
@@ -374,7 +339,7 @@ class IncrementalSession:
         self._counters = np.zeros(COUNTERS, dtype=np.int64)
         self._stamp = np.zeros(n, dtype=np.int32)
         self._trace = np.empty(n, dtype=np.int64)
-        self._scratch = np.empty(1 + 3 * len(self._space.offsets), dtype=np.int64)
+        self._scratch = np.empty(max_affected_vertices(self._space.offsets), dtype=np.int64)
         self._km = 0.0
         self._searches = 0
         source = self._space.goal if backward else self._space.start
@@ -390,9 +355,7 @@ class IncrementalSession:
     def problem(self) -> Problem:
         """The problem as it stands after the changes and start moves applied so far."""
         if self._grid is None:
-            s = self._space
-            free = s.free.reshape(s.height + 2, s.wp)[1:-1, 1:-1]
-            self._grid = Grid(free == 0)
+            self._grid = current_grid(self._space)
         return Problem(self._grid, self._start, self._goal, self._movement, self._heuristic)
 
     @property
@@ -406,34 +369,6 @@ class IncrementalSession:
     def _target(self) -> int:
         return self._space.index(self._start) if self._backward else self._space.goal
 
-    # -- checks ----------------------------------------------------------------------
-
-    def _check(self, changes: Sequence[CellChange], start: Cell | None) -> Cell:
-        space = self._space
-        new_start = self._start
-        if start is not None:
-            start = (int(start[0]), int(start[1]))
-            if not (0 <= start[0] < space.width and 0 <= start[1] < space.height):
-                raise OutOfBoundsError("start", start, space.width, space.height)
-            if start != self._start and not self._backward:
-                raise UnsupportedChangeError(
-                    self._planner,
-                    "the start cannot move in an LPA* session (its search is rooted at "
-                    "the start); use D* Lite, or open a new session from the new start",
-                )
-            new_start = start
-        for change in changes:
-            cell = (int(change.cell[0]), int(change.cell[1]))
-            if not (0 <= cell[0] < space.width and 0 <= cell[1] < space.height):
-                raise OutOfBoundsError("changed cell", cell, space.width, space.height)
-            if cell == new_start:
-                raise EndpointChangeError("start", cell)
-            if cell == self._goal:
-                raise EndpointChangeError("goal", cell)
-        if space.free[space.index(new_start)] == 0:
-            raise BlockedEndpointError("start", new_start)
-        return new_start
-
     # -- replanning --------------------------------------------------------------------
 
     def replan(
@@ -441,6 +376,8 @@ class IncrementalSession:
         changes: Sequence[CellChange] = (),
         start: Cell | None = None,
         budget: Budget = _NO_LIMITS,
+        *,
+        deadline_ns: int | None = None,
     ) -> PlanResult:
         """Apply a moved start (D* Lite only) and cell changes, then continue the search.
 
@@ -455,11 +392,24 @@ class IncrementalSession:
         UnsupportedChangeError
             LPA* was given a start other than its own.
 
-        Nothing is applied unless every check passes.
+        Nothing is applied unless every check passes. ``deadline_ns`` (absolute
+        ``perf_counter_ns``) replaces the budget's time limit counted from here: a
+        planner's ``plan()`` passes the one it took on entry, before the session
+        allocated its arrays.
         """
-        new_start = self._check(changes, start)
+        fixed = None
+        if not self._backward:
+            fixed = (
+                self._planner,
+                "the start cannot move in an LPA* session (its search is rooted at "
+                "the start); use D* Lite, or open a new session from the new start",
+            )
+        new_start = check_replan(
+            self._space, changes, start, current_start=self._start, goal=self._goal,
+            fixed_start=fixed,
+        )  # fmt: skip
         space = self._space
-        deadline = budget.deadline_ns()
+        deadline = budget.deadline_ns() if deadline_ns is None else deadline_ns
         self._counters[:] = 0
         mark = self._searches + 1
         if new_start != self._start:
