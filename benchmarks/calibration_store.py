@@ -17,11 +17,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import inspect, select, update
+from sqlalchemy import inspect, select
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session
 
-from benchmarks.db.base import default_database_url, make_engine, make_session_factory, utcnow
+from benchmarks.db import results
+from benchmarks.db.base import default_database_url, make_engine, make_session_factory
 from benchmarks.db.grids import get_grid, to_grid
 from benchmarks.db.results import CalibrationRecord, InstanceRecord, ResultRecord
 from plugins.contract import Problem
@@ -128,21 +129,16 @@ def save_calibration(
     activate: bool = False,
 ) -> CalibrationRecord:
     """Store ``model`` with its provenance; optionally make it the active one."""
-    record = CalibrationRecord(
+    return results.put_calibration(
+        session,
         method=model.method,
         model=model.to_json(),
         sweeps=sorted(int(s) for s in sweep_ids),
         planner_versions=dict(model.planner_versions),
         scores={"cross_validation": [dict(s) for s in scores]} if scores is not None else None,
-        active=False,
         note=note,
-        created_at=utcnow(),
+        activate=activate,
     )
-    session.add(record)
-    session.flush()
-    if activate:
-        activate_calibration(session, calibration_id=record.id)
-    return record
 
 
 def get_calibration(session: Session, *, calibration_id: int) -> CalibrationRecord:
@@ -154,31 +150,19 @@ def get_calibration(session: Session, *, calibration_id: int) -> CalibrationReco
 
 
 def activate_calibration(session: Session, *, calibration_id: int) -> CalibrationRecord:
-    """Make this calibration the only active one."""
-    record = get_calibration(session, calibration_id=calibration_id)
-    session.execute(
-        update(CalibrationRecord)
-        .where(CalibrationRecord.id != calibration_id)
-        .where(CalibrationRecord.active.is_(True))
-        .values(active=False)
-    )
-    record.active = True
-    session.flush()
-    return record
+    """Make this calibration the only active one (:class:`CalibrationNotFoundError` if none)."""
+    get_calibration(session, calibration_id=calibration_id)
+    return results.activate_calibration(session, calibration_id=calibration_id)
 
 
 def get_active_calibration(session: Session) -> CalibrationRecord | None:
     """The active calibration, or ``None`` (the paper's rule applies)."""
-    return session.scalars(
-        select(CalibrationRecord)
-        .where(CalibrationRecord.active.is_(True))
-        .order_by(CalibrationRecord.id.desc())
-    ).first()
+    return results.active_calibration(session)
 
 
 def list_calibrations(session: Session) -> list[CalibrationRecord]:
     """Every calibration, newest first."""
-    return list(session.scalars(select(CalibrationRecord).order_by(CalibrationRecord.id.desc())))
+    return results.list_calibrations(session)[::-1]
 
 
 def selector_for(record: CalibrationRecord) -> CalibratedSelector:

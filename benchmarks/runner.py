@@ -29,7 +29,13 @@ from sqlalchemy.orm import Session
 
 from benchmarks.db.base import make_engine, make_session_factory
 from benchmarks.db.migrate import upgrade
-from benchmarks.db.results import SweepRecord, done_keys, insert_result, put_instance
+from benchmarks.db.results import (
+    RESULT_METRICS,
+    SweepRecord,
+    done_keys,
+    insert_result,
+    put_instance,
+)
 from benchmarks.executors import DaskExecutor, Executor, LocalExecutor, Outcome, Task
 from benchmarks.generators import GenerationFailure, Instance
 from benchmarks.presets import PAPER_PRESETS, Preset, get_preset
@@ -415,29 +421,7 @@ def _open_sweep(
 
 
 def _row(sweep_id: int, task: Task, outcome: Outcome) -> dict[str, Any]:
-    keep = (
-        "status",
-        "error",
-        "repeats",
-        "solving_time_ms",
-        "solving_time_ms_mean",
-        "solving_time_ms_std",
-        "solving_time_ms_min",
-        "solving_time_ms_max",
-        "memory_kb",
-        "path_cost",
-        "path_length",
-        "suboptimality",
-        "expansions",
-        "generated",
-        "touched",
-        "peak_open",
-        "lookahead_iterations",
-        "replans",
-        "solutions",
-        "extras",
-        "wall_time_s",
-    )
+    keep = ("status", "error", "repeats", *RESULT_METRICS, "solutions", "extras", "wall_time_s")
     row = {k: outcome.get(k) for k in keep}
     row.update(
         sweep_id=sweep_id,

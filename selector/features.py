@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from plugins.contract import Problem
 from plugins.grid import Heuristic
-from plugins.kernels.space import SearchSpace
+from plugins.kernels.flood import component_size
 
 __all__ = [
     "BASE_FEATURES",
@@ -113,25 +113,6 @@ def _segment(blocked, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
     return steps, n_blocked, runs
 
 
-@njit(cache=True)
-def _component_size(free, offsets, side_a, side_b, start, seen, queue):  # type: ignore[no-untyped-def]
-    head = 0
-    tail = 1
-    queue[0] = start
-    seen[start] = 1
-    while head < tail:
-        p = queue[head]
-        head += 1
-        for k in range(offsets.shape[0]):
-            q = p + offsets[k]
-            if seen[q] or free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
-                continue
-            seen[q] = 1
-            queue[tail] = q
-            tail += 1
-    return tail
-
-
 def segment_profile(
     blocked: NDArray[np.bool_], start: tuple[int, int], goal: tuple[int, int]
 ) -> tuple[int, int, int]:
@@ -183,17 +164,11 @@ def compute_features(problem: Problem, *, components: bool = False) -> Features:
     steps, n_blocked, runs = segment_profile(blocked, problem.start, problem.goal)
     component: float | None = None
     if components:
-        space = SearchSpace.from_problem(problem)
-        free_cells = int(space.free.sum())
+        free_cells = grid.cells - int(np.count_nonzero(blocked))
         if free_cells == 0 or not grid.is_free(problem.start):
             component = 0.0
         else:
-            seen = np.zeros(space.size, dtype=np.uint8)
-            queue = np.empty(space.size, dtype=np.int64)
-            size = _component_size(
-                space.free, space.offsets, space.side_a, space.side_b, space.start, seen, queue
-            )
-            component = int(size) / free_cells
+            component = component_size(problem) / free_cells
     features = Features(
         width=grid.width,
         height=grid.height,

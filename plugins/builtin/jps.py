@@ -9,8 +9,8 @@ import numpy as np
 from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
 from plugins.errors import UnsupportedMovementError
 from plugins.grid import Movement
-from plugins.kernels.heap import heap_arrays, heap_push
-from plugins.kernels.jps import count_jump_path, fill_jump_path, jps_search
+from plugins.kernels.heap import heap_push
+from plugins.kernels.jps import SEEN, count_jump_path, fill_jump_path, jps_search
 from plugins.kernels.slicing import BUDGET, FOUND, run_in_slices
 from plugins.kernels.space import SearchSpace, heuristic
 
@@ -53,14 +53,22 @@ class JPSPlanner(Planner):
         problem.check()
         space = SearchSpace.from_problem(problem)
         n = space.size
-        g = np.full(n, np.inf, dtype=np.float64)
-        parent = np.full(n, -1, dtype=np.int32)
+        # Only ``closed`` is initialised (np.zeros: pages zeroed lazily by the OS); the
+        # kernel initialises g, parent and pos of a cell when it first touches it.
+        g = np.empty(n, dtype=np.float64)
+        parent = np.empty(n, dtype=np.int32)
         closed = np.zeros(n, dtype=np.uint8)
-        k1, k2, items, pos = heap_arrays(n, n)
+        k1 = np.empty(n, dtype=np.float64)
+        k2 = np.empty(n, dtype=np.float64)
+        items = np.empty(n, dtype=np.int32)
+        pos = np.empty(n, dtype=np.int32)
         heap_size = np.zeros(1, dtype=np.int64)
         counters = np.zeros(4, dtype=np.int64)  # expansions, generated, peak open, scanned
         wp, goal, hkind = space.wp, space.goal, space.hkind
         g[space.start] = 0.0
+        parent[space.start] = -1
+        pos[space.start] = -1
+        closed[space.start] = SEEN
         h0 = heuristic(space.start, goal, wp, hkind)
         heap_size[0] = heap_push(k1, k2, items, pos, 0, space.start, h0, h0)
         counters[1] = counters[2] = 1

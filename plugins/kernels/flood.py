@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 from plugins.contract import Problem
 from plugins.kernels.space import SearchSpace
 
-__all__ = ["reachable"]
+__all__ = ["component_size", "reachable"]
 
 
 @njit(cache=True)
@@ -17,7 +17,8 @@ def _flood(
     free: NDArray[np.uint8], offsets: NDArray[np.int64], side_a: NDArray[np.int64],
     side_b: NDArray[np.int64], start: int, goal: int, seen: NDArray[np.uint8],
     queue: NDArray[np.int64],
-) -> bool:  # fmt: skip
+) -> tuple[bool, int]:  # fmt: skip
+    """Flood from ``start``; ``(goal reached, cells seen)``. ``goal = -1`` floods it all."""
     head = 0
     tail = 1
     queue[0] = start
@@ -26,7 +27,7 @@ def _flood(
         p = queue[head]
         head += 1
         if p == goal:
-            return True
+            return True, tail
         for k in range(offsets.shape[0]):
             q = p + offsets[k]
             if seen[q] or free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
@@ -34,23 +35,24 @@ def _flood(
             seen[q] = 1
             queue[tail] = q
             tail += 1
-    return False
+    return False, tail
+
+
+def _run(space: SearchSpace, goal: int) -> tuple[bool, int]:
+    seen = np.zeros(space.size, dtype=np.uint8)
+    queue = np.empty(space.size, dtype=np.int64)
+    found, count = _flood(
+        space.free, space.offsets, space.side_a, space.side_b, space.start, goal, seen, queue
+    )
+    return bool(found), int(count)
 
 
 def reachable(problem: Problem) -> bool:
     """Whether the goal can be reached from the start at all (endpoints must be free)."""
     space = SearchSpace.from_problem(problem)
-    seen = np.zeros(space.size, dtype=np.uint8)
-    queue = np.empty(space.size, dtype=np.int64)
-    return bool(
-        _flood(
-            space.free,
-            space.offsets,
-            space.side_a,
-            space.side_b,
-            space.start,
-            space.goal,
-            seen,
-            queue,
-        )
-    )
+    return _run(space, space.goal)[0]
+
+
+def component_size(problem: Problem) -> int:
+    """Free cells reachable from the start under the movement model (start included)."""
+    return _run(SearchSpace.from_problem(problem), -1)[1]

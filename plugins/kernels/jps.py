@@ -42,6 +42,11 @@ I64 = NDArray[np.int64]
 U8 = NDArray[np.uint8]
 
 
+#: ``closed[p]``: never touched (its g, parent and pos are garbage), touched, expanded.
+#: UNSEEN is 0 so ``np.zeros`` initialises the array without writing every page.
+UNSEEN, SEEN, CLOSED = 0, 1, 2
+
+
 @njit(cache=True)
 def _jump_straight(free: U8, p: int, d: int, side: int, goal: int, counters: I64) -> int:
     """Jump from ``p`` along offset ``d``; ``side`` is the perpendicular offset."""
@@ -93,12 +98,16 @@ def _relax(
     g: F64, parent: I32, closed: U8, k1: F64, k2: F64, items: I32, pos: I32,
     size: int, counters: I64,
 ) -> int:  # fmt: skip
-    if j < 0 or closed[j] != 0:
+    if j < 0 or closed[j] == CLOSED:
         return size
     ax = abs(j % wp - p % wp)
     ay = abs(j // wp - p // wp)
     step = (ax - ay) + SQRT2 * ay if ax > ay else (ay - ax) + SQRT2 * ax
     gj = g[p] + step
+    if closed[j] == UNSEEN:  # first touch initialises its entries (arrays start uninitialised)
+        closed[j] = SEEN
+        pos[j] = -1
+        g[j] = np.inf
     if gj < g[j]:
         g[j] = gj
         parent[j] = p
@@ -127,7 +136,7 @@ def jps_search(
         if p == goal:
             heap_size[0] = size
             return FOUND
-        closed[p] = 1
+        closed[p] = CLOSED
         done += 1
         counters[0] += 1
         q = parent[p]
