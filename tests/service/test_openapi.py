@@ -3,15 +3,17 @@ schemathesis run over it (in process, ASGI) that finds no server error."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, settings
 from openapi_spec_validator import validate
-from service_helpers import InProcess
+from service_helpers import InProcess, make_settings
 
 from plugins import errors as plugin_errors
+from service.app import create_app
 from service.problems import PROBLEMS
 
 # Named fixture module, not a conftest.py (see service_fixtures).
@@ -86,16 +88,20 @@ schema = schemathesis.pytest.from_fixture("asgi_schema")
 
 
 @pytest.fixture(scope="module")
-def asgi_schema(client: InProcess) -> Any:
-    return schemathesis.openapi.from_asgi("/openapi.json", client.app)
+def asgi_schema(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
+    # An app of its own: schemathesis's ASGI transport runs the app's lifespan, and
+    # its shutdown would leave the shared ``client`` app without state for later tests.
+    own = InProcess(create_app(make_settings(tmp_path_factory.mktemp("schemathesis"))))
+    yield schemathesis.openapi.from_asgi("/openapi.json", own.app)
+    own.close()
 
 
 @schema.parametrize()
 @settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")  # starlette's test client under it
 def test_no_server_errors(case: Any) -> None:
-    # Sent through schemathesis's ASGI transport to the app whose lifespan the
-    # ``client`` fixture runs; the worker pool serves any event loop.
+    # Sent through schemathesis's ASGI transport to the fixture's own app; the worker
+    # pool serves any event loop.
     response = case.call()
     assert response.status_code < 500, (case.method, case.formatted_path, response.text)
     if response.status_code >= 400:
