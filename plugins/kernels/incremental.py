@@ -51,7 +51,7 @@ from plugins.kernels.changes import (
     current_grid,
     max_affected_vertices,
 )
-from plugins.kernels.heap import heap_arrays, heap_push, heap_remove
+from plugins.kernels.heap import heap_pop, heap_push, heap_remove
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import SearchSpace, heuristic
 
@@ -77,6 +77,10 @@ TRACE_NO_PATH, TRACE_BROKEN = -1, -2
 #: Relative slack on the termination test's key comparison (see compute_shortest_path).
 KEY_TOLERANCE = 1e-9
 INF = np.inf
+#: ``stamp`` of a cell initialised (g = rhs = inf, off the queue) but not touched by
+#: any search yet; 0 means never initialised, a positive value the search (``mark``)
+#: that last touched it.
+FRESH = -1
 
 
 @njit(cache=True, inline="always")
@@ -87,16 +91,34 @@ def _moves_from(free: U8, p: int, n_moves: int) -> int:
     return n_moves if free[p] != 0 else 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _init(stamp: I32, g: F64, rhs: F64, pos: I32, s: int) -> None:
+    # The state arrays are not initialised in O(cells) (np.empty: on a large map the
+    # pages are only mapped when first written); a cell is set to g = rhs = inf, off
+    # the queue, the first time anything writes it or queues it. Reads of a cell that
+    # may never have been written go through _g_of / _rhs_of.
+    if stamp[s] == 0:
+        g[s] = INF
+        rhs[s] = INF
+        pos[s] = -1
+        stamp[s] = FRESH
+
+
+@njit(cache=True, inline="always")
+def _g_of(stamp: I32, g: F64, s: int) -> float:
+    return g[s] if stamp[s] != 0 else INF
+
+
+@njit(cache=True, inline="always")
 def _best_rhs(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, s: int
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, stamp: I32, s: int
 ) -> float:
     best = INF
     for k in range(_moves_from(free, s, offsets.shape[0])):
         q = s + offsets[k]
         if free[q] == 0 or free[s + side_a[k]] == 0 or free[s + side_b[k]] == 0:
             continue
-        c = costs[k] + g[q]
+        c = costs[k] + _g_of(stamp, g, q)
         if c < best:
             best = c
     return best
@@ -104,12 +126,13 @@ def _best_rhs(
 
 @njit(cache=True, inline="always")
 def _touch(stamp: I32, mark: int, counters: I64, s: int) -> None:
+    # Only for a cell already initialised (stamp != 0).
     if stamp[s] != mark:
         stamp[s] = mark
         counters[3] += 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _update_vertex(
     g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, size: int, s: int,
     target: int, wp: int, hkind: int, km: float, counters: I64,
@@ -139,6 +162,7 @@ def compute_shortest_path(
     ``counters[0]`` counts expansions (pops that changed ``g``); a pop that only
     refreshes a stale key is not one.
     """
+    _init(stamp, g, rhs, pos, target)
     size = heap_size[0]
     done = 0
     n_moves = offsets.shape[0]
@@ -178,7 +202,7 @@ def compute_shortest_path(
             # The key was computed under an older km (or start): refresh it, no expansion.
             size = heap_push(k1, k2, items, pos, size, u, new1, mu)
             continue
-        size = heap_remove(k1, k2, items, pos, size, u)
+        u, size = heap_pop(k1, k2, items, pos, size)
         done += 1
         counters[0] += 1
         _touch(stamp, mark, counters, u)
@@ -191,6 +215,7 @@ def compute_shortest_path(
                     continue
                 if s == source:
                     continue
+                _init(stamp, g, rhs, pos, s)
                 c = costs[k] + gu
                 if c < rhs[s]:
                     rhs[s] = c
@@ -206,8 +231,9 @@ def compute_shortest_path(
                 if free[s] == 0 or free[u + side_a[k]] == 0 or free[u + side_b[k]] == 0:
                     continue
                 # Only a neighbour whose rhs came through u can have lost it.
-                if s != source and rhs[s] == costs[k] + g_old:
-                    rhs[s] = _best_rhs(free, offsets, costs, side_a, side_b, g, s)
+                # (A never-initialised neighbour has rhs = inf, and g_old is finite.)
+                if s != source and stamp[s] != 0 and rhs[s] == costs[k] + g_old:
+                    rhs[s] = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, s)
                     _touch(stamp, mark, counters, s)
                     size = _update_vertex(
                         g, rhs, k1, k2, items, pos, size, s, target, wp, hkind, km, counters
@@ -219,7 +245,7 @@ def compute_shortest_path(
     return FOUND if rhs[target] < INF else EXHAUSTED
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _refresh(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
     source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
@@ -227,7 +253,8 @@ def _refresh(
 ) -> int:  # fmt: skip
     if u == source:
         return size
-    best = _best_rhs(free, offsets, costs, side_a, side_b, g, u)
+    _init(stamp, g, rhs, pos, u)
+    best = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, u)
     if best != rhs[u]:
         rhs[u] = best
         _touch(stamp, mark, counters, u)
@@ -262,7 +289,7 @@ def apply_cell_change(
 
 @njit(cache=True)
 def trace_path(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64,
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, stamp: I32,
     source: int, target: int, out: I64,
 ) -> int:  # fmt: skip
     """Follow ``argmin over neighbours s' of c(s, s') + g(s')`` from ``target`` to ``source``.
@@ -287,7 +314,7 @@ def trace_path(
             q = p + offsets[k]
             if free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
                 continue
-            c = costs[k] + g[q]
+            c = costs[k] + _g_of(stamp, g, q)
             if c < best:
                 best = c
                 nxt = q
@@ -332,9 +359,14 @@ class IncrementalSession:
         self._goal = problem.goal
         self._grid: Grid | None = problem.grid
         n = self._space.size
-        self._g = np.full(n, np.inf, dtype=np.float64)
-        self._rhs = np.full(n, np.inf, dtype=np.float64)
-        self._k1, self._k2, self._items, self._pos = heap_arrays(n, n)
+        # No O(cells) initialisation: a cell's g, rhs and pos are only meaningful
+        # where stamp != 0 (the kernels initialise a cell on first write, see _init).
+        self._g = np.empty(n, dtype=np.float64)
+        self._rhs = np.empty(n, dtype=np.float64)
+        self._k1 = np.empty(n, dtype=np.float64)
+        self._k2 = np.empty(n, dtype=np.float64)
+        self._items = np.empty(n, dtype=np.int32)
+        self._pos = np.empty(n, dtype=np.int32)
         self._heap_size = np.zeros(1, dtype=np.int64)
         self._counters = np.zeros(COUNTERS, dtype=np.int64)
         self._stamp = np.zeros(n, dtype=np.int32)
@@ -343,7 +375,10 @@ class IncrementalSession:
         self._km = 0.0
         self._searches = 0
         source = self._space.goal if backward else self._space.start
+        self._g[source] = np.inf
         self._rhs[source] = 0.0
+        self._pos[source] = -1
+        self._stamp[source] = FRESH
         h0 = float(heuristic(source, self._target(), self._space.wp, self._space.hkind))
         self._heap_size[0] = heap_push(
             self._k1, self._k2, self._items, self._pos, 0, source, h0, 0.0
@@ -453,7 +488,7 @@ class IncrementalSession:
         n = int(
             trace_path(
                 space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                self._g, source, target, self._trace,
+                self._g, self._stamp, source, target, self._trace,
             )
         )  # fmt: skip
         if n == TRACE_NO_PATH:
