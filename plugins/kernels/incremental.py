@@ -36,6 +36,7 @@ they paused (see :mod:`plugins.kernels.slicing`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -53,7 +54,7 @@ from plugins.kernels.changes import (
 )
 from plugins.kernels.heap import heap_pop, heap_push, heap_remove
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
-from plugins.kernels.space import SearchSpace, heuristic
+from plugins.kernels.space import SQRT2, SearchSpace, heuristic
 
 __all__ = [
     "COUNTERS",
@@ -133,16 +134,31 @@ def _touch(stamp: I32, mark: int, counters: I64, s: int) -> None:
 
 
 @njit(cache=True, inline="always")
+def _h_xy(dx: int, dy: int, kind: int) -> float:
+    # space.heuristic from coordinate differences (the same arithmetic, so the same
+    # bits): the expansion loop knows the neighbours' coordinates without dividing.
+    if kind == 0:
+        return 0.0
+    dx = abs(dx)
+    dy = abs(dy)
+    if kind == 1:
+        if dx > dy:
+            return dx + (SQRT2 - 1.0) * dy
+        return dy + (SQRT2 - 1.0) * dx
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True, inline="always")
 def _update_vertex(
     g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, size: int, s: int,
-    target: int, wp: int, hkind: int, km: float, counters: I64,
+    h: float, km: float, counters: I64,
 ) -> int:  # fmt: skip
-    """UpdateVertex: queue ``s`` under its current key if inconsistent, else dequeue."""
+    """UpdateVertex: queue ``s`` (``h`` = its heuristic) if inconsistent, else dequeue."""
     if g[s] != rhs[s]:
         m = min(g[s], rhs[s])
         if pos[s] < 0:
             counters[1] += 1
-        size = heap_push(k1, k2, items, pos, size, s, m + heuristic(s, target, wp, hkind) + km, m)
+        size = heap_push(k1, k2, items, pos, size, s, m + h + km, m)
         if size > counters[2]:
             counters[2] = size
     elif pos[s] >= 0:
@@ -152,17 +168,20 @@ def _update_vertex(
 
 @njit(cache=True)
 def compute_shortest_path(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
-    source: int, target: int, km: float, strict: int,
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, dxs: I64, dys: I64,
+    wp: int, hkind: int, source: int, target: int, km: float, strict: int,
     g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64,
     counters: I64, stamp: I32, mark: int, limit: int,
 ) -> int:  # fmt: skip
     """ComputeShortestPath; returns FOUND when done (path or not), PAUSED after ``limit``.
 
+    ``dxs``/``dys`` are the moves' coordinate steps (``offsets = dys * wp + dxs``).
     ``counters[0]`` counts expansions (pops that changed ``g``); a pop that only
     refreshes a stale key is not one.
     """
     _init(stamp, g, rhs, pos, target)
+    ty = target // wp
+    tx = target - ty * wp
     size = heap_size[0]
     done = 0
     n_moves = offsets.shape[0]
@@ -196,8 +215,10 @@ def compute_shortest_path(
             heap_size[0] = size
             return PAUSED
         u = items[0]
+        uy = u // wp
+        ux = u - uy * wp
         mu = min(g[u], rhs[u])
-        new1 = mu + heuristic(u, target, wp, hkind) + km
+        new1 = mu + _h_xy(ux - tx, uy - ty, hkind) + km
         if t1 < new1 or (t1 == new1 and t2 < mu):
             # The key was computed under an older km (or start): refresh it, no expansion.
             size = heap_push(k1, k2, items, pos, size, u, new1, mu)
@@ -220,9 +241,8 @@ def compute_shortest_path(
                 if c < rhs[s]:
                     rhs[s] = c
                     _touch(stamp, mark, counters, s)
-                    size = _update_vertex(
-                        g, rhs, k1, k2, items, pos, size, s, target, wp, hkind, km, counters
-                    )
+                    hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
+                    size = _update_vertex(g, rhs, k1, k2, items, pos, size, s, hs, km, counters)
         else:
             g_old = g[u]
             g[u] = INF
@@ -235,12 +255,10 @@ def compute_shortest_path(
                 if s != source and stamp[s] != 0 and rhs[s] == costs[k] + g_old:
                     rhs[s] = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, s)
                     _touch(stamp, mark, counters, s)
-                    size = _update_vertex(
-                        g, rhs, k1, k2, items, pos, size, s, target, wp, hkind, km, counters
-                    )
-            size = _update_vertex(
-                g, rhs, k1, k2, items, pos, size, u, target, wp, hkind, km, counters
-            )
+                    hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
+                    size = _update_vertex(g, rhs, k1, k2, items, pos, size, s, hs, km, counters)
+            hu = _h_xy(ux - tx, uy - ty, hkind)
+            size = _update_vertex(g, rhs, k1, k2, items, pos, size, u, hu, km, counters)
     heap_size[0] = size
     return FOUND if rhs[target] < INF else EXHAUSTED
 
@@ -258,7 +276,8 @@ def _refresh(
     if best != rhs[u]:
         rhs[u] = best
         _touch(stamp, mark, counters, u)
-    return _update_vertex(g, rhs, k1, k2, items, pos, size, u, target, wp, hkind, km, counters)
+    h = heuristic(u, target, wp, hkind)
+    return _update_vertex(g, rhs, k1, k2, items, pos, size, u, h, km, counters)
 
 
 @njit(cache=True)
@@ -372,6 +391,11 @@ class IncrementalSession:
         self._stamp = np.zeros(n, dtype=np.int32)
         self._trace = np.empty(n, dtype=np.int64)
         self._scratch = np.empty(max_affected_vertices(self._space.offsets), dtype=np.int64)
+        # Coordinate steps of the moves: offsets = dy * wp + dx with |dx|, |dy| <= 1
+        # (so dy = floor((offset + 1) / wp) for wp >= 3, which the padding ensures).
+        wp = self._space.wp
+        self._dys = (self._space.offsets + 1) // wp
+        self._dxs = self._space.offsets - self._dys * wp
         self._km = 0.0
         self._searches = 0
         source = self._space.goal if backward else self._space.start
@@ -472,7 +496,8 @@ class IncrementalSession:
             return int(
                 compute_shortest_path(
                     space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                    space.wp, space.hkind, source, target, self._km, strict,
+                    self._dxs, self._dys, space.wp, space.hkind, source, target, self._km,
+                    strict,
                     self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
                     self._heap_size, self._counters, self._stamp, mark, limit,
                 )
