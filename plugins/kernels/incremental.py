@@ -31,7 +31,13 @@ per-edge rule without its shortcut; it costs at most 9 x 8 neighbour reads per
 toggled cell and cannot miss an edge whose old cost it would have had to know.
 
 All working arrays come from numpy on the Python side; the kernels resume where
-they paused (see :mod:`plugins.kernels.slicing`).
+they paused (see :mod:`plugins.kernels.slicing`). None of them is initialised in
+O(cells): ``g``, ``rhs`` and the heap's ``pos`` are ``np.empty`` and a cell reads as
+``g = rhs = inf``, off the queue, until ``stamp`` (``np.zeros``) says it was
+initialised (``_init``, on the first write or queueing). Every read of a cell that
+may never have been written (a neighbour's ``g`` in an rhs recomputation or the path
+trace) goes through that test, so a session replanning after changes or start moves
+sees exactly the state a fully initialised one would.
 """
 
 from __future__ import annotations

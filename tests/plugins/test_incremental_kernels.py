@@ -1,4 +1,6 @@
-"""The shared incremental machinery: which vertices a toggled cell affects."""
+"""The shared incremental machinery: which vertices a toggled cell affects, and a
+session's lazily initialised state reading as g = rhs = inf wherever it was never
+written."""
 
 from __future__ import annotations
 
@@ -6,12 +8,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from incremental_support import MOVES
+from incremental_support import MOVES, run_session_case, session_cases
 from numpy.typing import NDArray
 
-from plugins.contract import Problem
+from plugins.contract import Budget, Planner, PlanResult, Problem
 from plugins.grid import Cell, Grid, Movement
 from plugins.kernels.changes import affected_vertices, max_affected_vertices
+from plugins.kernels.incremental import IncrementalSession
 from plugins.kernels.space import SearchSpace
 
 
@@ -80,3 +83,42 @@ def test_side_neighbours_lose_their_diagonal(movement: Movement) -> None:
     if movement is Movement.OCTILE:
         expected |= {(0, 1), (2, 1)}
     assert lost == expected
+
+
+class _PoisonedSessions(Planner):
+    """Opens plain engine sessions whose never-initialised slots hold garbage.
+
+    The session allocates g, rhs and the heap's pos with ``np.empty``; large arrays
+    come back as zeroed pages, which would hide a kernel reading a cell it never
+    initialised. Here every such slot holds a value that, if read, gives a wrong cost
+    (a negative g or rhs) or corrupts the heap (a slot index), so the oracle check in
+    ``run_session_case`` fails unless every read is guarded.
+    """
+
+    name = "poisoned"
+    backward = True
+
+    def open_session(self, problem: Problem, params: Planner.Params) -> IncrementalSession:
+        session = IncrementalSession(problem, planner=self.name, backward=self.backward)
+        unset = session._stamp == 0
+        session._g[unset] = -1.0
+        session._rhs[unset] = -2.0
+        session._pos[unset] = 0
+        return session
+
+    def plan(self, problem: Problem, params: Planner.Params, budget: Budget) -> PlanResult:
+        raise NotImplementedError  # only sessions are exercised here
+
+
+class _PoisonedForward(_PoisonedSessions):
+    backward = False
+
+
+@settings(max_examples=40, deadline=None)
+@given(case=session_cases(), backward=st.booleans())
+def test_never_initialised_cells_read_as_infinite(
+    case: tuple[Problem, list[tuple[str, list[Cell]]]], backward: bool
+) -> None:
+    problem, ops = case
+    planner = _PoisonedSessions() if backward else _PoisonedForward()
+    run_session_case(planner, problem, ops, moves=backward)
