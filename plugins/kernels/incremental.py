@@ -31,11 +31,18 @@ per-edge rule without its shortcut; it costs at most 9 x 8 neighbour reads per
 toggled cell and cannot miss an edge whose old cost it would have had to know.
 
 All working arrays come from numpy on the Python side; the kernels resume where
-they paused (see :mod:`plugins.kernels.slicing`).
+they paused (see :mod:`plugins.kernels.slicing`). None of them is initialised in
+O(cells): ``g``, ``rhs`` and the heap's ``pos`` are ``np.empty`` and a cell reads as
+``g = rhs = inf``, off the queue, until ``stamp`` (``np.zeros``) says it was
+initialised (``_init``, on the first write or queueing). Every read of a cell that
+may never have been written (a neighbour's ``g`` in an rhs recomputation or the path
+trace) goes through that test, so a session replanning after changes or start moves
+sees exactly the state a fully initialised one would.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -51,9 +58,9 @@ from plugins.kernels.changes import (
     current_grid,
     max_affected_vertices,
 )
-from plugins.kernels.heap import heap_arrays, heap_push, heap_remove
+from plugins.kernels.heap import heap_pop, heap_push, heap_remove
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
-from plugins.kernels.space import SearchSpace, heuristic
+from plugins.kernels.space import SQRT2, SearchSpace, heuristic
 
 __all__ = [
     "COUNTERS",
@@ -77,6 +84,10 @@ TRACE_NO_PATH, TRACE_BROKEN = -1, -2
 #: Relative slack on the termination test's key comparison (see compute_shortest_path).
 KEY_TOLERANCE = 1e-9
 INF = np.inf
+#: ``stamp`` of a cell initialised (g = rhs = inf, off the queue) but not touched by
+#: any search yet; 0 means never initialised, a positive value the search (``mark``)
+#: that last touched it.
+FRESH = -1
 
 
 @njit(cache=True, inline="always")
@@ -87,16 +98,34 @@ def _moves_from(free: U8, p: int, n_moves: int) -> int:
     return n_moves if free[p] != 0 else 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _init(stamp: I32, g: F64, rhs: F64, pos: I32, s: int) -> None:
+    # The state arrays are not initialised in O(cells) (np.empty: on a large map the
+    # pages are only mapped when first written); a cell is set to g = rhs = inf, off
+    # the queue, the first time anything writes it or queues it. Reads of a cell that
+    # may never have been written go through _g_of / _rhs_of.
+    if stamp[s] == 0:
+        g[s] = INF
+        rhs[s] = INF
+        pos[s] = -1
+        stamp[s] = FRESH
+
+
+@njit(cache=True, inline="always")
+def _g_of(stamp: I32, g: F64, s: int) -> float:
+    return g[s] if stamp[s] != 0 else INF
+
+
+@njit(cache=True, inline="always")
 def _best_rhs(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, s: int
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, stamp: I32, s: int
 ) -> float:
     best = INF
     for k in range(_moves_from(free, s, offsets.shape[0])):
         q = s + offsets[k]
         if free[q] == 0 or free[s + side_a[k]] == 0 or free[s + side_b[k]] == 0:
             continue
-        c = costs[k] + g[q]
+        c = costs[k] + _g_of(stamp, g, q)
         if c < best:
             best = c
     return best
@@ -104,22 +133,38 @@ def _best_rhs(
 
 @njit(cache=True, inline="always")
 def _touch(stamp: I32, mark: int, counters: I64, s: int) -> None:
+    # Only for a cell already initialised (stamp != 0).
     if stamp[s] != mark:
         stamp[s] = mark
         counters[3] += 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _h_xy(dx: int, dy: int, kind: int) -> float:
+    # space.heuristic from coordinate differences (the same arithmetic, so the same
+    # bits): the expansion loop knows the neighbours' coordinates without dividing.
+    if kind == 0:
+        return 0.0
+    dx = abs(dx)
+    dy = abs(dy)
+    if kind == 1:
+        if dx > dy:
+            return dx + (SQRT2 - 1.0) * dy
+        return dy + (SQRT2 - 1.0) * dx
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True, inline="always")
 def _update_vertex(
     g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, size: int, s: int,
-    target: int, wp: int, hkind: int, km: float, counters: I64,
+    h: float, km: float, counters: I64,
 ) -> int:  # fmt: skip
-    """UpdateVertex: queue ``s`` under its current key if inconsistent, else dequeue."""
+    """UpdateVertex: queue ``s`` (``h`` = its heuristic) if inconsistent, else dequeue."""
     if g[s] != rhs[s]:
         m = min(g[s], rhs[s])
         if pos[s] < 0:
             counters[1] += 1
-        size = heap_push(k1, k2, items, pos, size, s, m + heuristic(s, target, wp, hkind) + km, m)
+        size = heap_push(k1, k2, items, pos, size, s, m + h + km, m)
         if size > counters[2]:
             counters[2] = size
     elif pos[s] >= 0:
@@ -129,16 +174,20 @@ def _update_vertex(
 
 @njit(cache=True)
 def compute_shortest_path(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
-    source: int, target: int, km: float, strict: int,
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, dxs: I64, dys: I64,
+    wp: int, hkind: int, source: int, target: int, km: float, strict: int,
     g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64,
     counters: I64, stamp: I32, mark: int, limit: int,
 ) -> int:  # fmt: skip
     """ComputeShortestPath; returns FOUND when done (path or not), PAUSED after ``limit``.
 
+    ``dxs``/``dys`` are the moves' coordinate steps (``offsets = dys * wp + dxs``).
     ``counters[0]`` counts expansions (pops that changed ``g``); a pop that only
     refreshes a stale key is not one.
     """
+    _init(stamp, g, rhs, pos, target)
+    ty = target // wp
+    tx = target - ty * wp
     size = heap_size[0]
     done = 0
     n_moves = offsets.shape[0]
@@ -172,13 +221,15 @@ def compute_shortest_path(
             heap_size[0] = size
             return PAUSED
         u = items[0]
+        uy = u // wp
+        ux = u - uy * wp
         mu = min(g[u], rhs[u])
-        new1 = mu + heuristic(u, target, wp, hkind) + km
+        new1 = mu + _h_xy(ux - tx, uy - ty, hkind) + km
         if t1 < new1 or (t1 == new1 and t2 < mu):
             # The key was computed under an older km (or start): refresh it, no expansion.
             size = heap_push(k1, k2, items, pos, size, u, new1, mu)
             continue
-        size = heap_remove(k1, k2, items, pos, size, u)
+        u, size = heap_pop(k1, k2, items, pos, size)
         done += 1
         counters[0] += 1
         _touch(stamp, mark, counters, u)
@@ -191,13 +242,13 @@ def compute_shortest_path(
                     continue
                 if s == source:
                     continue
+                _init(stamp, g, rhs, pos, s)
                 c = costs[k] + gu
                 if c < rhs[s]:
                     rhs[s] = c
                     _touch(stamp, mark, counters, s)
-                    size = _update_vertex(
-                        g, rhs, k1, k2, items, pos, size, s, target, wp, hkind, km, counters
-                    )
+                    hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
+                    size = _update_vertex(g, rhs, k1, k2, items, pos, size, s, hs, km, counters)
         else:
             g_old = g[u]
             g[u] = INF
@@ -206,20 +257,19 @@ def compute_shortest_path(
                 if free[s] == 0 or free[u + side_a[k]] == 0 or free[u + side_b[k]] == 0:
                     continue
                 # Only a neighbour whose rhs came through u can have lost it.
-                if s != source and rhs[s] == costs[k] + g_old:
-                    rhs[s] = _best_rhs(free, offsets, costs, side_a, side_b, g, s)
+                # (A never-initialised neighbour has rhs = inf, and g_old is finite.)
+                if s != source and stamp[s] != 0 and rhs[s] == costs[k] + g_old:
+                    rhs[s] = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, s)
                     _touch(stamp, mark, counters, s)
-                    size = _update_vertex(
-                        g, rhs, k1, k2, items, pos, size, s, target, wp, hkind, km, counters
-                    )
-            size = _update_vertex(
-                g, rhs, k1, k2, items, pos, size, u, target, wp, hkind, km, counters
-            )
+                    hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
+                    size = _update_vertex(g, rhs, k1, k2, items, pos, size, s, hs, km, counters)
+            hu = _h_xy(ux - tx, uy - ty, hkind)
+            size = _update_vertex(g, rhs, k1, k2, items, pos, size, u, hu, km, counters)
     heap_size[0] = size
     return FOUND if rhs[target] < INF else EXHAUSTED
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _refresh(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
     source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
@@ -227,11 +277,13 @@ def _refresh(
 ) -> int:  # fmt: skip
     if u == source:
         return size
-    best = _best_rhs(free, offsets, costs, side_a, side_b, g, u)
+    _init(stamp, g, rhs, pos, u)
+    best = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, u)
     if best != rhs[u]:
         rhs[u] = best
         _touch(stamp, mark, counters, u)
-    return _update_vertex(g, rhs, k1, k2, items, pos, size, u, target, wp, hkind, km, counters)
+    h = heuristic(u, target, wp, hkind)
+    return _update_vertex(g, rhs, k1, k2, items, pos, size, u, h, km, counters)
 
 
 @njit(cache=True)
@@ -262,7 +314,7 @@ def apply_cell_change(
 
 @njit(cache=True)
 def trace_path(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64,
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, stamp: I32,
     source: int, target: int, out: I64,
 ) -> int:  # fmt: skip
     """Follow ``argmin over neighbours s' of c(s, s') + g(s')`` from ``target`` to ``source``.
@@ -287,7 +339,7 @@ def trace_path(
             q = p + offsets[k]
             if free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
                 continue
-            c = costs[k] + g[q]
+            c = costs[k] + _g_of(stamp, g, q)
             if c < best:
                 best = c
                 nxt = q
@@ -332,18 +384,31 @@ class IncrementalSession:
         self._goal = problem.goal
         self._grid: Grid | None = problem.grid
         n = self._space.size
-        self._g = np.full(n, np.inf, dtype=np.float64)
-        self._rhs = np.full(n, np.inf, dtype=np.float64)
-        self._k1, self._k2, self._items, self._pos = heap_arrays(n, n)
+        # No O(cells) initialisation: a cell's g, rhs and pos are only meaningful
+        # where stamp != 0 (the kernels initialise a cell on first write, see _init).
+        self._g = np.empty(n, dtype=np.float64)
+        self._rhs = np.empty(n, dtype=np.float64)
+        self._k1 = np.empty(n, dtype=np.float64)
+        self._k2 = np.empty(n, dtype=np.float64)
+        self._items = np.empty(n, dtype=np.int32)
+        self._pos = np.empty(n, dtype=np.int32)
         self._heap_size = np.zeros(1, dtype=np.int64)
         self._counters = np.zeros(COUNTERS, dtype=np.int64)
         self._stamp = np.zeros(n, dtype=np.int32)
         self._trace = np.empty(n, dtype=np.int64)
         self._scratch = np.empty(max_affected_vertices(self._space.offsets), dtype=np.int64)
+        # Coordinate steps of the moves: offsets = dy * wp + dx with |dx|, |dy| <= 1
+        # (so dy = floor((offset + 1) / wp) for wp >= 3, which the padding ensures).
+        wp = self._space.wp
+        self._dys = (self._space.offsets + 1) // wp
+        self._dxs = self._space.offsets - self._dys * wp
         self._km = 0.0
         self._searches = 0
         source = self._space.goal if backward else self._space.start
+        self._g[source] = np.inf
         self._rhs[source] = 0.0
+        self._pos[source] = -1
+        self._stamp[source] = FRESH
         h0 = float(heuristic(source, self._target(), self._space.wp, self._space.hkind))
         self._heap_size[0] = heap_push(
             self._k1, self._k2, self._items, self._pos, 0, source, h0, 0.0
@@ -437,7 +502,8 @@ class IncrementalSession:
             return int(
                 compute_shortest_path(
                     space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                    space.wp, space.hkind, source, target, self._km, strict,
+                    self._dxs, self._dys, space.wp, space.hkind, source, target, self._km,
+                    strict,
                     self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
                     self._heap_size, self._counters, self._stamp, mark, limit,
                 )
@@ -453,7 +519,7 @@ class IncrementalSession:
         n = int(
             trace_path(
                 space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                self._g, source, target, self._trace,
+                self._g, self._stamp, source, target, self._trace,
             )
         )  # fmt: skip
         if n == TRACE_NO_PATH:
