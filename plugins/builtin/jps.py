@@ -63,7 +63,9 @@ class JPSPlanner(Planner):
         items = np.empty(n, dtype=np.int32)
         pos = np.empty(n, dtype=np.int32)
         heap_size = np.zeros(1, dtype=np.int64)
-        counters = np.zeros(4, dtype=np.int64)  # expansions, generated, peak open, scanned
+        # expansions, generated, peak open, scanned, touched (counted by the kernel: an
+        # O(n) pass over g here cost more than the search itself on long game scenarios)
+        counters = np.zeros(5, dtype=np.int64)
         wp, goal, hkind = space.wp, space.goal, space.hkind
         g[space.start] = 0.0
         parent[space.start] = -1
@@ -71,7 +73,7 @@ class JPSPlanner(Planner):
         closed[space.start] = SEEN
         h0 = heuristic(space.start, goal, wp, hkind)
         heap_size[0] = heap_push(k1, k2, items, pos, 0, space.start, h0, h0)
-        counters[1] = counters[2] = 1
+        counters[1] = counters[2] = counters[4] = 1
 
         def step(limit: int) -> int:
             return int(
@@ -96,7 +98,7 @@ class JPSPlanner(Planner):
             path=path,
             expansions=int(counters[0]),
             generated=int(counters[1]),
-            touched=int(np.count_nonzero(np.isfinite(g))),
+            touched=int(counters[4]),
             peak_open=int(counters[2]),
             extras={"scanned": float(counters[3])},
         )

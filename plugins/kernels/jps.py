@@ -21,7 +21,7 @@ The search is A* over the jump points: the edge between a jump point and its
 parent is a straight or diagonal segment, so its cost is their octile distance and
 the path is interpolated cell by cell afterwards. Arrays come from the caller
 (``g``, ``parent``, ``closed``, the heap arrays, ``heap_size``, and ``counters``:
-expansions, generated, peak OPEN size, cells scanned by jumps).
+expansions, generated, peak OPEN size, cells scanned by jumps, cells touched).
 """
 
 from __future__ import annotations
@@ -47,39 +47,53 @@ U8 = NDArray[np.uint8]
 UNSEEN, SEEN, CLOSED = 0, 1, 2
 
 
-@njit(cache=True)
-def _jump_straight(free: U8, p: int, d: int, side: int, goal: int, counters: I64) -> int:
-    """Jump from ``p`` along offset ``d``; ``side`` is the perpendicular offset."""
+@njit(cache=True, inline="always")
+def _jump_straight(free: U8, p: int, d: int, side: int, goal: int) -> tuple[int, int]:
+    """Jump from ``p`` along offset ``d``; ``side`` is the perpendicular offset.
+
+    Returns ``(jump point or -1, cells scanned)``. The side cells beside the
+    predecessor are carried from the previous step, so each step reads three cells.
+    """
+    steps = 0
+    a = free[p + side]
+    b = free[p - side]
     while True:
         n = p + d
-        counters[3] += 1
+        steps += 1
         if free[n] == 0:
-            return -1
+            return -1, steps
         if n == goal:
-            return n
-        if (free[n + side] != 0 and free[p + side] == 0) or (
-            free[n - side] != 0 and free[p - side] == 0
-        ):
-            return n
+            return n, steps
+        na = free[n + side]
+        nb = free[n - side]
+        if (na > a) or (nb > b):  # free here, blocked beside the predecessor (0/1 cells)
+            return n, steps
+        a = na
+        b = nb
         p = n
 
 
-@njit(cache=True)
-def _jump_diagonal(free: U8, p: int, dx: int, dyw: int, wp: int, goal: int, counters: I64) -> int:
+@njit(cache=True, inline="always")
+def _jump_diagonal(free: U8, p: int, dx: int, dyw: int, wp: int, goal: int) -> tuple[int, int]:
     """Jump from ``p`` along ``dx + dyw`` (``dx`` = +-1, ``dyw`` = +-wp)."""
+    steps = 0
     while True:
         if free[p + dx] == 0 or free[p + dyw] == 0:
-            return -1
+            return -1, steps
         n = p + dx + dyw
-        counters[3] += 1
+        steps += 1
         if free[n] == 0:
-            return -1
+            return -1, steps
         if n == goal:
-            return n
-        if _jump_straight(free, n, dx, wp, goal, counters) >= 0:
-            return n
-        if _jump_straight(free, n, dyw, 1, goal, counters) >= 0:
-            return n
+            return n, steps
+        j, k = _jump_straight(free, n, dx, wp, goal)
+        steps += k
+        if j >= 0:
+            return n, steps
+        j, k = _jump_straight(free, n, dyw, 1, goal)
+        steps += k
+        if j >= 0:
+            return n, steps
         p = n
 
 
@@ -92,7 +106,7 @@ def _sign(v: int) -> int:
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _relax(
     p: int, j: int, wp: int, goal: int, hkind: int,
     g: F64, parent: I32, closed: U8, k1: F64, k2: F64, items: I32, pos: I32,
@@ -108,6 +122,7 @@ def _relax(
         closed[j] = SEEN
         pos[j] = -1
         g[j] = np.inf
+        counters[4] += 1
     if gj < g[j]:
         g[j] = gj
         parent[j] = p
@@ -126,61 +141,60 @@ def jps_search(
     heap_size: I64, counters: I64, limit: int,
 ) -> int:  # fmt: skip
     """Run A* over jump points for at most ``limit`` expansions (then PAUSED)."""
+    # One compiled function: the jumps and _relax are inline="always", so no call
+    # with array arguments (reference counted by numba on every call) sits in the
+    # loop, and the scan counter lives in a register until the kernel returns.
     size = heap_size[0]
+    scanned = 0
     done = 0
+    code = EXHAUSTED
     while size > 0:
         if done >= limit:
-            heap_size[0] = size
-            return PAUSED
+            code = PAUSED
+            break
         p, size = heap_pop(k1, k2, items, pos, size)
         if p == goal:
-            heap_size[0] = size
-            return FOUND
+            code = FOUND
+            break
         closed[p] = CLOSED
         done += 1
         counters[0] += 1
         q = parent[p]
         if q < 0:  # the start: every direction
             for dx in (-1, 1):
-                j = _jump_straight(free, p, dx, wp, goal, counters)
+                j, k = _jump_straight(free, p, dx, wp, goal)
+                scanned += k
                 size = _relax(
                     p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
                 )
-                j = _jump_straight(free, p, dx * wp, 1, goal, counters)
+                j, k = _jump_straight(free, p, dx * wp, 1, goal)
+                scanned += k
                 size = _relax(
                     p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
                 )
                 for dy in (-1, 1):
-                    j = _jump_diagonal(free, p, dx, dy * wp, wp, goal, counters)
+                    j, k = _jump_diagonal(free, p, dx, dy * wp, wp, goal)
+                    scanned += k
                     size = _relax(
-                        p,
-                        j,
-                        wp,
-                        goal,
-                        hkind,
-                        g,
-                        parent,
-                        closed,
-                        k1,
-                        k2,
-                        items,
-                        pos,
-                        size,
+                        p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size,
                         counters,
-                    )
+                    )  # fmt: skip
             continue
         dx = _sign(p % wp - q % wp)
         dy = _sign(p // wp - q // wp)
         if dx != 0 and dy != 0:
-            j = _jump_diagonal(free, p, dx, dy * wp, wp, goal, counters)
+            j, k = _jump_diagonal(free, p, dx, dy * wp, wp, goal)
+            scanned += k
             size = _relax(
                 p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
             )
-            j = _jump_straight(free, p, dx, wp, goal, counters)
+            j, k = _jump_straight(free, p, dx, wp, goal)
+            scanned += k
             size = _relax(
                 p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
             )
-            j = _jump_straight(free, p, dy * wp, 1, goal, counters)
+            j, k = _jump_straight(free, p, dy * wp, 1, goal)
+            scanned += k
             size = _relax(
                 p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
             )
@@ -190,24 +204,28 @@ def jps_search(
             d, side = dx, wp
         else:
             d, side = dy * wp, 1
-        j = _jump_straight(free, p, d, side, goal, counters)
+        j, k = _jump_straight(free, p, d, side, goal)
+        scanned += k
         size = _relax(p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters)
         for s in (side, -side):
             if free[p + s] != 0 and free[p - d + s] == 0:
-                j = _jump_straight(free, p, s, 1 if side == wp else wp, goal, counters)
+                j, k = _jump_straight(free, p, s, 1 if side == wp else wp, goal)
+                scanned += k
                 size = _relax(
                     p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
                 )
                 # The diagonal d + s, written as (x offset, y offset) for the jump.
                 if side == wp:
-                    j = _jump_diagonal(free, p, d, s, wp, goal, counters)
+                    j, k = _jump_diagonal(free, p, d, s, wp, goal)
                 else:
-                    j = _jump_diagonal(free, p, s, d, wp, goal, counters)
+                    j, k = _jump_diagonal(free, p, s, d, wp, goal)
+                scanned += k
                 size = _relax(
                     p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
                 )
     heap_size[0] = size
-    return EXHAUSTED
+    counters[3] += scanned
+    return code
 
 
 @njit(cache=True)
