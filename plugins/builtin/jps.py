@@ -10,7 +10,7 @@ from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Statu
 from plugins.errors import UnsupportedMovementError
 from plugins.grid import Movement
 from plugins.kernels.heap import heap_push
-from plugins.kernels.jps import SEEN, count_jump_path, fill_jump_path, jps_search
+from plugins.kernels.jps import count_jump_path, fill_jump_path, jps_search
 from plugins.kernels.slicing import BUDGET, FOUND, run_in_slices
 from plugins.kernels.space import SearchSpace, heuristic
 
@@ -53,33 +53,35 @@ class JPSPlanner(Planner):
         problem.check()
         space = SearchSpace.from_problem(problem)
         n = space.size
-        # Only ``closed`` is initialised (np.zeros: pages zeroed lazily by the OS); the
-        # kernel initialises g, parent and pos of a cell when it first touches it.
+        # Per-node state (see plugins.kernels.jps): only ``slot_of`` is per cell and
+        # initialised (np.zeros: pages zeroed lazily by the OS); the node arrays are
+        # filled densely by the kernel, so a search writes few pages.
+        slot_of = np.zeros(n, dtype=np.int32)
+        cell = np.empty(n, dtype=np.int32)
         g = np.empty(n, dtype=np.float64)
         parent = np.empty(n, dtype=np.int32)
-        closed = np.zeros(n, dtype=np.uint8)
         k1 = np.empty(n, dtype=np.float64)
         k2 = np.empty(n, dtype=np.float64)
         items = np.empty(n, dtype=np.int32)
         pos = np.empty(n, dtype=np.int32)
         heap_size = np.zeros(1, dtype=np.int64)
-        # expansions, generated, peak open, scanned, touched (counted by the kernel: an
-        # O(n) pass over g here cost more than the search itself on long game scenarios)
+        # expansions, generated, peak open, scanned, nodes (= cells touched)
         counters = np.zeros(5, dtype=np.int64)
         wp, goal, hkind = space.wp, space.goal, space.hkind
-        g[space.start] = 0.0
-        parent[space.start] = -1
-        pos[space.start] = -1
-        closed[space.start] = SEEN
+        slot_of[space.start] = 1  # node 0: the start
+        cell[0] = space.start
+        g[0] = 0.0
+        parent[0] = -1
+        pos[0] = -1
         h0 = heuristic(space.start, goal, wp, hkind)
-        heap_size[0] = heap_push(k1, k2, items, pos, 0, space.start, h0, h0)
+        heap_size[0] = heap_push(k1, k2, items, pos, 0, 0, h0, h0)
         counters[1] = counters[2] = counters[4] = 1
 
         def step(limit: int) -> int:
             return int(
                 jps_search(
                     space.free, wp, goal, hkind,
-                    g, parent, closed, k1, k2, items, pos, heap_size, counters, limit,
+                    slot_of, cell, g, parent, k1, k2, items, pos, heap_size, counters, limit,
                 )
             )  # fmt: skip
 
@@ -87,8 +89,9 @@ class JPSPlanner(Planner):
         path = np.zeros((0, 2), dtype=np.int64)
         if code == FOUND:
             status = Status.FOUND
-            path = np.empty((count_jump_path(parent, goal, wp), 2), dtype=np.int64)
-            fill_jump_path(parent, goal, wp, path)
+            node = int(slot_of[goal]) - 1
+            path = np.empty((count_jump_path(parent, cell, node, wp), 2), dtype=np.int64)
+            fill_jump_path(parent, cell, node, wp, path)
         elif code == BUDGET:
             status = Status.BUDGET_EXHAUSTED
         else:

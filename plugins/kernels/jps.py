@@ -19,9 +19,19 @@ the 2011 corner-cutting rules):
 
 The search is A* over the jump points: the edge between a jump point and its
 parent is a straight or diagonal segment, so its cost is their octile distance and
-the path is interpolated cell by cell afterwards. Arrays come from the caller
-(``g``, ``parent``, ``closed``, the heap arrays, ``heap_size``, and ``counters``:
-expansions, generated, peak OPEN size, cells scanned by jumps, cells touched).
+the path is interpolated cell by cell afterwards.
+
+Search state is kept per *node* (a touched cell), not per cell: ``slot_of[c]`` is 0
+for a cell never touched, else its node number + 1, and ``cell``, ``g``, ``parent``
+(a node number, -1 at the root) and the heap's ``pos`` are indexed by node, filled
+densely in order of first touch. A search touches a few hundred cells of a map of
+a quarter of a million, spread over it: with per-cell arrays each touch wrote three
+or four fresh pages (the page faults cost more than the jumps on 512 x 512 maps);
+now only ``slot_of`` is written sparsely. A node is closed exactly when it is off
+the heap (``pos < 0``): every touched node is pushed at once, and with a
+consistent heuristic a popped node is final. Arrays come from the caller
+(``slot_of`` zeroed, the rest uninitialised), with ``heap_size`` and
+``counters``: expansions, generated, peak OPEN size, cells scanned by jumps, nodes.
 """
 
 from __future__ import annotations
@@ -40,11 +50,6 @@ F64 = NDArray[np.float64]
 I32 = NDArray[np.int32]
 I64 = NDArray[np.int64]
 U8 = NDArray[np.uint8]
-
-
-#: ``closed[p]``: never touched (its g, parent and pos are garbage), touched, expanded.
-#: UNSEEN is 0 so ``np.zeros`` initialises the array without writing every page.
-UNSEEN, SEEN, CLOSED = 0, 1, 2
 
 
 @njit(cache=True, inline="always")
@@ -108,26 +113,32 @@ def _sign(v: int) -> int:
 
 @njit(cache=True, inline="always")
 def _relax(
-    p: int, j: int, wp: int, goal: int, hkind: int,
-    g: F64, parent: I32, closed: U8, k1: F64, k2: F64, items: I32, pos: I32,
+    ps: int, p: int, j: int, wp: int, goal: int, hkind: int,
+    slot_of: I32, cell: I32, g: F64, parent: I32, k1: F64, k2: F64, items: I32, pos: I32,
     size: int, counters: I64,
 ) -> int:  # fmt: skip
-    if j < 0 or closed[j] == CLOSED:
+    """Offer jump point ``j`` (or nothing, if -1) as a successor of node ``ps`` at ``p``."""
+    if j < 0:
+        return size
+    sj = slot_of[j] - 1
+    if sj < 0:  # first touch: a new node
+        sj = counters[4]
+        counters[4] += 1
+        slot_of[j] = sj + 1
+        cell[sj] = j
+        g[sj] = np.inf
+        pos[sj] = -1
+    elif pos[sj] < 0:  # closed
         return size
     ax = abs(j % wp - p % wp)
     ay = abs(j // wp - p // wp)
     step = (ax - ay) + SQRT2 * ay if ax > ay else (ay - ax) + SQRT2 * ax
-    gj = g[p] + step
-    if closed[j] == UNSEEN:  # first touch initialises its entries (arrays start uninitialised)
-        closed[j] = SEEN
-        pos[j] = -1
-        g[j] = np.inf
-        counters[4] += 1
-    if gj < g[j]:
-        g[j] = gj
-        parent[j] = p
+    gj = g[ps] + step
+    if gj < g[sj]:
+        g[sj] = gj
+        parent[sj] = ps
         h = heuristic(j, goal, wp, hkind)
-        size = heap_push(k1, k2, items, pos, size, j, gj + h, h)
+        size = heap_push(k1, k2, items, pos, size, sj, gj + h, h)
         counters[1] += 1
         if size > counters[2]:
             counters[2] = size
@@ -137,7 +148,7 @@ def _relax(
 @njit(cache=True)
 def jps_search(
     free: U8, wp: int, goal: int, hkind: int,
-    g: F64, parent: I32, closed: U8, k1: F64, k2: F64, items: I32, pos: I32,
+    slot_of: I32, cell: I32, g: F64, parent: I32, k1: F64, k2: F64, items: I32, pos: I32,
     heap_size: I64, counters: I64, limit: int,
 ) -> int:  # fmt: skip
     """Run A* over jump points for at most ``limit`` expansions (then PAUSED)."""
@@ -152,52 +163,58 @@ def jps_search(
         if done >= limit:
             code = PAUSED
             break
-        p, size = heap_pop(k1, k2, items, pos, size)
+        ps, size = heap_pop(k1, k2, items, pos, size)
+        p = cell[ps]
         if p == goal:
             code = FOUND
             break
-        closed[p] = CLOSED
         done += 1
         counters[0] += 1
-        q = parent[p]
-        if q < 0:  # the start: every direction
+        qs = parent[ps]
+        if qs < 0:  # the start: every direction
             for dx in (-1, 1):
                 j, k = _jump_straight(free, p, dx, wp, goal)
                 scanned += k
                 size = _relax(
-                    p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
-                )
+                    ps, p, j, wp, goal, hkind, slot_of, cell, g, parent,
+                    k1, k2, items, pos, size, counters,
+                )  # fmt: skip
                 j, k = _jump_straight(free, p, dx * wp, 1, goal)
                 scanned += k
                 size = _relax(
-                    p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
-                )
+                    ps, p, j, wp, goal, hkind, slot_of, cell, g, parent,
+                    k1, k2, items, pos, size, counters,
+                )  # fmt: skip
                 for dy in (-1, 1):
                     j, k = _jump_diagonal(free, p, dx, dy * wp, wp, goal)
                     scanned += k
                     size = _relax(
-                        p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size,
-                        counters,
+                        ps, p, j, wp, goal, hkind, slot_of, cell, g, parent,
+                        k1, k2, items, pos, size, counters,
                     )  # fmt: skip
             continue
+        q = cell[qs]
         dx = _sign(p % wp - q % wp)
         dy = _sign(p // wp - q // wp)
         if dx != 0 and dy != 0:
             j, k = _jump_diagonal(free, p, dx, dy * wp, wp, goal)
             scanned += k
             size = _relax(
-                p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
-            )
+                ps, p, j, wp, goal, hkind, slot_of, cell, g, parent,
+                k1, k2, items, pos, size, counters,
+            )  # fmt: skip
             j, k = _jump_straight(free, p, dx, wp, goal)
             scanned += k
             size = _relax(
-                p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
-            )
+                ps, p, j, wp, goal, hkind, slot_of, cell, g, parent,
+                k1, k2, items, pos, size, counters,
+            )  # fmt: skip
             j, k = _jump_straight(free, p, dy * wp, 1, goal)
             scanned += k
             size = _relax(
-                p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
-            )
+                ps, p, j, wp, goal, hkind, slot_of, cell, g, parent,
+                k1, k2, items, pos, size, counters,
+            )  # fmt: skip
             continue
         # Straight arrival along d; the sides are perpendicular to it.
         if dx != 0:
@@ -206,14 +223,18 @@ def jps_search(
             d, side = dy * wp, 1
         j, k = _jump_straight(free, p, d, side, goal)
         scanned += k
-        size = _relax(p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters)
+        size = _relax(
+            ps, p, j, wp, goal, hkind, slot_of, cell, g, parent,
+            k1, k2, items, pos, size, counters,
+        )  # fmt: skip
         for s in (side, -side):
             if free[p + s] != 0 and free[p - d + s] == 0:
                 j, k = _jump_straight(free, p, s, 1 if side == wp else wp, goal)
                 scanned += k
                 size = _relax(
-                    p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
-                )
+                    ps, p, j, wp, goal, hkind, slot_of, cell, g, parent,
+                    k1, k2, items, pos, size, counters,
+                )  # fmt: skip
                 # The diagonal d + s, written as (x offset, y offset) for the jump.
                 if side == wp:
                     j, k = _jump_diagonal(free, p, d, s, wp, goal)
@@ -221,34 +242,36 @@ def jps_search(
                     j, k = _jump_diagonal(free, p, s, d, wp, goal)
                 scanned += k
                 size = _relax(
-                    p, j, wp, goal, hkind, g, parent, closed, k1, k2, items, pos, size, counters
-                )
+                    ps, p, j, wp, goal, hkind, slot_of, cell, g, parent,
+                    k1, k2, items, pos, size, counters,
+                )  # fmt: skip
     heap_size[0] = size
     counters[3] += scanned
     return code
 
 
 @njit(cache=True)
-def count_jump_path(parent: I32, goal: int, wp: int) -> int:
-    """Cells on the interpolated path from the root to ``goal``."""
+def count_jump_path(parent: I32, cell: I32, node: int, wp: int) -> int:
+    """Cells on the interpolated path from the root to ``node``."""
     n = 1
-    p = goal
-    while parent[p] >= 0:
-        q = parent[p]
+    while parent[node] >= 0:
+        p = cell[node]
+        node = parent[node]
+        q = cell[node]
         n += max(abs(p % wp - q % wp), abs(p // wp - q // wp))
-        p = q
     return n
 
 
 @njit(cache=True)
-def fill_jump_path(parent: I32, goal: int, wp: int, out: I64) -> None:
-    """Write the interpolated path into ``out`` as ``(x, y)``, root first."""
+def fill_jump_path(parent: I32, cell: I32, node: int, wp: int, out: I64) -> None:
+    """Write the interpolated path to ``node`` into ``out`` as ``(x, y)``, root first."""
     i = out.shape[0] - 1
-    p = goal
+    p = cell[node]
     out[i, 0] = p % wp - 1
     out[i, 1] = p // wp - 1
-    while parent[p] >= 0:
-        q = parent[p]
+    while parent[node] >= 0:
+        node = parent[node]
+        q = cell[node]
         sx = _sign(q % wp - p % wp)
         sy = _sign(q // wp - p // wp)
         x = p % wp
