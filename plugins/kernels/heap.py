@@ -2,11 +2,11 @@
 on ``(k1, k2)``, with ``pos[item]`` giving an item's slot (``-1`` when absent), so
 keys can be decreased, increased or removed in O(log n).
 
-Sifts move a hole rather than swapping (one write per level instead of three), and
-:func:`heap_push` and :func:`heap_pop` do their sifting in their own bodies and are
-``inline="always"``: numba then splices them into the calling kernel at the IR level,
-so the arrays are not reference-counted per call (which on a hot path costs more
-than the sift itself). Called from Python they are ordinary compiled functions.
+Sifts move a hole rather than swapping (one write per level instead of three).
+Every function here except :func:`heap_remove` is ``inline="always"``: numba splices
+it into the calling kernel at the IR level, so the arrays are not reference-counted
+per call (which on a hot path costs more than the sift itself). Called from Python
+they are ordinary compiled functions.
 :mod:`plugins.kernels.best_first` keeps a hand-inlined copy of the same loops: it
 measured faster still (see the comment there).
 """
@@ -33,74 +33,11 @@ def heap_arrays(capacity: int, n_items: int) -> tuple[F64, F64, I32, I32]:
     )
 
 
-@njit(cache=True)
-def _sift_up(k1: F64, k2: F64, items: I32, pos: I32, i: int) -> None:
-    f = k1[i]
-    h = k2[i]
-    item = items[i]
-    while i > 0:
-        up = (i - 1) >> 1
-        fu = k1[up]
-        if f < fu or (f == fu and h < k2[up]):
-            k1[i] = fu
-            k2[i] = k2[up]
-            moved = items[up]
-            items[i] = moved
-            pos[moved] = i
-            i = up
-        else:
-            break
-    k1[i] = f
-    k2[i] = h
-    items[i] = item
-    pos[item] = i
-
-
-@njit(cache=True)
-def _sift_down(k1: F64, k2: F64, items: I32, pos: I32, i: int, size: int) -> None:
-    f = k1[i]
-    h = k2[i]
-    item = items[i]
-    while True:
-        c = 2 * i + 1
-        if c >= size:
-            break
-        fc = k1[c]
-        r = c + 1
-        if r < size:
-            fr = k1[r]
-            if fr < fc or (fr == fc and k2[r] < k2[c]):
-                c = r
-                fc = fr
-        if fc < f or (fc == f and k2[c] < h):
-            k1[i] = fc
-            k2[i] = k2[c]
-            moved = items[c]
-            items[i] = moved
-            pos[moved] = i
-            i = c
-        else:
-            break
-    k1[i] = f
-    k2[i] = h
-    items[i] = item
-    pos[item] = i
-
-
 @njit(cache=True, inline="always")
-def heap_push(
-    k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float
-) -> int:
-    """Insert ``item`` or change its key; returns the new size."""
-    i = pos[item]
-    if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and key2 > k2[i])):
-        k1[i] = key1  # an increase: the rarer case, sifted by the shared helper
-        k2[i] = key2
-        _sift_down(k1, k2, items, pos, i, size)
-        return size
-    if i < 0:
-        i = size
-        size += 1
+def _place_up(
+    k1: F64, k2: F64, items: I32, pos: I32, i: int, item: int, key1: float, key2: float
+) -> None:
+    """Move the hole at slot ``i`` up until ``(key1, key2)`` fits, and put ``item`` there."""
     while i > 0:
         up = (i - 1) >> 1
         fu = k1[up]
@@ -117,21 +54,13 @@ def heap_push(
     k2[i] = key2
     items[i] = item
     pos[item] = i
-    return size
 
 
 @njit(cache=True, inline="always")
-def heap_pop(k1: F64, k2: F64, items: I32, pos: I32, size: int) -> tuple[int, int]:
-    """Remove the minimum; returns ``(item, new_size)``. ``size`` must be positive."""
-    top = items[0]
-    size -= 1
-    pos[top] = -1
-    if size == 0:
-        return top, 0
-    f = k1[size]
-    h = k2[size]
-    last = items[size]
-    i = 0
+def _place_down(
+    k1: F64, k2: F64, items: I32, pos: I32, i: int, size: int, item: int, key1: float, key2: float
+) -> None:
+    """Move the hole at slot ``i`` down until ``(key1, key2)`` fits, and put ``item`` there."""
     while True:
         c = 2 * i + 1
         if c >= size:
@@ -143,7 +72,7 @@ def heap_pop(k1: F64, k2: F64, items: I32, pos: I32, size: int) -> tuple[int, in
             if fr < fc or (fr == fc and k2[r] < k2[c]):
                 c = r
                 fc = fr
-        if fc < f or (fc == f and k2[c] < h):
+        if fc < key1 or (fc == key1 and k2[c] < key2):
             k1[i] = fc
             k2[i] = k2[c]
             moved = items[c]
@@ -152,10 +81,36 @@ def heap_pop(k1: F64, k2: F64, items: I32, pos: I32, size: int) -> tuple[int, in
             i = c
         else:
             break
-    k1[i] = f
-    k2[i] = h
-    items[i] = last
-    pos[last] = i
+    k1[i] = key1
+    k2[i] = key2
+    items[i] = item
+    pos[item] = i
+
+
+@njit(cache=True, inline="always")
+def heap_push(
+    k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float
+) -> int:
+    """Insert ``item`` or change its key; returns the new size."""
+    i = pos[item]
+    if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and key2 > k2[i])):
+        _place_down(k1, k2, items, pos, i, size, item, key1, key2)  # an increase
+        return size
+    if i < 0:
+        i = size
+        size += 1
+    _place_up(k1, k2, items, pos, i, item, key1, key2)
+    return size
+
+
+@njit(cache=True, inline="always")
+def heap_pop(k1: F64, k2: F64, items: I32, pos: I32, size: int) -> tuple[int, int]:
+    """Remove the minimum; returns ``(item, new_size)``. ``size`` must be positive."""
+    top = items[0]
+    size -= 1
+    pos[top] = -1
+    if size > 0:
+        _place_down(k1, k2, items, pos, 0, size, items[size], k1[size], k2[size])
     return top, size
 
 
@@ -168,11 +123,7 @@ def heap_remove(k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int) ->
     last = size - 1
     pos[item] = -1
     if i != last:
-        moved = items[last]
-        k1[i] = k1[last]
-        k2[i] = k2[last]
-        items[i] = moved
-        pos[moved] = i
-        _sift_up(k1, k2, items, pos, i)
-        _sift_down(k1, k2, items, pos, pos[moved], last)
+        moved, key1, key2 = items[last], k1[last], k2[last]
+        _place_up(k1, k2, items, pos, i, moved, key1, key2)
+        _place_down(k1, k2, items, pos, pos[moved], last, moved, key1, key2)
     return last
