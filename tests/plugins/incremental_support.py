@@ -11,8 +11,7 @@ from pathlib import Path
 import numpy as np
 from hypothesis import strategies as st
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from oracle import cost as oracle_cost
 
 from plugins.contract import Budget, CellChange, Planner, Problem, Status
 from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
@@ -48,31 +47,6 @@ def movingai_map_paths() -> list[str]:
     if not root.is_dir():
         return []
     return sorted(str(p) for p in root.rglob("*.map") if p.with_name(p.name + ".scen").exists())
-
-
-def oracle_cost(blocked: NDArray[np.bool_], start: Cell, goal: Cell, movement: Movement) -> float:
-    """Optimal cost from ``start`` to ``goal`` (``inf`` if unreachable), by scipy."""
-    h, w = blocked.shape
-    free = ~blocked
-    ys, xs = np.nonzero(free)
-    rows, cols, weights = [], [], []
-    for dx, dy in MOVES[movement]:
-        tx, ty = xs + dx, ys + dy
-        inside = (tx >= 0) & (tx < w) & (ty >= 0) & (ty < h)
-        ok = np.zeros_like(inside)
-        ok[inside] = free[ty[inside], tx[inside]]
-        if dx and dy and movement is Movement.OCTILE:
-            # no corner cutting: both straight cells beside the diagonal must be free
-            ok[inside] &= free[ys[inside], tx[inside]] & free[ty[inside], xs[inside]]
-        rows.append(ys[ok] * w + xs[ok])
-        cols.append(ty[ok] * w + tx[ok])
-        weights.append(np.full(int(ok.sum()), math.sqrt(2.0) if dx and dy else 1.0))
-    graph = csr_matrix(
-        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-        shape=(w * h, w * h),
-    )
-    dist = dijkstra(graph, indices=start[1] * w + start[0])
-    return float(dist[goal[1] * w + goal[0]])
 
 
 def assert_matches_oracle(problem: Problem, result: object, name: str) -> None:

@@ -17,20 +17,20 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components, dijkstra
+from oracle import distances, move_graph
+from scipy.sparse.csgraph import connected_components
 
 from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
 from plugins.errors import BadParametersError
 from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
-from plugins.grid import SQRT2, Grid, Heuristic, Movement
+from plugins.grid import Grid, Heuristic, Movement
 from plugins.harness import validate_path
 from plugins.kernels.flood import reachable
 from plugins.kernels.realtime import IterationView, effective_h, realtime_search
 from plugins.kernels.space import SearchSpace
 from plugins.registry import load_registry
 
-__all__ = ["grid_graph", "realtime_checks", "true_distances"]
+__all__ = ["realtime_checks", "true_distances"]
 
 PROPERTY_SETTINGS = settings(
     max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much]
@@ -38,44 +38,15 @@ PROPERTY_SETTINGS = settings(
 TOL = 1e-9
 
 
-def grid_graph(blocked: NDArray[np.bool_], movement: Movement) -> csr_matrix:
-    """The move graph of ``blocked`` (cells numbered ``y * width + x``)."""
-    height, width = blocked.shape
-    moves = [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0)]
-    if movement is not Movement.FOUR:
-        moves += [(dx, dy, SQRT2) for dx in (1, -1) for dy in (1, -1)]
-    rows, cols, weights = [], [], []
-    ys, xs = np.nonzero(~blocked)
-    for dx, dy, cost in moves:
-        tx, ty = xs + dx, ys + dy
-        ok = (tx >= 0) & (tx < width) & (ty >= 0) & (ty < height)
-        sx, sy, tx, ty = xs[ok], ys[ok], tx[ok], ty[ok]
-        ok = ~blocked[ty, tx]
-        if movement is Movement.OCTILE and dx and dy:
-            ok &= ~blocked[sy, tx] & ~blocked[ty, sx]
-        rows.append(sy[ok] * width + sx[ok])
-        cols.append(ty[ok] * width + tx[ok])
-        weights.append(np.full(int(ok.sum()), cost))
-    n = width * height
-    return csr_matrix(
-        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
-    )
-
-
 def true_distances(problem: Problem) -> NDArray[np.float64]:
     """Exact distance from every cell to the goal, ``(height, width)``, inf if none."""
-    grid = problem.grid
-    graph = grid_graph(grid.blocked, problem.movement)
-    goal = problem.goal[1] * grid.width + problem.goal[0]
-    # Moves are symmetric, but use the transpose anyway: distances *to* the goal.
-    dist = dijkstra(graph.T.tocsr(), indices=goal)
-    return np.asarray(dist, dtype=np.float64).reshape(grid.height, grid.width)
+    return distances(problem.grid.blocked, problem.goal, problem.movement, to_cell=True)
 
 
 def component_sizes(problem: Problem) -> tuple[int, int]:
     """Cells in the start's and in the goal's component."""
     grid = problem.grid
-    _, labels = connected_components(grid_graph(grid.blocked, problem.movement), directed=False)
+    _, labels = connected_components(move_graph(grid.blocked, problem.movement), directed=False)
     labels = labels.reshape(grid.height, grid.width)
     free = ~grid.blocked
     ls = labels[problem.start[1], problem.start[0]]

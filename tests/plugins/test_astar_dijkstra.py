@@ -9,9 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from numpy.typing import NDArray
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra as csgraph_dijkstra
+from oracle import distances
 
 from plugins.builtin.astar import AStarPlanner
 from plugins.builtin.dijkstra import DijkstraPlanner
@@ -25,40 +23,6 @@ from plugins.kernels.space import SearchSpace
 
 PLANNERS = [AStarPlanner(), DijkstraPlanner()]
 IDS = [p.name for p in PLANNERS]
-
-
-def oracle(grid: Grid, movement: Movement, start: tuple[int, int]) -> NDArray[np.float64]:
-    """Distances from ``start`` to every cell, ``(height, width)``, inf if unreachable.
-
-    Built here from the movement rules alone (no gridpilot kernel code), then solved
-    by scipy's Dijkstra.
-    """
-    h, w = grid.height, grid.width
-    free = ~grid.blocked
-    rows: list[int] = []
-    cols: list[int] = []
-    vals: list[float] = []
-    moves = [(1, 0), (-1, 0), (0, 1), (0, -1)]
-    if movement is not Movement.FOUR:
-        moves += [(1, 1), (1, -1), (-1, 1), (-1, -1)]
-    for y in range(h):
-        for x in range(w):
-            if not free[y, x]:
-                continue
-            for dx, dy in moves:
-                nx, ny = x + dx, y + dy
-                if not (0 <= nx < w and 0 <= ny < h and free[ny, nx]):
-                    continue
-                diagonal = dx != 0 and dy != 0
-                if diagonal and movement is Movement.OCTILE and not (free[y, nx] and free[ny, x]):
-                    continue
-                rows.append(y * w + x)
-                cols.append(ny * w + nx)
-                vals.append(math.sqrt(2.0) if diagonal else 1.0)
-    n = h * w
-    matrix = coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
-    dist = csgraph_dijkstra(matrix, indices=start[1] * w + start[0])
-    return np.asarray(dist).reshape(h, w)
 
 
 @st.composite
@@ -81,7 +45,7 @@ def problems(draw: Any) -> Problem:
 )  # fmt: skip
 @given(problems())
 def test_cost_and_reachability_match_csgraph(problem: Problem) -> None:
-    dist = oracle(problem.grid, problem.movement, problem.start)
+    dist = distances(problem.grid.blocked, problem.start, problem.movement)
     optimum = float(dist[problem.goal[1], problem.goal[0]])
     for planner in PLANNERS:
         result = planner.plan(problem, planner.Params(), Budget())
@@ -98,7 +62,7 @@ def test_cost_and_reachability_match_csgraph(problem: Problem) -> None:
 @settings(max_examples=40, deadline=None)
 @given(problems(), st.floats(1.0, 5.0))
 def test_weighted_best_first_stays_within_its_bound(problem: Problem, weight: float) -> None:
-    dist = oracle(problem.grid, problem.movement, problem.start)
+    dist = distances(problem.grid.blocked, problem.start, problem.movement)
     optimum = float(dist[problem.goal[1], problem.goal[0]])
     space = SearchSpace.from_problem(problem)
     outcome = best_first_search(space, Budget(), weight=weight)
@@ -205,7 +169,7 @@ def test_memory_counts_the_kernels_working_arrays() -> None:
 def test_closed_states_carry_their_exact_cost(problem: Problem) -> None:
     # Dijkstra settles states in cost order: every closed state's g is final, and
     # the reached mask and the touched counter agree with each other.
-    dist = oracle(problem.grid, problem.movement, problem.start)
+    dist = distances(problem.grid.blocked, problem.start, problem.movement)
     space = SearchSpace.from_problem(problem)
     outcome = best_first_search(space, Budget(), weight=1.0, use_heuristic=False)
     padded = np.full((problem.grid.height + 2, problem.grid.width + 2), np.inf)

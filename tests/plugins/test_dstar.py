@@ -16,8 +16,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra as csgraph_dijkstra
+from oracle import distances
 
 from plugins.builtin.dstar import DStarPlanner
 from plugins.contract import Budget, CellChange, Family, Problem, Status
@@ -45,40 +44,10 @@ SCEN_PER_MAP = int(os.environ.get("GRIDPILOT_SCEN_PER_MAP", "4"))
 # -- the oracle ------------------------------------------------------------------------
 
 
-def _moves(movement: Movement) -> list[tuple[int, int, float]]:
-    moves = [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0)]
-    if movement is not Movement.FOUR:
-        moves += [(dx, dy, math.sqrt(2.0)) for dx in (1, -1) for dy in (1, -1)]
-    return moves
-
-
-def oracle_costs(
-    blocked: NDArray[np.bool_], movement: Movement, goal: Cell
-) -> NDArray[np.float64]:
-    """Optimal cost from every cell to ``goal`` (``inf`` where unreachable), shape (h, w)."""
-    h, w = blocked.shape
-    ys, xs = np.nonzero(~blocked)
-    rows, cols, data = [], [], []
-    for dx, dy, cost in _moves(movement):
-        tx, ty = xs + dx, ys + dy
-        ok = (tx >= 0) & (tx < w) & (ty >= 0) & (ty < h)
-        ok[ok] &= ~blocked[ty[ok], tx[ok]]
-        if dx and dy and movement is Movement.OCTILE:
-            ok[ok] &= ~blocked[ys[ok], tx[ok]] & ~blocked[ty[ok], xs[ok]]
-        rows.append(ys[ok] * w + xs[ok])
-        cols.append(ty[ok] * w + tx[ok])
-        data.append(np.full(int(ok.sum()), cost))
-    graph = csr_matrix(
-        (np.concatenate(data), (np.concatenate(rows), np.concatenate(cols))), shape=(h * w, h * w)
-    )
-    dist = csgraph_dijkstra(graph, directed=True, indices=goal[1] * w + goal[0])
-    return np.asarray(dist, dtype=np.float64).reshape(h, w)
-
-
 def check_against_oracle(problem: Problem, status: Status, path: NDArray[np.int64]) -> None:
     from plugins.contract import PlanResult
 
-    truth = oracle_costs(problem.grid.blocked, problem.movement, problem.goal)
+    truth = distances(problem.grid.blocked, problem.goal, problem.movement, to_cell=True)
     optimum = truth[problem.start[1], problem.start[0]]
     cost = validate_path(problem, PlanResult(status=status, path=path), planner="dstar")
     if math.isinf(optimum):

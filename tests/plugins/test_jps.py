@@ -12,8 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from oracle import distances as oracle_costs
 
 from plugins.builtin.jps import JPSPlanner
 from plugins.contract import Budget, Family, PlanResult, Problem, Status
@@ -25,29 +24,6 @@ from plugins.registry import load_registry
 from tests.conftest import movingai_maps
 
 UNLIMITED = Budget()
-
-
-def oracle_costs(blocked: NDArray[np.bool_], start: tuple[int, int]) -> NDArray[np.float64]:
-    """Costs from ``start`` to every cell by scipy's Dijkstra on the explicit graph
-    (8-connected, diagonal needs both side cells free), as an ``(h, w)`` array."""
-    h, w = blocked.shape
-    rows, cols, weights = [], [], []
-    for y in range(h):
-        for x in range(w):
-            if blocked[y, x]:
-                continue
-            for dx in (-1, 0, 1):
-                for dy in (-1, 0, 1):
-                    nx, ny = x + dx, y + dy
-                    if (dx, dy) == (0, 0) or not (0 <= nx < w and 0 <= ny < h) or blocked[ny, nx]:
-                        continue
-                    if dx and dy and (blocked[y, nx] or blocked[ny, x]):
-                        continue
-                    rows.append(y * w + x)
-                    cols.append(ny * w + nx)
-                    weights.append(math.sqrt(2.0) if dx and dy else 1.0)
-    graph = csr_matrix((weights, (rows, cols)), shape=(h * w, h * w))
-    return np.asarray(dijkstra(graph, indices=start[1] * w + start[0])).reshape(h, w)
 
 
 @pytest.fixture(scope="module")
