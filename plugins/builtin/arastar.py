@@ -59,9 +59,15 @@ class ARAStarPlanner(Planner):
     )
 
     class Params(Planner.Params):
-        initial_epsilon: float = pydantic.Field(2.5, ge=1.0, le=1000.0)
-        epsilon_decrement: float = pydantic.Field(0.5, gt=0.0, le=1000.0)
-        final_epsilon: float = pydantic.Field(1.0, ge=1.0, le=1000.0)
+        initial_epsilon: float = pydantic.Field(
+            2.5, ge=1.0, le=1000.0, description="weight of the first pass (the paper's 2.5)"
+        )
+        epsilon_decrement: float = pydantic.Field(
+            0.5, gt=0.0, le=1000.0, description="epsilon falls by this much between passes"
+        )
+        final_epsilon: float = pydantic.Field(
+            1.0, ge=1.0, le=1000.0, description="weight of the last pass; 1.0 ends optimal"
+        )
 
         @pydantic.model_validator(mode="after")
         def _final_not_above_initial(self) -> Self:
