@@ -15,9 +15,19 @@ from numba import njit
 from numpy.typing import NDArray
 
 from plugins.contract import Budget, PlanResult, Problem, Status
-from plugins.grid import SQRT2, Movement
+from plugins.grid import SQRT2
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
-from plugins.kernels.space import H_ZERO, SearchSpace, heuristic, neighbour_table
+from plugins.kernels.space import (
+    H_ZERO,
+    MODE_FOUR,
+    MODE_OCTILE,
+    STEP_DX,
+    STEP_DY,
+    STRAIGHT_SIDES,
+    SearchSpace,
+    heuristic,
+    movement_mode,
+)
 
 __all__ = ["BestFirstOutcome", "best_first_search", "plan_best_first", "plan_result", "status_of"]
 
@@ -31,7 +41,6 @@ U8 = NDArray[np.uint8]
 I32 = NDArray[np.int32]
 I64 = NDArray[np.int64]
 F64 = NDArray[np.float64]
-MODE_FOUR, MODE_OCTILE, MODE_CUTTING = 0, 1, 2
 
 
 @njit(cache=True)
@@ -46,13 +55,6 @@ def _h(qx: int, qy: int, gx: int, gy: int, hkind: int) -> float:
             return dx + (SQRT2 - 1.0) * dy
         return dy + (SQRT2 - 1.0) * dx
     return math.sqrt(dx * dx + dy * dy)
-
-
-# Direction k of _neighbour_table's order: E, W, S, N, then SE, NE, SW, NW.
-_DX = np.array([1, -1, 0, 0, 1, 1, -1, -1], dtype=np.int64)
-_DY = np.array([0, 0, 1, -1, 1, -1, 1, -1], dtype=np.int64)
-#: Straight neighbours (bit k for direction k < 4) a diagonal passes between.
-_SIDES = np.array([0, 0, 0, 0, 0b0101, 0b1001, 0b0110, 0b1010], dtype=np.int64)
 
 
 @njit(cache=True)
@@ -178,17 +180,6 @@ def _best_first_kernel(
     return code
 
 
-def _mode(space: SearchSpace) -> int:
-    # The fast kernel hard-codes the standard neighbour order; refuse anything else
-    # rather than search the wrong graph.
-    for movement, mode in ((Movement.FOUR, MODE_FOUR), (Movement.OCTILE, MODE_OCTILE),
-                           (Movement.OCTILE_CORNER_CUTTING, MODE_CUTTING)):  # fmt: skip
-        table = neighbour_table(space.wp, movement)
-        if all(np.array_equal(a, b) for a, b in zip(table, space.table(), strict=True)):
-            return mode
-    raise ValueError("best_first_search needs the standard neighbour table of a movement model")
-
-
 @dataclass(frozen=True, slots=True)
 class BestFirstOutcome:
     """Where a best-first search ended: a slicing code, its counters and arrays.
@@ -246,7 +237,7 @@ def best_first_search(
     if deadline_ns is None:
         deadline_ns = budget.deadline_ns()
     n = space.size
-    mode = _mode(space)
+    mode = movement_mode(space)
     g = np.empty(n, dtype=np.float64)
     parent = np.empty(n, dtype=np.int32)
     pos = np.zeros(n, dtype=np.int32)
@@ -266,7 +257,8 @@ def best_first_search(
     def step(limit: int) -> int:
         return int(
             _best_first_kernel(
-                space.free, space.wp, mode, space.goal, hkind, weight, _DX, _DY, _SIDES,
+                space.free, space.wp, mode, space.goal, hkind, weight, STEP_DX, STEP_DY,
+                STRAIGHT_SIDES,
                 g, parent, k1, k2, items, pos, heap_size, counters, limit,
             )
         )  # fmt: skip

@@ -9,6 +9,12 @@ Neighbour ``k`` of ``p`` is legal when ``free[p + offsets[k]]``,
 corner cutting the two side offsets are the straight moves it passes between;
 otherwise they are 0 (``p`` itself, always free). The graph is symmetric, so the
 same table serves forward and backward searches.
+
+Kernels that want each cell read once specialise on the movement model instead:
+:func:`movement_mode` names the standard table a space uses (``MODE_FOUR``,
+``MODE_OCTILE``, ``MODE_CUTTING``) and :data:`STEP_DX`, :data:`STEP_DY`,
+:data:`STRAIGHT_SIDES` describe its directions, so a kernel can keep the four
+straight neighbours' freeness as bits and test a diagonal's sides from them.
 """
 
 from __future__ import annotations
@@ -27,16 +33,29 @@ __all__ = [
     "H_EUCLIDEAN",
     "H_OCTILE",
     "H_ZERO",
+    "MODE_CUTTING",
+    "MODE_FOUR",
+    "MODE_OCTILE",
+    "STEP_DX",
+    "STEP_DY",
+    "STRAIGHT_SIDES",
     "SearchSpace",
     "count_path",
     "fill_path",
     "heuristic",
+    "movement_mode",
     "neighbour_table",
 ]
 
 H_ZERO, H_OCTILE, H_EUCLIDEAN = 0, 1, 2
 _H_KIND = {Heuristic.OCTILE: H_OCTILE, Heuristic.EUCLIDEAN: H_EUCLIDEAN}
 SQRT2 = math.sqrt(2.0)
+MODE_FOUR, MODE_OCTILE, MODE_CUTTING = 0, 1, 2
+# Direction k of neighbour_table's order: E, W, S, N, then SE, NE, SW, NW.
+STEP_DX = np.array([1, -1, 0, 0, 1, 1, -1, -1], dtype=np.int64)
+STEP_DY = np.array([0, 0, 1, -1, 1, -1, 1, -1], dtype=np.int64)
+#: Straight neighbours (bit k for direction k < 4) a diagonal passes between.
+STRAIGHT_SIDES = np.array([0, 0, 0, 0, 0b0101, 0b1001, 0b0110, 0b1010], dtype=np.int64)
 
 
 @njit(cache=True, inline="always")
@@ -175,3 +194,20 @@ class SearchSpace:
     def set_blocked(self, cell: Cell, blocked: bool) -> None:
         """Change one cell in place (sessions only: the space is theirs alone)."""
         self.free[self.index(cell)] = 0 if blocked else 1
+
+
+def movement_mode(space: SearchSpace) -> int:
+    """``MODE_FOUR``, ``MODE_OCTILE`` or ``MODE_CUTTING``: the standard table ``space`` uses.
+
+    Raises
+    ------
+    ValueError
+        The space's neighbour table is not one :func:`neighbour_table` builds (a
+        kernel specialised on the standard order would search the wrong graph).
+    """
+    for movement, mode in ((Movement.FOUR, MODE_FOUR), (Movement.OCTILE, MODE_OCTILE),
+                           (Movement.OCTILE_CORNER_CUTTING, MODE_CUTTING)):  # fmt: skip
+        table = neighbour_table(space.wp, movement)
+        if all(np.array_equal(a, b) for a, b in zip(table, space.table(), strict=True)):
+            return mode
+    raise ValueError("the kernel needs the standard neighbour table of a movement model")
