@@ -60,7 +60,17 @@ from plugins.kernels.changes import (
 )
 from plugins.kernels.heap import heap_pop, heap_push, heap_remove
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
-from plugins.kernels.space import SQRT2, SearchSpace, heuristic
+from plugins.kernels.space import (
+    MODE_FOUR,
+    MODE_OCTILE,
+    SQRT2,
+    STEP_DX,
+    STEP_DY,
+    STRAIGHT_SIDES,
+    SearchSpace,
+    heuristic,
+    movement_mode,
+)
 
 __all__ = [
     "COUNTERS",
@@ -132,11 +142,13 @@ def _best_rhs(
 
 
 @njit(cache=True, inline="always")
-def _touch(stamp: I32, mark: int, counters: I64, s: int) -> None:
-    # Only for a cell already initialised (stamp != 0).
+def _touch(stamp: I32, mark: int, s: int) -> int:
+    # Only for a cell already initialised (stamp != 0); 1 if search `mark` had not
+    # touched it yet (the caller counts it, in a local: see compute_shortest_path).
     if stamp[s] != mark:
         stamp[s] = mark
-        counters[3] += 1
+        return 1
+    return 0
 
 
 @njit(cache=True, inline="always")
@@ -157,40 +169,61 @@ def _h_xy(dx: int, dy: int, kind: int) -> float:
 @njit(cache=True, inline="always")
 def _update_vertex(
     g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, size: int, s: int,
-    h: float, km: float, counters: I64,
-) -> int:  # fmt: skip
-    """UpdateVertex: queue ``s`` (``h`` = its heuristic) if inconsistent, else dequeue."""
-    if g[s] != rhs[s]:
-        m = min(g[s], rhs[s])
+    h: float, km: float, generated: int, peak: int,
+) -> tuple[int, int, int]:  # fmt: skip
+    """UpdateVertex: queue ``s`` (``h`` = its heuristic) if inconsistent, else dequeue.
+
+    Returns the new queue size and the counters ``generated`` (cells that entered
+    the queue) and ``peak`` (largest size after a push) brought up to date.
+    """
+    gs = g[s]
+    rs = rhs[s]
+    if gs != rs:
+        m = min(gs, rs)
         if pos[s] < 0:
-            counters[1] += 1
+            generated += 1
         size = heap_push(k1, k2, items, pos, size, s, m + h + km, m)
-        if size > counters[2]:
-            counters[2] = size
+        if size > peak:
+            peak = size
     elif pos[s] >= 0:
         size = heap_remove(k1, k2, items, pos, size, s)
-    return size
+    return size, generated, peak
 
 
 @njit(cache=True)
 def compute_shortest_path(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, dxs: I64, dys: I64,
-    wp: int, hkind: int, source: int, target: int, km: float, strict: int,
-    g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64,
-    counters: I64, stamp: I32, mark: int, limit: int,
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, mode: int, dxs: I64,
+    dys: I64, sides: I64, wp: int, hkind: int, source: int, target: int, km: float,
+    strict: int, g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32,
+    heap_size: I64, counters: I64, stamp: I32, mark: int, limit: int,
 ) -> int:  # fmt: skip
     """ComputeShortestPath; returns FOUND when done (path or not), PAUSED after ``limit``.
 
-    ``dxs``/``dys`` are the moves' coordinate steps (``offsets = dys * wp + dxs``).
+    ``mode`` is the table's :func:`plugins.kernels.space.movement_mode`, ``dxs``,
+    ``dys`` and ``sides`` are ``STEP_DX``, ``STEP_DY`` and ``STRAIGHT_SIDES``.
     ``counters[0]`` counts expansions (pops that changed ``g``); a pop that only
     refreshes a stale key is not one.
     """
+    # The counters live in locals during the loop: stores into an array the compiler
+    # cannot prove apart from the state arrays are kept in memory and force reloads.
+    expansions = counters[0]
+    generated = counters[1]
+    peak = counters[2]
+    touched = counters[3]
     _init(stamp, g, rhs, pos, target)
     ty = target // wp
     tx = target - ty * wp
     size = heap_size[0]
     done = 0
-    n_moves = offsets.shape[0]
+    n_moves = 4 if mode == MODE_FOUR else 8
+    # A queued key is recomputed whenever its cell's g or rhs changes, so it can only
+    # be stale (differ from the key computed now) if km or the target changed since
+    # it was pushed. km only grows, by h(s_last, s_start) >= 1 whenever the start
+    # moves, so km == 0 means neither ever changed: every queued key is bit for bit
+    # the one the refresh test would compute (the same expression on the same
+    # values), the test could never fire, and it is skipped.
+    check_keys = km != 0.0
+    code = FOUND
     while True:
         if size > 0:
             t1 = k1[0]
@@ -218,54 +251,88 @@ def compute_shortest_path(
         if not go or size == 0:
             break
         if done >= limit:
-            heap_size[0] = size
-            return PAUSED
+            code = PAUSED
+            break
         u = items[0]
         uy = u // wp
         ux = u - uy * wp
-        mu = min(g[u], rhs[u])
-        new1 = mu + _h_xy(ux - tx, uy - ty, hkind) + km
-        if t1 < new1 or (t1 == new1 and t2 < mu):
-            # The key was computed under an older km (or start): refresh it, no expansion.
-            size = heap_push(k1, k2, items, pos, size, u, new1, mu)
-            continue
+        if check_keys:
+            mu = min(g[u], rhs[u])
+            new1 = mu + _h_xy(ux - tx, uy - ty, hkind) + km
+            if t1 < new1 or (t1 == new1 and t2 < mu):
+                # The key was computed under an older km (or start): refresh it, no
+                # expansion.
+                size = heap_push(k1, k2, items, pos, size, u, new1, mu)
+                continue
         u, size = heap_pop(k1, k2, items, pos, size)
         done += 1
-        counters[0] += 1
-        _touch(stamp, mark, counters, u)
-        if g[u] > rhs[u]:
-            gu = rhs[u]
-            g[u] = gu
-            for k in range(_moves_from(free, u, n_moves)):
-                s = u + offsets[k]
-                if free[s] == 0 or free[u + side_a[k]] == 0 or free[u + side_b[k]] == 0:
-                    continue
-                if s == source:
-                    continue
-                _init(stamp, g, rhs, pos, s)
+        expansions += 1
+        touched += _touch(stamp, mark, u)
+        gu = rhs[u]
+        g_old = g[u]
+        over = g_old > gu
+        g[u] = gu if over else INF
+        # Legality in the movement model's own terms, each cell read once: a straight
+        # move needs its target free; a diagonal, without corner cutting, also both
+        # straight neighbours it passes between, whose freeness is kept as bits. (With
+        # corner cutting the table's side cells are u itself, free here.)
+        straight = 0
+        for k in range(_moves_from(free, u, n_moves)):
+            s = u + offsets[k]
+            if free[s] == 0:
+                continue
+            if k < 4:
+                straight |= 1 << k
+            elif mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
+                continue
+            if over:
+                # rhs(s) can only drop to costs[k] + g(u). The source is never lowered
+                # (its rhs is 0 and every move costs at least 1), so it needs no test.
                 c = costs[k] + gu
-                if c < rhs[s]:
+                st = stamp[s]
+                if st == 0:
+                    # Never initialised (g = rhs = inf, off the queue): c < inf, so it
+                    # is lowered, touched and queued, with no read of its state.
+                    g[s] = INF
                     rhs[s] = c
-                    _touch(stamp, mark, counters, s)
+                    pos[s] = -1
+                    stamp[s] = mark
+                    touched += 1
                     hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
-                    size = _update_vertex(g, rhs, k1, k2, items, pos, size, s, hs, km, counters)
-        else:
-            g_old = g[u]
-            g[u] = INF
-            for k in range(_moves_from(free, u, n_moves)):
-                s = u + offsets[k]
-                if free[s] == 0 or free[u + side_a[k]] == 0 or free[u + side_b[k]] == 0:
-                    continue
-                # Only a neighbour whose rhs came through u can have lost it.
-                # (A never-initialised neighbour has rhs = inf, and g_old is finite.)
-                if s != source and stamp[s] != 0 and rhs[s] == costs[k] + g_old:
-                    rhs[s] = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, s)
-                    _touch(stamp, mark, counters, s)
+                    size = heap_push(k1, k2, items, pos, size, s, c + hs + km, c)
+                    generated += 1
+                    if size > peak:
+                        peak = size
+                elif c < rhs[s]:
+                    rhs[s] = c
+                    if st != mark:
+                        stamp[s] = mark
+                        touched += 1
                     hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
-                    size = _update_vertex(g, rhs, k1, k2, items, pos, size, s, hs, km, counters)
+                    size, generated, peak = _update_vertex(
+                        g, rhs, k1, k2, items, pos, size, s, hs, km, generated, peak
+                    )
+            # Only a neighbour whose rhs came through u can have lost it.
+            # (A never-initialised neighbour has rhs = inf, and g_old is finite.)
+            elif s != source and stamp[s] != 0 and rhs[s] == costs[k] + g_old:
+                rhs[s] = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, s)
+                touched += _touch(stamp, mark, s)
+                hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
+                size, generated, peak = _update_vertex(
+                    g, rhs, k1, k2, items, pos, size, s, hs, km, generated, peak
+                )
+        if not over:
             hu = _h_xy(ux - tx, uy - ty, hkind)
-            size = _update_vertex(g, rhs, k1, k2, items, pos, size, u, hu, km, counters)
+            size, generated, peak = _update_vertex(
+                g, rhs, k1, k2, items, pos, size, u, hu, km, generated, peak
+            )
     heap_size[0] = size
+    counters[0] = expansions
+    counters[1] = generated
+    counters[2] = peak
+    counters[3] = touched
+    if code == PAUSED:
+        return PAUSED
     return FOUND if rhs[target] < INF else EXHAUSTED
 
 
@@ -281,9 +348,12 @@ def _refresh(
     best = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, u)
     if best != rhs[u]:
         rhs[u] = best
-        _touch(stamp, mark, counters, u)
+        counters[3] += _touch(stamp, mark, u)
     h = heuristic(u, target, wp, hkind)
-    return _update_vertex(g, rhs, k1, k2, items, pos, size, u, h, km, counters)
+    size, counters[1], counters[2] = _update_vertex(
+        g, rhs, k1, k2, items, pos, size, u, h, km, counters[1], counters[2]
+    )
+    return size
 
 
 @njit(cache=True)
@@ -397,11 +467,7 @@ class IncrementalSession:
         self._stamp = np.zeros(n, dtype=np.int32)
         self._trace = np.empty(n, dtype=np.int64)
         self._scratch = np.empty(max_affected_vertices(self._space.offsets), dtype=np.int64)
-        # Coordinate steps of the moves: offsets = dy * wp + dx with |dx|, |dy| <= 1
-        # (so dy = floor((offset + 1) / wp) for wp >= 3, which the padding ensures).
-        wp = self._space.wp
-        self._dys = (self._space.offsets + 1) // wp
-        self._dxs = self._space.offsets - self._dys * wp
+        self._mode = movement_mode(self._space)
         self._km = 0.0
         self._searches = 0
         source = self._space.goal if backward else self._space.start
@@ -502,8 +568,8 @@ class IncrementalSession:
             return int(
                 compute_shortest_path(
                     space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                    self._dxs, self._dys, space.wp, space.hkind, source, target, self._km,
-                    strict,
+                    self._mode, STEP_DX, STEP_DY, STRAIGHT_SIDES, space.wp, space.hkind,
+                    source, target, self._km, strict,
                     self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
                     self._heap_size, self._counters, self._stamp, mark, limit,
                 )
