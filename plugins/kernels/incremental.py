@@ -58,7 +58,7 @@ from plugins.kernels.changes import (
     current_grid,
     max_affected_vertices,
 )
-from plugins.kernels.heap import heap_pop, heap_push, heap_remove
+from plugins.kernels.heap import heap_push, heap_remove
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import (
     MODE_FOUR,
@@ -264,7 +264,39 @@ def compute_shortest_path(
                 # expansion.
                 size = heap_push(k1, k2, items, pos, size, u, new1, mu)
                 continue
-        u, size = heap_pop(k1, k2, items, pos, size)
+        # Pop u (items[0]): sift the hole left at the root down, then fill it with
+        # the last item (heap_pop's loop, written out: see the module docstring).
+        size -= 1
+        pos[u] = -1
+        if size > 0:
+            lf = k1[size]
+            lh = k2[size]
+            last = items[size]
+            i = 0
+            while True:
+                ch = 2 * i + 1
+                if ch >= size:
+                    break
+                fc = k1[ch]
+                r = ch + 1
+                if r < size:
+                    fr = k1[r]
+                    if fr < fc or (fr == fc and k2[r] < k2[ch]):
+                        ch = r
+                        fc = fr
+                if fc < lf or (fc == lf and k2[ch] < lh):
+                    k1[i] = fc
+                    k2[i] = k2[ch]
+                    moved = items[ch]
+                    items[i] = moved
+                    pos[moved] = i
+                    i = ch
+                else:
+                    break
+            k1[i] = lf
+            k2[i] = lh
+            items[i] = last
+            pos[last] = i
         done += 1
         expansions += 1
         touched += _touch(stamp, mark, u)
