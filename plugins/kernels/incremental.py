@@ -103,8 +103,9 @@ FRESH = -1
 @njit(cache=True, inline="always")
 def _moves_from(free: U8, p: int, n_moves: int) -> int:
     # A blocked cell keeps its g/rhs slots but has no edges at all, in or out. (The
-    # move tests themselves are written out in each loop: an inlined helper returning
-    # an `or` chain compiled to code almost twice as slow.)
+    # move tests are written out in each loop: an inlined helper for them, returning
+    # -1 or the updated bits, measured 1.5x slower in compute_shortest_path and 1.25x
+    # in replans, as an earlier one returning an `or` chain had.)
     return n_moves if free[p] != 0 else 0
 
 
@@ -113,7 +114,7 @@ def _init(stamp: I32, g: F64, rhs: F64, pos: I32, s: int) -> None:
     # The state arrays are not initialised in O(cells) (np.empty: on a large map the
     # pages are only mapped when first written); a cell is set to g = rhs = inf, off
     # the queue, the first time anything writes it or queues it. Reads of a cell that
-    # may never have been written go through _g_of / _rhs_of.
+    # may never have been written test stamp first (_g_of, or inline).
     if stamp[s] == 0:
         g[s] = INF
         rhs[s] = INF
@@ -128,12 +129,17 @@ def _g_of(stamp: I32, g: F64, s: int) -> float:
 
 @njit(cache=True, inline="always")
 def _best_rhs(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, stamp: I32, s: int
+    free: U8, offsets: I64, costs: F64, mode: int, sides: I64, g: F64, stamp: I32, s: int
 ) -> float:
     best = INF
+    straight = 0
     for k in range(_moves_from(free, s, offsets.shape[0])):
         q = s + offsets[k]
-        if free[q] == 0 or free[s + side_a[k]] == 0 or free[s + side_b[k]] == 0:
+        if free[q] == 0:
+            continue
+        if k < 4:
+            straight |= 1 << k
+        elif mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
             continue
         c = costs[k] + _g_of(stamp, g, q)
         if c < best:
@@ -192,15 +198,15 @@ def _update_vertex(
 
 @njit(cache=True)
 def compute_shortest_path(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, mode: int, dxs: I64,
-    dys: I64, sides: I64, wp: int, hkind: int, source: int, target: int, km: float,
-    strict: int, g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32,
-    heap_size: I64, counters: I64, stamp: I32, mark: int, limit: int,
+    free: U8, offsets: I64, costs: F64, mode: int, sides: I64, dxs: I64, dys: I64,
+    wp: int, hkind: int, source: int, target: int, km: float, strict: int,
+    g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64,
+    counters: I64, stamp: I32, mark: int, limit: int,
 ) -> int:  # fmt: skip
     """ComputeShortestPath; returns FOUND when done (path or not), PAUSED after ``limit``.
 
-    ``mode`` is the table's :func:`plugins.kernels.space.movement_mode`, ``dxs``,
-    ``dys`` and ``sides`` are ``STEP_DX``, ``STEP_DY`` and ``STRAIGHT_SIDES``.
+    ``mode`` is the table's :func:`plugins.kernels.space.movement_mode`, ``sides``,
+    ``dxs`` and ``dys`` are ``STRAIGHT_SIDES``, ``STEP_DX`` and ``STEP_DY``.
     ``counters[0]`` counts expansions (pops that changed ``g``); a pop that only
     refreshes a stale key is not one.
     """
@@ -304,10 +310,11 @@ def compute_shortest_path(
         g_old = g[u]
         over = g_old > gu
         g[u] = gu if over else INF
-        # Legality in the movement model's own terms, each cell read once: a straight
-        # move needs its target free; a diagonal, without corner cutting, also both
-        # straight neighbours it passes between, whose freeness is kept as bits. (With
-        # corner cutting the table's side cells are u itself, free here.)
+        # Legality in the movement model's own terms, each cell read once: a move needs
+        # its target free and, without corner cutting, a diagonal also the two straight
+        # neighbours it passes between, whose freeness the straight moves (k < 4, taken
+        # first) leave as bits. (With corner cutting the table's side cells are u
+        # itself, free here; 4-connected grids have no diagonals.)
         straight = 0
         for k in range(_moves_from(free, u, n_moves)):
             s = u + offsets[k]
@@ -347,7 +354,7 @@ def compute_shortest_path(
             # Only a neighbour whose rhs came through u can have lost it.
             # (A never-initialised neighbour has rhs = inf, and g_old is finite.)
             elif s != source and stamp[s] != 0 and rhs[s] == costs[k] + g_old:
-                rhs[s] = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, s)
+                rhs[s] = _best_rhs(free, offsets, costs, mode, sides, g, stamp, s)
                 touched += _touch(stamp, mark, s)
                 hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
                 size, generated, peak = _update_vertex(
@@ -370,14 +377,14 @@ def compute_shortest_path(
 
 @njit(cache=True, inline="always")
 def _refresh(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
+    free: U8, offsets: I64, costs: F64, mode: int, sides: I64, wp: int, hkind: int,
     source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
     items: I32, pos: I32, size: int, counters: I64, stamp: I32, mark: int, u: int,
 ) -> int:  # fmt: skip
     if u == source:
         return size
     _init(stamp, g, rhs, pos, u)
-    best = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, u)
+    best = _best_rhs(free, offsets, costs, mode, sides, g, stamp, u)
     if best != rhs[u]:
         rhs[u] = best
         counters[3] += _touch(stamp, mark, u)
@@ -390,8 +397,9 @@ def _refresh(
 
 @njit(cache=True)
 def apply_cell_change(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
-    source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, mode: int, sides: I64,
+    wp: int, hkind: int, source: int, target: int, km: float, g: F64, rhs: F64, k1: F64,
+    k2: F64,
     items: I32, pos: I32, heap_size: I64, counters: I64, stamp: I32, mark: int,
     x: int, blocked: bool, scratch: I64,
 ) -> int:  # fmt: skip
@@ -407,7 +415,7 @@ def apply_cell_change(
     size = heap_size[0]
     n = affected_vertices(offsets, side_a, side_b, x, scratch)
     for i in range(n):
-        size = _refresh(free, offsets, costs, side_a, side_b, wp, hkind, source, target, km,
+        size = _refresh(free, offsets, costs, mode, sides, wp, hkind, source, target, km,
                         g, rhs, k1, k2, items, pos, size, counters, stamp, mark,
                         scratch[i])  # fmt: skip
     heap_size[0] = size
@@ -416,7 +424,7 @@ def apply_cell_change(
 
 @njit(cache=True)
 def trace_path(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, stamp: I32,
+    free: U8, offsets: I64, costs: F64, mode: int, sides: I64, g: F64, stamp: I32,
     source: int, target: int, out: I64,
 ) -> int:  # fmt: skip
     """Follow ``argmin over neighbours s' of c(s, s') + g(s')`` from ``target`` to ``source``.
@@ -437,9 +445,14 @@ def trace_path(
             return n
         best = INF
         nxt = -1
+        straight = 0
         for k in range(_moves_from(free, p, offsets.shape[0])):
             q = p + offsets[k]
-            if free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
+            if free[q] == 0:
+                continue
+            if k < 4:
+                straight |= 1 << k
+            elif mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
                 continue
             c = costs[k] + _g_of(stamp, g, q)
             if c < best:
@@ -588,7 +601,7 @@ class IncrementalSession:
             x = space.index((int(change.cell[0]), int(change.cell[1])))
             if apply_cell_change(
                 space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                space.wp, space.hkind, source, target, self._km,
+                self._mode, STRAIGHT_SIDES, space.wp, space.hkind, source, target, self._km,
                 self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
                 self._heap_size, self._counters, self._stamp, mark, x, bool(change.blocked),
                 self._scratch,
@@ -599,9 +612,9 @@ class IncrementalSession:
         def step(limit: int) -> int:
             return int(
                 compute_shortest_path(
-                    space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                    self._mode, STEP_DX, STEP_DY, STRAIGHT_SIDES, space.wp, space.hkind,
-                    source, target, self._km, strict,
+                    space.free, space.offsets, space.costs, self._mode, STRAIGHT_SIDES,
+                    STEP_DX, STEP_DY, space.wp, space.hkind, source, target, self._km,
+                    strict,
                     self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
                     self._heap_size, self._counters, self._stamp, mark, limit,
                 )
@@ -616,7 +629,7 @@ class IncrementalSession:
             return self._result(Status.NO_PATH, EMPTY_PATH, replans)
         n = int(
             trace_path(
-                space.free, space.offsets, space.costs, space.side_a, space.side_b,
+                space.free, space.offsets, space.costs, self._mode, STRAIGHT_SIDES,
                 self._g, self._stamp, source, target, self._trace,
             )
         )  # fmt: skip
