@@ -325,35 +325,65 @@ def compute_shortest_path(
             elif mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
                 continue
             if over:
-                # rhs(s) can only drop to costs[k] + g(u). The source is never lowered
+                # rhs(s) can only drop, to costs[k] + g(u). The source is never lowered
                 # (its rhs is 0 and every move costs at least 1), so it needs no test.
                 c = costs[k] + gu
                 st = stamp[s]
                 if st == 0:
                     # Never initialised (g = rhs = inf, off the queue): c < inf, so it
-                    # is lowered, touched and queued, with no read of its state.
+                    # is lowered and touched, with no read of its state.
                     g[s] = INF
-                    rhs[s] = c
-                    pos[s] = -1
+                    gs = INF
+                    i = -1
                     stamp[s] = mark
                     touched += 1
-                    hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
-                    size = heap_push(k1, k2, items, pos, size, s, c + hs + km, c)
-                    generated += 1
-                    if size > peak:
-                        peak = size
                 elif c < rhs[s]:
-                    rhs[s] = c
+                    gs = g[s]
+                    i = pos[s]
                     if st != mark:
                         stamp[s] = mark
                         touched += 1
-                    hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
-                    size, generated, peak = _update_vertex(
-                        g, rhs, k1, k2, items, pos, size, s, hs, km, generated, peak
-                    )
+                else:
+                    continue
+                rhs[s] = c
+                # UpdateVertex(s) written out, with heap_push's sift up for the usual
+                # case (a new item or a lower key); the rest as _update_vertex does it.
+                if gs == c:
+                    if i >= 0:
+                        size = heap_remove(k1, k2, items, pos, size, s)
+                    continue
+                m = min(gs, c)
+                key1 = m + _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind) + km
+                if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and m > k2[i])):
+                    # A higher key than queued: only under a grown km (stale keys).
+                    size = heap_push(k1, k2, items, pos, size, s, key1, m)
+                else:
+                    if i < 0:
+                        generated += 1
+                        i = size
+                        size += 1
+                    while i > 0:
+                        up = (i - 1) >> 1
+                        fu = k1[up]
+                        if key1 < fu or (key1 == fu and m < k2[up]):
+                            k1[i] = fu
+                            k2[i] = k2[up]
+                            moved = items[up]
+                            items[i] = moved
+                            pos[moved] = i
+                            i = up
+                        else:
+                            break
+                    k1[i] = key1
+                    k2[i] = m
+                    items[i] = s
+                    pos[s] = i
+                if size > peak:
+                    peak = size
+                continue
             # Only a neighbour whose rhs came through u can have lost it.
             # (A never-initialised neighbour has rhs = inf, and g_old is finite.)
-            elif s != source and stamp[s] != 0 and rhs[s] == costs[k] + g_old:
+            if s != source and stamp[s] != 0 and rhs[s] == costs[k] + g_old:
                 rhs[s] = _best_rhs(free, offsets, costs, mode, sides, g, stamp, s)
                 touched += _touch(stamp, mark, s)
                 hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
