@@ -7,8 +7,9 @@ Every function here except :func:`heap_remove` is ``inline="always"``: numba spl
 it into the calling kernel at the IR level, so the arrays are not reference-counted
 per call (which on a hot path costs more than the sift itself). Called from Python
 they are ordinary compiled functions.
-:mod:`plugins.kernels.best_first` keeps a hand-inlined copy of the same loops: it
-measured faster still (see the comment there).
+:mod:`plugins.kernels.best_first` and the expansion loop of
+:mod:`plugins.kernels.incremental` keep hand-inlined copies of the same loops: they
+measured faster still (see the comment in best_first and incremental's docstring).
 """
 
 from __future__ import annotations

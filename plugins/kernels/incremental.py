@@ -17,6 +17,19 @@ just raised; a neighbour is only re-queued when its ``rhs`` actually changed. Th
 loop runs while ``TopKey < Key(target)`` or the target is inconsistent: with
 ``strict`` it stops once ``rhs(target) <= g(target)`` (D* Lite's optimized
 condition ``rhs(s_start) > g(s_start)``), without it once ``rhs == g`` (LPA*).
+A popped cell whose key is stale (computed under a smaller ``km``) is re-queued
+with its fresh key and not expanded; while ``km == 0`` no key can be stale (the
+start never moved) and the test is skipped.
+
+The expansion loop is written for speed the way :mod:`plugins.kernels.best_first`
+is, without changing what it computes: legality by movement model
+(:func:`plugins.kernels.space.movement_mode`; each cell read once, the straight
+neighbours' freeness kept as bits for the diagonals), the heap's pop and its sift
+up for a lowered neighbour written out in the loop (same code as
+:mod:`plugins.kernels.heap`, so the same heap layout and tie-breaking: measured
+faster than the inlined functions), one ``stamp`` read per lowered neighbour, and
+the counters kept in locals. The rarer paths (under-consistent expansions, key
+increases, removals, cell changes) use the shared helpers.
 
 :func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled.
 Every edge whose legality reads that cell changes: the edges into and out of it
@@ -34,10 +47,11 @@ All working arrays come from numpy on the Python side; the kernels resume where
 they paused (see :mod:`plugins.kernels.slicing`). None of them is initialised in
 O(cells): ``g``, ``rhs`` and the heap's ``pos`` are ``np.empty`` and a cell reads as
 ``g = rhs = inf``, off the queue, until ``stamp`` (``np.zeros``) says it was
-initialised (``_init``, on the first write or queueing). Every read of a cell that
-may never have been written (a neighbour's ``g`` in an rhs recomputation or the path
-trace) goes through that test, so a session replanning after changes or start moves
-sees exactly the state a fully initialised one would.
+initialised (``_init``, or written out in the expansion loop, on the first write or
+queueing). Every read of a cell that may never have been written (a lowered
+neighbour's ``rhs``, a neighbour's ``g`` in an rhs recomputation or the path trace)
+goes through that test, so a session replanning after changes or start moves sees
+exactly the state a fully initialised one would.
 """
 
 from __future__ import annotations

@@ -1,21 +1,23 @@
-"""The shared incremental machinery: which vertices a toggled cell affects, and a
+"""The shared incremental machinery: which vertices a toggled cell affects, a
 session's lazily initialised state reading as g = rhs = inf wherever it was never
-written."""
+written, and the queue invariant the expansion loop relies on."""
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from incremental_support import MOVES, run_session_case, session_cases
+from incremental_support import MOVES, assert_matches_oracle, run_session_case, session_cases
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, Planner, PlanResult, Problem
+from plugins.contract import Budget, CellChange, Planner, PlanResult, Problem, Status
 from plugins.grid import Cell, Grid, Movement
 from plugins.kernels.changes import affected_vertices, max_affected_vertices
 from plugins.kernels.incremental import IncrementalSession
-from plugins.kernels.space import SearchSpace
+from plugins.kernels.space import SearchSpace, heuristic
 
 
 def out_edges(blocked: NDArray[np.bool_], movement: Movement) -> dict[Cell, set[Cell]]:
@@ -122,3 +124,137 @@ def test_never_initialised_cells_read_as_infinite(
     problem, ops = case
     planner = _PoisonedSessions() if backward else _PoisonedForward()
     run_session_case(planner, problem, ops, moves=backward)
+
+
+def assert_queue_invariant(session: IncrementalSession) -> None:
+    """The queue holds exactly the inconsistent cells, as a heap, with fresh keys.
+
+    ``k2`` is ``min(g, rhs)`` bit for bit and, while ``km == 0``, ``k1`` is exactly
+    ``min(g, rhs) + h(s, target)``: the reason compute_shortest_path may skip its
+    stale-key test then. After start moves a queued ``k1`` may be stale, but only
+    low (a lower bound of the fresh key, up to rounding).
+    """
+    space = session._space
+    size = int(session._heap_size[0])
+    items = session._items[:size].astype(np.int64)
+    init = session._stamp != 0
+    g = np.where(init, session._g, np.inf)
+    rhs = np.where(init, session._rhs, np.inf)
+    assert sorted(items.tolist()) == np.flatnonzero(g != rhs).tolist()
+    assert np.array_equal(session._pos[items], np.arange(size))
+    k1, k2 = session._k1[:size], session._k2[:size]
+    m = np.minimum(g[items], rhs[items])
+    assert np.array_equal(k2, m)
+    target = session._target()
+    h = np.array([heuristic(int(s), target, space.wp, space.hkind) for s in items])
+    fresh = m + h + session.km
+    if session.km == 0.0:
+        assert np.array_equal(k1, fresh)
+    else:
+        assert np.all(k1 <= fresh + 1e-9 * (1.0 + fresh))
+    for i in range(1, size):
+        up = (i - 1) // 2
+        assert (k1[up], k2[up]) <= (k1[i], k2[i])
+
+
+_NO_LIMITS = Budget()
+
+
+class _CheckedSession(IncrementalSession):
+    def replan(
+        self,
+        changes: Sequence[CellChange] = (),
+        start: Cell | None = None,
+        budget: Budget = _NO_LIMITS,
+        *,
+        deadline_ns: int | None = None,
+    ) -> PlanResult:
+        result = super().replan(changes, start, budget, deadline_ns=deadline_ns)
+        assert_queue_invariant(self)
+        return result
+
+
+class _CheckedSessions(_PoisonedSessions):
+    name = "checked"
+
+    def open_session(self, problem: Problem, params: Planner.Params) -> IncrementalSession:
+        session = _CheckedSession(problem, planner=self.name, backward=self.backward)
+        assert_queue_invariant(session)
+        return session
+
+
+class _CheckedForward(_CheckedSessions):
+    backward = False
+
+
+@settings(max_examples=40, deadline=None)
+@given(case=session_cases(), backward=st.booleans())
+def test_queue_keys_are_fresh_until_the_start_moves(
+    case: tuple[Problem, list[tuple[str, list[Cell]]]], backward: bool
+) -> None:
+    problem, ops = case
+    planner = _CheckedSessions() if backward else _CheckedForward()
+    run_session_case(planner, problem, ops, moves=backward)
+
+
+_ONE = Budget(max_expansions=1)
+
+
+def _replan_stepwise(
+    session: IncrementalSession, changes: list[CellChange], start: Cell | None
+) -> PlanResult:
+    """One replan, paused after every expansion to check the queue invariant."""
+    result = session.replan(changes, start=start, budget=_ONE)
+    assert_queue_invariant(session)
+    while result.status is Status.BUDGET_EXHAUSTED:
+        result = session.replan(budget=_ONE)
+        assert_queue_invariant(session)
+    return result
+
+
+def _run_stepwise(problem: Problem, ops: list[tuple[str, list[Cell]]], backward: bool) -> None:
+    # Like run_session_case (the same operations, each replan checked against the
+    # oracle), but every expansion is a slice of its own.
+    session = IncrementalSession(problem, planner="stepwise", backward=backward)
+    result = _replan_stepwise(session, [], None)
+    assert_matches_oracle(session.problem, result, "stepwise")
+    blocked = problem.grid.blocked.copy()
+    start = problem.start
+    for kind, cells in ops:
+        new_start = None
+        changes = []
+        if kind == "move" and backward and result.status is Status.FOUND and len(result.path) > 1:
+            new_start = (int(result.path[1][0]), int(result.path[1][1]))
+        elif kind == "jump" and backward and not blocked[cells[0][1], cells[0][0]]:
+            new_start = cells[0]
+        elif kind == "change":
+            for c in dict.fromkeys(cells):
+                if c not in (start, problem.goal):
+                    changes.append(CellChange(c, not bool(blocked[c[1], c[0]])))
+                    blocked[c[1], c[0]] = not blocked[c[1], c[0]]
+        start = start if new_start is None else new_start
+        result = _replan_stepwise(session, changes, new_start)
+        assert_matches_oracle(session.problem, result, "stepwise")
+
+
+@pytest.mark.parametrize("backward", [True, False], ids=["dstar_lite", "lpastar"])
+def test_a_lowered_cell_that_becomes_consistent_leaves_the_queue(backward: bool) -> None:
+    # 4-connected, (0, 1) blocked: g(1, 1) = 2 through (1, 0). Blocking (1, 0) and
+    # freeing (0, 1) in one replan raises rhs(1, 1) (under-consistent, queued with
+    # g = 2); then (0, 1) is expanded and lowers rhs(1, 1) to exactly g(1, 1): the
+    # cell is consistent again and must leave the queue, not wait there to be popped.
+    # D* Lite searches from the goal, so there the goal is (0, 0).
+    blocked = np.zeros((6, 6), dtype=bool)
+    blocked[1, 0] = True
+    ends = ((5, 5), (0, 0)) if backward else ((0, 0), (5, 5))
+    problem = Problem(Grid(blocked), ends[0], ends[1], Movement.FOUR)
+    _run_stepwise(problem, [("change", [(1, 0), (0, 1)])], backward)
+
+
+@settings(max_examples=30, deadline=None)
+@given(case=session_cases(max_side=10), backward=st.booleans())
+def test_queue_invariant_holds_after_every_expansion(
+    case: tuple[Problem, list[tuple[str, list[Cell]]]], backward: bool
+) -> None:
+    problem, ops = case
+    _run_stepwise(problem, ops, backward)
