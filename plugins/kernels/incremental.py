@@ -27,8 +27,9 @@ is, without changing what it computes: legality by movement model
 neighbours' freeness kept as bits for the diagonals), the heap's pop and its sift
 up for a lowered neighbour written out in the loop (same code as
 :mod:`plugins.kernels.heap`, so the same heap layout and tie-breaking: measured
-faster than the inlined functions), one ``stamp`` read per lowered neighbour, and
-the counters kept in locals. The rarer paths (under-consistent expansions, key
+faster than the inlined functions), a single ``stamp`` read per neighbour serving
+both the lazy initialisation and the ``touched`` count, and the counters kept in
+locals. The rarer paths (under-consistent expansions, key
 increases, removals, cell changes) use the shared helpers.
 
 :func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled.
