@@ -17,6 +17,20 @@ just raised; a neighbour is only re-queued when its ``rhs`` actually changed. Th
 loop runs while ``TopKey < Key(target)`` or the target is inconsistent: with
 ``strict`` it stops once ``rhs(target) <= g(target)`` (D* Lite's optimized
 condition ``rhs(s_start) > g(s_start)``), without it once ``rhs == g`` (LPA*).
+A popped cell whose key is stale (computed under a smaller ``km``) is re-queued
+with its fresh key and not expanded; while ``km == 0`` no key can be stale (the
+start never moved) and the test is skipped.
+
+The expansion loop is written for speed the way :mod:`plugins.kernels.best_first`
+is, without changing what it computes: legality by movement model
+(:func:`plugins.kernels.space.movement_mode`; each cell read once, the straight
+neighbours' freeness kept as bits for the diagonals), the heap's pop and its sift
+up for a lowered neighbour written out in the loop (same code as
+:mod:`plugins.kernels.heap`, so the same heap layout and tie-breaking: measured
+faster than the inlined functions), a single ``stamp`` read per neighbour serving
+both the lazy initialisation and the ``touched`` count, and the counters kept in
+locals. The rarer paths (under-consistent expansions, key
+increases, removals, cell changes) use the shared helpers.
 
 :func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled.
 Every edge whose legality reads that cell changes: the edges into and out of it
@@ -34,10 +48,11 @@ All working arrays come from numpy on the Python side; the kernels resume where
 they paused (see :mod:`plugins.kernels.slicing`). None of them is initialised in
 O(cells): ``g``, ``rhs`` and the heap's ``pos`` are ``np.empty`` and a cell reads as
 ``g = rhs = inf``, off the queue, until ``stamp`` (``np.zeros``) says it was
-initialised (``_init``, on the first write or queueing). Every read of a cell that
-may never have been written (a neighbour's ``g`` in an rhs recomputation or the path
-trace) goes through that test, so a session replanning after changes or start moves
-sees exactly the state a fully initialised one would.
+initialised (``_init``, or written out in the expansion loop, on the first write or
+queueing). Every read of a cell that may never have been written (a lowered
+neighbour's ``rhs``, a neighbour's ``g`` in an rhs recomputation or the path trace)
+goes through that test, so a session replanning after changes or start moves sees
+exactly the state a fully initialised one would.
 """
 
 from __future__ import annotations
@@ -58,9 +73,19 @@ from plugins.kernels.changes import (
     current_grid,
     max_affected_vertices,
 )
-from plugins.kernels.heap import heap_pop, heap_push, heap_remove
+from plugins.kernels.heap import heap_push, heap_remove
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
-from plugins.kernels.space import SQRT2, SearchSpace, heuristic
+from plugins.kernels.space import (
+    MODE_FOUR,
+    MODE_OCTILE,
+    SQRT2,
+    STEP_DX,
+    STEP_DY,
+    STRAIGHT_SIDES,
+    SearchSpace,
+    heuristic,
+    movement_mode,
+)
 
 __all__ = [
     "COUNTERS",
@@ -93,8 +118,9 @@ FRESH = -1
 @njit(cache=True, inline="always")
 def _moves_from(free: U8, p: int, n_moves: int) -> int:
     # A blocked cell keeps its g/rhs slots but has no edges at all, in or out. (The
-    # move tests themselves are written out in each loop: an inlined helper returning
-    # an `or` chain compiled to code almost twice as slow.)
+    # move tests are written out in each loop: an inlined helper for them, returning
+    # -1 or the updated bits, measured 1.5x slower in compute_shortest_path and 1.25x
+    # in replans, as an earlier one returning an `or` chain had.)
     return n_moves if free[p] != 0 else 0
 
 
@@ -103,7 +129,7 @@ def _init(stamp: I32, g: F64, rhs: F64, pos: I32, s: int) -> None:
     # The state arrays are not initialised in O(cells) (np.empty: on a large map the
     # pages are only mapped when first written); a cell is set to g = rhs = inf, off
     # the queue, the first time anything writes it or queues it. Reads of a cell that
-    # may never have been written go through _g_of / _rhs_of.
+    # may never have been written test stamp first (_g_of, or inline).
     if stamp[s] == 0:
         g[s] = INF
         rhs[s] = INF
@@ -118,12 +144,17 @@ def _g_of(stamp: I32, g: F64, s: int) -> float:
 
 @njit(cache=True, inline="always")
 def _best_rhs(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, stamp: I32, s: int
+    free: U8, offsets: I64, costs: F64, mode: int, sides: I64, g: F64, stamp: I32, s: int
 ) -> float:
     best = INF
+    straight = 0
     for k in range(_moves_from(free, s, offsets.shape[0])):
         q = s + offsets[k]
-        if free[q] == 0 or free[s + side_a[k]] == 0 or free[s + side_b[k]] == 0:
+        if free[q] == 0:
+            continue
+        if k < 4:
+            straight |= 1 << k
+        elif mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
             continue
         c = costs[k] + _g_of(stamp, g, q)
         if c < best:
@@ -132,11 +163,13 @@ def _best_rhs(
 
 
 @njit(cache=True, inline="always")
-def _touch(stamp: I32, mark: int, counters: I64, s: int) -> None:
-    # Only for a cell already initialised (stamp != 0).
+def _touch(stamp: I32, mark: int, s: int) -> int:
+    # Only for a cell already initialised (stamp != 0); 1 if search `mark` had not
+    # touched it yet (the caller counts it, in a local: see compute_shortest_path).
     if stamp[s] != mark:
         stamp[s] = mark
-        counters[3] += 1
+        return 1
+    return 0
 
 
 @njit(cache=True, inline="always")
@@ -157,40 +190,61 @@ def _h_xy(dx: int, dy: int, kind: int) -> float:
 @njit(cache=True, inline="always")
 def _update_vertex(
     g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, size: int, s: int,
-    h: float, km: float, counters: I64,
-) -> int:  # fmt: skip
-    """UpdateVertex: queue ``s`` (``h`` = its heuristic) if inconsistent, else dequeue."""
-    if g[s] != rhs[s]:
-        m = min(g[s], rhs[s])
+    h: float, km: float, generated: int, peak: int,
+) -> tuple[int, int, int]:  # fmt: skip
+    """UpdateVertex: queue ``s`` (``h`` = its heuristic) if inconsistent, else dequeue.
+
+    Returns the new queue size and the counters ``generated`` (cells that entered
+    the queue) and ``peak`` (largest size after a push) brought up to date.
+    """
+    gs = g[s]
+    rs = rhs[s]
+    if gs != rs:
+        m = min(gs, rs)
         if pos[s] < 0:
-            counters[1] += 1
+            generated += 1
         size = heap_push(k1, k2, items, pos, size, s, m + h + km, m)
-        if size > counters[2]:
-            counters[2] = size
+        if size > peak:
+            peak = size
     elif pos[s] >= 0:
         size = heap_remove(k1, k2, items, pos, size, s)
-    return size
+    return size, generated, peak
 
 
 @njit(cache=True)
 def compute_shortest_path(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, dxs: I64, dys: I64,
+    free: U8, offsets: I64, costs: F64, mode: int, sides: I64, dxs: I64, dys: I64,
     wp: int, hkind: int, source: int, target: int, km: float, strict: int,
     g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64,
     counters: I64, stamp: I32, mark: int, limit: int,
 ) -> int:  # fmt: skip
     """ComputeShortestPath; returns FOUND when done (path or not), PAUSED after ``limit``.
 
-    ``dxs``/``dys`` are the moves' coordinate steps (``offsets = dys * wp + dxs``).
+    ``mode`` is the table's :func:`plugins.kernels.space.movement_mode`, ``sides``,
+    ``dxs`` and ``dys`` are ``STRAIGHT_SIDES``, ``STEP_DX`` and ``STEP_DY``.
     ``counters[0]`` counts expansions (pops that changed ``g``); a pop that only
     refreshes a stale key is not one.
     """
+    # The counters live in locals during the loop: stores into an array the compiler
+    # cannot prove apart from the state arrays are kept in memory and force reloads.
+    expansions = counters[0]
+    generated = counters[1]
+    peak = counters[2]
+    touched = counters[3]
     _init(stamp, g, rhs, pos, target)
     ty = target // wp
     tx = target - ty * wp
     size = heap_size[0]
     done = 0
-    n_moves = offsets.shape[0]
+    n_moves = 4 if mode == MODE_FOUR else 8
+    # A queued key is recomputed whenever its cell's g or rhs changes, so it can only
+    # be stale (differ from the key computed now) if km or the target changed since
+    # it was pushed. km only grows, by h(s_last, s_start) >= 1 whenever the start
+    # moves, so km == 0 means neither ever changed: every queued key is bit for bit
+    # the one the refresh test would compute (the same expression on the same
+    # values), the test could never fire, and it is skipped.
+    check_keys = km != 0.0
+    code = FOUND
     while True:
         if size > 0:
             t1 = k1[0]
@@ -218,78 +272,179 @@ def compute_shortest_path(
         if not go or size == 0:
             break
         if done >= limit:
-            heap_size[0] = size
-            return PAUSED
+            code = PAUSED
+            break
         u = items[0]
         uy = u // wp
         ux = u - uy * wp
-        mu = min(g[u], rhs[u])
-        new1 = mu + _h_xy(ux - tx, uy - ty, hkind) + km
-        if t1 < new1 or (t1 == new1 and t2 < mu):
-            # The key was computed under an older km (or start): refresh it, no expansion.
-            size = heap_push(k1, k2, items, pos, size, u, new1, mu)
-            continue
-        u, size = heap_pop(k1, k2, items, pos, size)
+        if check_keys:
+            mu = min(g[u], rhs[u])
+            new1 = mu + _h_xy(ux - tx, uy - ty, hkind) + km
+            if t1 < new1 or (t1 == new1 and t2 < mu):
+                # The key was computed under an older km (or start): refresh it, no
+                # expansion.
+                size = heap_push(k1, k2, items, pos, size, u, new1, mu)
+                continue
+        # Pop u (items[0]): sift the hole left at the root down, then fill it with
+        # the last item (heap_pop's loop, written out: see the module docstring).
+        size -= 1
+        pos[u] = -1
+        if size > 0:
+            lf = k1[size]
+            lh = k2[size]
+            last = items[size]
+            i = 0
+            while True:
+                ch = 2 * i + 1
+                if ch >= size:
+                    break
+                fc = k1[ch]
+                r = ch + 1
+                if r < size:
+                    fr = k1[r]
+                    if fr < fc or (fr == fc and k2[r] < k2[ch]):
+                        ch = r
+                        fc = fr
+                if fc < lf or (fc == lf and k2[ch] < lh):
+                    k1[i] = fc
+                    k2[i] = k2[ch]
+                    moved = items[ch]
+                    items[i] = moved
+                    pos[moved] = i
+                    i = ch
+                else:
+                    break
+            k1[i] = lf
+            k2[i] = lh
+            items[i] = last
+            pos[last] = i
         done += 1
-        counters[0] += 1
-        _touch(stamp, mark, counters, u)
-        if g[u] > rhs[u]:
-            gu = rhs[u]
-            g[u] = gu
-            for k in range(_moves_from(free, u, n_moves)):
-                s = u + offsets[k]
-                if free[s] == 0 or free[u + side_a[k]] == 0 or free[u + side_b[k]] == 0:
-                    continue
-                if s == source:
-                    continue
-                _init(stamp, g, rhs, pos, s)
+        expansions += 1
+        touched += _touch(stamp, mark, u)
+        gu = rhs[u]
+        g_old = g[u]
+        over = g_old > gu
+        g[u] = gu if over else INF
+        # Legality in the movement model's own terms, each cell read once: a move needs
+        # its target free and, without corner cutting, a diagonal also the two straight
+        # neighbours it passes between, whose freeness the straight moves (k < 4, taken
+        # first) leave as bits. (With corner cutting the table's side cells are u
+        # itself, free here; 4-connected grids have no diagonals.)
+        straight = 0
+        for k in range(_moves_from(free, u, n_moves)):
+            s = u + offsets[k]
+            if free[s] == 0:
+                continue
+            if k < 4:
+                straight |= 1 << k
+            elif mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
+                continue
+            if over:
+                # rhs(s) can only drop, to costs[k] + g(u). The source is never lowered
+                # (its rhs is 0 and every move costs at least 1), so it needs no test.
                 c = costs[k] + gu
-                if c < rhs[s]:
-                    rhs[s] = c
-                    _touch(stamp, mark, counters, s)
-                    hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
-                    size = _update_vertex(g, rhs, k1, k2, items, pos, size, s, hs, km, counters)
-        else:
-            g_old = g[u]
-            g[u] = INF
-            for k in range(_moves_from(free, u, n_moves)):
-                s = u + offsets[k]
-                if free[s] == 0 or free[u + side_a[k]] == 0 or free[u + side_b[k]] == 0:
+                st = stamp[s]
+                if st == 0:
+                    # Never initialised (g = rhs = inf, off the queue): c < inf, so it
+                    # is lowered and touched, with no read of its state.
+                    g[s] = INF
+                    gs = INF
+                    i = -1
+                    stamp[s] = mark
+                    touched += 1
+                elif c < rhs[s]:
+                    gs = g[s]
+                    i = pos[s]
+                    if st != mark:
+                        stamp[s] = mark
+                        touched += 1
+                else:
                     continue
-                # Only a neighbour whose rhs came through u can have lost it.
-                # (A never-initialised neighbour has rhs = inf, and g_old is finite.)
-                if s != source and stamp[s] != 0 and rhs[s] == costs[k] + g_old:
-                    rhs[s] = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, s)
-                    _touch(stamp, mark, counters, s)
-                    hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
-                    size = _update_vertex(g, rhs, k1, k2, items, pos, size, s, hs, km, counters)
+                rhs[s] = c
+                # UpdateVertex(s) written out, with heap_push's sift up for the usual
+                # case (a new item or a lower key); the rest as _update_vertex does it.
+                if gs == c:
+                    if i >= 0:
+                        size = heap_remove(k1, k2, items, pos, size, s)
+                    continue
+                m = min(gs, c)
+                key1 = m + _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind) + km
+                if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and m > k2[i])):
+                    # A higher key than queued: only under a grown km (stale keys).
+                    size = heap_push(k1, k2, items, pos, size, s, key1, m)
+                else:
+                    if i < 0:
+                        generated += 1
+                        i = size
+                        size += 1
+                    while i > 0:
+                        up = (i - 1) >> 1
+                        fu = k1[up]
+                        if key1 < fu or (key1 == fu and m < k2[up]):
+                            k1[i] = fu
+                            k2[i] = k2[up]
+                            moved = items[up]
+                            items[i] = moved
+                            pos[moved] = i
+                            i = up
+                        else:
+                            break
+                    k1[i] = key1
+                    k2[i] = m
+                    items[i] = s
+                    pos[s] = i
+                if size > peak:
+                    peak = size
+                continue
+            # Only a neighbour whose rhs came through u can have lost it.
+            # (A never-initialised neighbour has rhs = inf, and g_old is finite.)
+            if s != source and stamp[s] != 0 and rhs[s] == costs[k] + g_old:
+                rhs[s] = _best_rhs(free, offsets, costs, mode, sides, g, stamp, s)
+                touched += _touch(stamp, mark, s)
+                hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
+                size, generated, peak = _update_vertex(
+                    g, rhs, k1, k2, items, pos, size, s, hs, km, generated, peak
+                )
+        if not over:
             hu = _h_xy(ux - tx, uy - ty, hkind)
-            size = _update_vertex(g, rhs, k1, k2, items, pos, size, u, hu, km, counters)
+            size, generated, peak = _update_vertex(
+                g, rhs, k1, k2, items, pos, size, u, hu, km, generated, peak
+            )
     heap_size[0] = size
+    counters[0] = expansions
+    counters[1] = generated
+    counters[2] = peak
+    counters[3] = touched
+    if code == PAUSED:
+        return PAUSED
     return FOUND if rhs[target] < INF else EXHAUSTED
 
 
 @njit(cache=True, inline="always")
 def _refresh(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
+    free: U8, offsets: I64, costs: F64, mode: int, sides: I64, wp: int, hkind: int,
     source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
     items: I32, pos: I32, size: int, counters: I64, stamp: I32, mark: int, u: int,
 ) -> int:  # fmt: skip
     if u == source:
         return size
     _init(stamp, g, rhs, pos, u)
-    best = _best_rhs(free, offsets, costs, side_a, side_b, g, stamp, u)
+    best = _best_rhs(free, offsets, costs, mode, sides, g, stamp, u)
     if best != rhs[u]:
         rhs[u] = best
-        _touch(stamp, mark, counters, u)
+        counters[3] += _touch(stamp, mark, u)
     h = heuristic(u, target, wp, hkind)
-    return _update_vertex(g, rhs, k1, k2, items, pos, size, u, h, km, counters)
+    size, counters[1], counters[2] = _update_vertex(
+        g, rhs, k1, k2, items, pos, size, u, h, km, counters[1], counters[2]
+    )
+    return size
 
 
 @njit(cache=True)
 def apply_cell_change(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
-    source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, mode: int, sides: I64,
+    wp: int, hkind: int, source: int, target: int, km: float, g: F64, rhs: F64, k1: F64,
+    k2: F64,
     items: I32, pos: I32, heap_size: I64, counters: I64, stamp: I32, mark: int,
     x: int, blocked: bool, scratch: I64,
 ) -> int:  # fmt: skip
@@ -305,7 +460,7 @@ def apply_cell_change(
     size = heap_size[0]
     n = affected_vertices(offsets, side_a, side_b, x, scratch)
     for i in range(n):
-        size = _refresh(free, offsets, costs, side_a, side_b, wp, hkind, source, target, km,
+        size = _refresh(free, offsets, costs, mode, sides, wp, hkind, source, target, km,
                         g, rhs, k1, k2, items, pos, size, counters, stamp, mark,
                         scratch[i])  # fmt: skip
     heap_size[0] = size
@@ -314,7 +469,7 @@ def apply_cell_change(
 
 @njit(cache=True)
 def trace_path(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, g: F64, stamp: I32,
+    free: U8, offsets: I64, costs: F64, mode: int, sides: I64, g: F64, stamp: I32,
     source: int, target: int, out: I64,
 ) -> int:  # fmt: skip
     """Follow ``argmin over neighbours s' of c(s, s') + g(s')`` from ``target`` to ``source``.
@@ -335,9 +490,14 @@ def trace_path(
             return n
         best = INF
         nxt = -1
+        straight = 0
         for k in range(_moves_from(free, p, offsets.shape[0])):
             q = p + offsets[k]
-            if free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
+            if free[q] == 0:
+                continue
+            if k < 4:
+                straight |= 1 << k
+            elif mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
                 continue
             c = costs[k] + _g_of(stamp, g, q)
             if c < best:
@@ -397,11 +557,7 @@ class IncrementalSession:
         self._stamp = np.zeros(n, dtype=np.int32)
         self._trace = np.empty(n, dtype=np.int64)
         self._scratch = np.empty(max_affected_vertices(self._space.offsets), dtype=np.int64)
-        # Coordinate steps of the moves: offsets = dy * wp + dx with |dx|, |dy| <= 1
-        # (so dy = floor((offset + 1) / wp) for wp >= 3, which the padding ensures).
-        wp = self._space.wp
-        self._dys = (self._space.offsets + 1) // wp
-        self._dxs = self._space.offsets - self._dys * wp
+        self._mode = movement_mode(self._space)
         self._km = 0.0
         self._searches = 0
         source = self._space.goal if backward else self._space.start
@@ -490,7 +646,7 @@ class IncrementalSession:
             x = space.index((int(change.cell[0]), int(change.cell[1])))
             if apply_cell_change(
                 space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                space.wp, space.hkind, source, target, self._km,
+                self._mode, STRAIGHT_SIDES, space.wp, space.hkind, source, target, self._km,
                 self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
                 self._heap_size, self._counters, self._stamp, mark, x, bool(change.blocked),
                 self._scratch,
@@ -501,8 +657,8 @@ class IncrementalSession:
         def step(limit: int) -> int:
             return int(
                 compute_shortest_path(
-                    space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                    self._dxs, self._dys, space.wp, space.hkind, source, target, self._km,
+                    space.free, space.offsets, space.costs, self._mode, STRAIGHT_SIDES,
+                    STEP_DX, STEP_DY, space.wp, space.hkind, source, target, self._km,
                     strict,
                     self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
                     self._heap_size, self._counters, self._stamp, mark, limit,
@@ -518,7 +674,7 @@ class IncrementalSession:
             return self._result(Status.NO_PATH, EMPTY_PATH, replans)
         n = int(
             trace_path(
-                space.free, space.offsets, space.costs, space.side_a, space.side_b,
+                space.free, space.offsets, space.costs, self._mode, STRAIGHT_SIDES,
                 self._g, self._stamp, source, target, self._trace,
             )
         )  # fmt: skip
