@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 from hypothesis import strategies as st
 from numpy.typing import NDArray
-from oracle import cost as oracle_cost
 
+from benchmarks.oracle import cost as oracle_cost
 from plugins.contract import Budget, CellChange, Planner, Problem, Status
 from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
 from plugins.grid import Cell, Grid, Heuristic, Movement

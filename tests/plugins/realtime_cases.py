@@ -17,9 +17,9 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
-from oracle import distances, move_graph
 from scipy.sparse.csgraph import connected_components
 
+from benchmarks.oracle import distances, move_graph
 from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
 from plugins.errors import BadParametersError
 from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets

@@ -12,8 +12,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.typing import NDArray
-from oracle import cost as oracle_cost
 
+from benchmarks.oracle import cost as oracle_cost
 from plugins.builtin.arastar import ARAStarPlanner
 from plugins.contract import Budget, Family, PlanResult, Problem, Status
 from plugins.errors import BadParametersError

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from oracle import distances
 
+from benchmarks.oracle import distances
 from plugins.builtin.astar import AStarPlanner
 from plugins.builtin.dijkstra import DijkstraPlanner
 from plugins.contract import Budget, Planner, Problem, Status

@@ -16,8 +16,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
-from oracle import distances
 
+from benchmarks.oracle import distances
 from plugins.builtin.dstar import DStarPlanner
 from plugins.contract import Budget, CellChange, Family, Problem, Status
 from plugins.errors import (

@@ -12,8 +12,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.typing import NDArray
-from oracle import distances as oracle_costs
 
+from benchmarks.oracle import distances as oracle_costs
 from plugins.builtin.jps import JPSPlanner
 from plugins.contract import Budget, Family, PlanResult, Problem, Status
 from plugins.errors import BlockedEndpointError, UnsupportedMovementError
