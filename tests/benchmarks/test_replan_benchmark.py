@@ -2,35 +2,324 @@
 
 from __future__ import annotations
 
-from benchmarks.replan import _random_instance, _replan_case, incremental_planners, local_change
-from plugins.contract import Budget, Problem
-from plugins.grid import Grid
-from plugins.kernels.flood import reachable
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks.oracle import distances
+from benchmarks.replan import (
+    ACROSS,
+    BESIDE,
+    MID,
+    MOVE_SENSE,
+    NEAR_ROOT,
+    NEAR_TARGET,
+    WINDOWS,
+    DistanceMaps,
+    GridCase,
+    SiteResult,
+    change_cells,
+    grid_cases,
+    heuristic_map,
+    incremental_planners,
+    main,
+    placement_label,
+    reexpanded_cells,
+    relevant_cells,
+    run_site,
+    sample_sites,
+    target_lines,
+    verdict,
+)
+from plugins.contract import Budget, CellChange, Planner, Problem
+from plugins.formats import grid_from_rows, read_movingai_map, read_scenarios
+from plugins.grid import SQRT2, Grid, Heuristic
+from plugins.harness import path_cost
+from plugins.registry import load_registry
+
+ROOT_IS_GOAL = {"dstar": True, "dstar_lite": True, "lpastar": False}
+
+
+def _planner(name: str) -> Planner:
+    return next(p for p in incremental_planners() if p.name == name)
 
 
 def test_discovers_the_incremental_planners() -> None:
     names = {p.name for p in incremental_planners()}
-    assert {"dstar_lite", "lpastar"} <= names
+    assert {"dstar", "dstar_lite", "lpastar"} <= names
     assert "astar" not in names
 
 
-def test_local_change_blocks_the_path_across_its_direction() -> None:
+# -- changes ----------------------------------------------------------------------------
+
+
+def test_across_change_is_a_wall_through_the_path() -> None:
     problem = Problem(Grid.empty(20, 20), (0, 10), (19, 10))
-    planner = next(p for p in incremental_planners() if p.name == "lpastar")
-    path = planner.plan(problem, planner.Params(), Budget()).path
-    changes = local_change(problem, path, len(path) // 2)
-    cells = {c.cell for c in changes}
-    assert all(c.blocked for c in changes)
-    assert tuple(int(v) for v in path[len(path) // 2]) in cells
-    assert len(cells) == 3
+    path = _planner("lpastar").plan(problem, Planner.Params(), Budget()).path
+    i = len(path) // 2
+    cells = change_cells(problem, path, i, ACROSS)
+    assert (int(path[i][0]), int(path[i][1])) in cells
+    assert len(set(cells)) == 3
     assert len({x for x, _ in cells}) == 1  # a short wall across a horizontal path
     assert problem.start not in cells and problem.goal not in cells
 
 
-def test_replan_case_rows_are_checked_against_scratch() -> None:
-    inst = _random_instance(48, 0.2, seed=4)
-    assert reachable(inst.problem)
-    for planner in incremental_planners():
-        row = _replan_case(planner, inst, "near goal", 1)
-        assert row.replan_expansions <= row.scratch_expansions
-        assert row.scratch_expansions > 0
+def test_beside_change_leaves_the_path_legal_and_optimal() -> None:
+    # A path with diagonal moves: the side cells of those moves must stay free.
+    rows = [
+        "..........",
+        "..........",
+        "...####...",
+        "..........",
+        "..........",
+    ]
+    grid = grid_from_rows(rows)
+    problem = Problem(grid, (0, 4), (9, 0))
+    path = _planner("lpastar").plan(problem, Planner.Params(), Budget()).path
+    old = path_cost(problem, path)
+    on_path = {(int(x), int(y)) for x, y in path}
+    for i in range(1, len(path) - 1):
+        for side in (1, -1):
+            cells = change_cells(problem, path, i, BESIDE, side)
+            assert cells, f"no beside cell at {i}"
+            assert not set(cells) & on_path
+            for x, y in cells:  # next to the path, one step from a path cell
+                assert min(max(abs(x - px), abs(y - py)) for px, py in on_path) == 1
+            changed = Problem(
+                grid.with_cells(dict.fromkeys(cells, True)), problem.start, problem.goal
+            )
+            assert path_cost(changed, path) == pytest.approx(old)  # still legal, same cost
+            d = distances(changed.grid.blocked, problem.start)
+            assert d[problem.goal[1], problem.goal[0]] == pytest.approx(old)
+
+
+def test_unknown_change_kind_is_refused() -> None:
+    problem = Problem(Grid.empty(5, 5), (0, 0), (4, 4))
+    path = np.array([(i, i) for i in range(5)], dtype=np.int64)
+    with pytest.raises(ValueError, match="kind"):
+        change_cells(problem, path, 2, "sideways")
+
+
+# -- the floor --------------------------------------------------------------------------
+
+# Root (0, 0), target (4, 0); blocking (2, 0) sends the top row's path down and back
+# up. By hand (octile moves, no corner cutting; r = sqrt 2):
+#   top row    d_old 0 1 2 3 4 5        d_new 0 1 inf 3+r 2+2r 3+2r
+#   bottom row d_old 1 r 1+r 2+r 3+r 4+r  (unchanged: it never used (2, 0))
+# (3, 0) is reached from (3, 1) only (the diagonal (2, 1)->(3, 0) passes (2, 0));
+# (4, 0) diagonally from (3, 1); (5, 0) from (4, 0) or diagonally from (4, 1).
+# Changed: the top row from x = 2 on. C_new = 2 + 2r. Keys min(d_old, d_new) + h:
+# (2, 0) 2 + 2, (3, 0) 3 + 1, (4, 0) 4 + 0 are <= C_new; (5, 0) has 5 + 1 > C_new.
+HAND_ROWS = ["......", "......"]
+
+
+def test_floor_counts_the_hand_made_grid() -> None:
+    grid = grid_from_rows(HAND_ROWS)
+    root, target, wall = (0, 0), (4, 0), (2, 0)
+    d_old = distances(grid.blocked, root)
+    d_new = distances(grid.with_cells({wall: True}).blocked, root)
+    c_new = float(d_new[target[1], target[0]])
+    assert c_new == pytest.approx(2 + 2 * SQRT2)
+    changed = {(x, y) for y, x in zip(*np.nonzero(~np.isclose(d_old, d_new)), strict=True)}
+    assert changed == {(2, 0), (3, 0), (4, 0), (5, 0)}
+    h = heuristic_map(grid.blocked.shape, target, Heuristic.OCTILE)
+    assert h[0].tolist() == [4, 3, 2, 1, 0, 1]
+    relevant = relevant_cells(d_old, d_new, h, c_new)
+    assert {(int(x), int(y)) for y, x in zip(*np.nonzero(relevant), strict=True)} == {
+        (2, 0),
+        (3, 0),
+        (4, 0),
+    }
+    # DistanceMaps (block_cells plus a cut-off Dijkstra) gives the same counts.
+    maps = DistanceMaps(grid)
+    cut = maps.new(root, [wall], limit=c_new + 2.0)
+    assert int(relevant_cells(maps.old(root), cut, h, c_new).sum()) == 3
+
+    assert not reexpanded_cells(d_old, d_new, h, c_new, target).any()  # see below
+
+
+# A corridor that narrows to one row: blocking (2, 0) forces (0,0) -> (1,1) -> (2,1)
+# -> (3,1) -> (3,0) -> ... -> (6,0) (the diagonal (2,1) -> (3,0) passes (2, 0), the
+# one (3,1) -> (4,0) passes the blocked (4, 1)), so by hand, with r = sqrt 2:
+#   top row d_old 0 1 2 3 4 5 6        d_new 0 1 inf 3+r 4+r 5+r 6+r
+# C_new = 6 + r. Changed: x = 2..6, keys x + (6 - x) = 6 <= C_new: all five relevant. The
+# raised cells x = 3..5 lie on the new optimal path (d_new + h = C_new, a tie LPA*'s
+# second key component breaks in their favour), so they are expanded twice; the
+# target (6, 0) is not counted twice. LPA* and D* Lite: at least 5 + 3 = 8 expansions.
+NARROW_ROWS = [".......", "....###"]
+
+
+def test_two_pass_floor_on_a_narrowing_corridor() -> None:
+    grid = grid_from_rows(NARROW_ROWS)
+    root, target, wall = (0, 0), (6, 0), (2, 0)
+    d_old = distances(grid.blocked, root)
+    d_new = distances(grid.with_cells({wall: True}).blocked, root)
+    assert d_new[0].tolist() == pytest.approx([0, 1, math.inf, *(k + SQRT2 for k in (3, 4, 5, 6))])
+    c_new = float(d_new[0, 6])
+    h = heuristic_map(grid.blocked.shape, target, Heuristic.OCTILE)
+    relevant = relevant_cells(d_old, d_new, h, c_new)
+    twice = reexpanded_cells(d_old, d_new, h, c_new, target)
+    assert {int(x) for x in np.nonzero(relevant[0])[0]} == {2, 3, 4, 5, 6}
+    assert not relevant[1].any()
+    assert {int(x) for x in np.nonzero(twice[0])[0]} == {3, 4, 5} and not twice[1].any()
+
+
+@pytest.mark.parametrize("name", ["lpastar", "dstar_lite"])
+def test_floors_are_lower_bounds_on_the_hand_made_grids(name: str) -> None:
+    # (grid, root, target, wall, floor counted by hand above)
+    for rows, target, floor in ((HAND_ROWS, (4, 0), 3), (NARROW_ROWS, (6, 0), 8)):
+        planner = _planner(name)
+        # D* Lite is rooted at the goal: swap the ends so the root stays (0, 0).
+        start, goal = ((0, 0), target) if name == "lpastar" else (target, (0, 0))
+        session = planner.open_session(
+            Problem(grid_from_rows(rows), start, goal), planner.Params()
+        )
+        session.replan()
+        replanned = session.replan([CellChange((2, 0), True)])
+        assert replanned.expansions >= floor
+
+
+def test_heuristic_map_euclidean() -> None:
+    h = heuristic_map((3, 4), (0, 0), Heuristic.EUCLIDEAN)
+    assert h[2, 3] == pytest.approx(math.hypot(3, 2))
+
+
+# -- sites ------------------------------------------------------------------------------
+
+
+def test_sites_are_seeded_and_stay_in_their_windows() -> None:
+    placements = [NEAR_TARGET, MID, NEAR_ROOT, MOVE_SENSE]
+    a = sample_sites(7, "grid A", 2, 3, placements)
+    assert a == sample_sites(7, "grid A", 2, 3, placements)
+    assert a != sample_sites(8, "grid A", 2, 3, placements)
+    assert a != sample_sites(7, "grid B", 2, 3, placements)
+    assert len(a) == 2 * 3 * len(placements)
+    for s in a:
+        lo, hi = WINDOWS[s.placement]
+        assert lo <= s.fraction <= hi and s.side in (1, -1)
+    # A placement draws from its own stream: dropping one keeps the others' sites.
+    fewer = sample_sites(7, "grid A", 2, 3, [NEAR_TARGET, MID, NEAR_ROOT])
+    assert fewer == [s for s in a if s.placement != MOVE_SENSE]
+    assert len({s.fraction for s in a}) == len(a)  # not the same site repeated
+
+
+def test_placements_are_named_for_the_planner() -> None:
+    assert placement_label(NEAR_TARGET, root_is_goal=True) == "near robot (target)"
+    assert placement_label(NEAR_ROOT, root_is_goal=True) == "near goal (root)"
+    assert placement_label(NEAR_TARGET, root_is_goal=False) == "near goal (target)"
+    assert placement_label(NEAR_ROOT, root_is_goal=False) == "near start (root)"
+
+
+def test_random_cases_are_seeded() -> None:
+    a = grid_cases(2, seed=3, maps=())
+    b = grid_cases(2, seed=3, maps=())
+    assert [c.size_class for c in a] == [256, 512]
+    for x, y in zip(a, b, strict=True):
+        assert [(p.start, p.goal) for p in x.problems] == [(p.start, p.goal) for p in y.problems]
+        assert x.problems[0].grid == y.problems[0].grid
+        assert len({p.grid for p in x.problems}) == 1  # one grid, several problems
+        assert x.problems[0].grid.density == pytest.approx(0.25, abs=0.01)
+
+
+@pytest.mark.movingai
+def test_movingai_case_takes_long_scenarios(movingai: Path) -> None:
+    name = "cities/Berlin_0_256.map"
+    (case,) = [c for c in grid_cases(3, seed=1, maps=[name], root=movingai) if "Berlin" in c.label]
+    assert case.size_class == 256 and len(case.problems) == 3
+    grid = read_movingai_map(movingai / name)
+    lengths = sorted(s.optimal_length for s in read_scenarios(movingai / (name + ".scen"), grid))
+    tenth = lengths[-len(lengths) // 10]
+    for p in case.problems:
+        d = distances(grid.blocked, p.start)
+        assert d[p.goal[1], p.goal[0]] >= tenth - 1e-3  # among the longest tenth
+
+
+# -- one site, checked ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", [ACROSS, BESIDE])
+@pytest.mark.parametrize("name", ["dstar", "dstar_lite", "lpastar"])
+def test_run_site_checks_costs_and_respects_the_floor(name: str, kind: str) -> None:
+    small = _small_case()
+    astar = load_registry().get("astar")
+    placements = [NEAR_TARGET, MID, NEAR_ROOT] + ([MOVE_SENSE] if ROOT_IS_GOAL[name] else [])
+    measured = 0
+    for site in sample_sites(5, small.label, 1, 2, placements):
+        r = run_site(
+            _planner(name), small, site, kind,
+            root_is_goal=ROOT_IS_GOAL[name], oracle=DistanceMaps(small.problems[0].grid),
+            astar=astar,
+        )  # fmt: skip
+        if r is None:
+            continue
+        measured += 1
+        assert r.cells >= 1 and r.scratch_expansions > 0 and r.astar_expansions > 0
+        if name != "dstar":  # the floor binds g-maintaining searches (D* counts otherwise)
+            assert r.replan_expansions >= r.relevant
+        assert r.relevant >= (1 if kind == ACROSS else 0)
+    assert measured >= len(placements)
+
+
+def _small_case() -> GridCase:
+    rng = np.random.default_rng(11)
+    blocked = rng.random((40, 40)) < 0.2
+    blocked[1, 1] = blocked[38, 38] = False
+    grid = Grid(blocked)
+    return GridCase("small", 256, (Problem(grid, (1, 1), (38, 38)),))
+
+
+# -- targets ----------------------------------------------------------------------------
+
+
+def _result(ratio: float, cap: float, size: int = 512, kind: str = ACROSS) -> SiteResult:
+    scratch = 10_000
+    return SiteResult(
+        grid="g",
+        size_class=size,
+        planner="dstar_lite",
+        placement="mid path",
+        kind=kind,
+        cells=3,
+        scratch_expansions=scratch,
+        replan_expansions=round(scratch / ratio),
+        astar_expansions=scratch,
+        relevant=round(scratch / cap),
+        reexpanded=0,
+        scratch_ms=1.0,
+        replan_ms=0.1,
+    )
+
+
+def test_target_lines_pass_fail_and_the_floor() -> None:
+    results = [
+        *(_result(r, 100.0, kind=ACROSS) for r in (20.0, 30.0, 5.0)),  # median 20: pass
+        *(_result(r, 6.0, kind=BESIDE) for r in (2.0, 3.0, 4.0)),  # floor rules it out
+        *(_result(r, 50.0, size=256) for r in (2.0, 8.0, 40.0)),  # attainable, missed
+    ]
+    lines = target_lines(results)
+    assert len(lines) == 3
+    by_text = {text.split(":")[0] + ":" + text.split(":")[1]: (p, a, text) for p, a, text in lines}
+    passed, allows, text = by_text["[PASS] 512: dstar_lite mid path, across"]
+    assert passed and allows
+    assert "median 20.0x" in text and "at 67% of 3 sites" in text
+    assert "reached at 2 of those 3" in text
+    passed, allows, text = by_text["[FAIL] 512: dstar_lite mid path, beside"]
+    assert not passed and not allows and "ruled out by the floor" in text
+    assert "floor cap median 6.0x" in text and "attainable at 0% of sites" in text
+    passed, allows, text = by_text["[FAIL] 256: dstar_lite mid path, across"]
+    assert not passed and allows and "attainable, not reached" in text
+    line = verdict(lines)
+    assert "NOT MET" in line and "1 of 3 targets pass" in line
+    assert "1 fail where the floor" in line and "1 fail although" in line
+    assert "MET:" in verdict([(True, True, "x")])
+
+
+def test_main_runs_end_to_end_on_random_grids(capsys: pytest.CaptureFixture[str]) -> None:
+    # The smallest real run: one problem, one site per placement, one planner.
+    assert main(["--problems", "1", "--sites", "1", "--maps", "none", "--planners",
+                 "lpastar", "--no-static"]) == 0  # fmt: skip
+    out = capsys.readouterr().out
+    assert out.count("[PASS]") + out.count("[FAIL]") == 2 * 3 * 2  # sizes x placements x kinds
+    assert "Issue 3 item 5" in out and "near start (root)" in out
