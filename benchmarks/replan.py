@@ -28,14 +28,19 @@ along the path and the cells 5 steps ahead of it are changed, the use D* Lite wa
 made for.
 
 The floor. A change alters the true root distance ``d`` of some cells. An
-incremental search that maintains ``g`` toward the root (LPA*, D* Lite; D* keeps the
-same figure as ``h``) must expand every such cell whose key lies below the target's
-new key, that is every cell ``s`` with ``d_old(s) != d_new(s)`` and
-``min(d_old(s), d_new(s)) + h(target, s) <= C_new`` (``C_new`` the new optimal
-cost), at least once (an under-consistent one twice). Those are the *relevant*
-cells, counted with distance maps from the oracle, and ``scratch / relevant`` caps
-the expansion ratio any such planner can reach at that site: where the cap is below
-10x, the 10x target is out of reach for this family of algorithms.
+incremental search that maintains ``g`` toward the root (LPA*, D* Lite) must expand
+every such cell whose key lies below the target's new key, that is every cell ``s``
+other than the target with ``d_old(s) != d_new(s)`` and ``min(d_old(s), d_new(s)) +
+h(target, s) <= C_new`` (``C_new`` the new optimal cost), except a cell whose
+distance rose past that key and which the previous search never settled (it holds
+no stale ``g`` to undo; this matters after a start move). Those are the *relevant*
+cells, counted with distance maps from the oracle; ``scratch / relevant`` caps the
+expansion ratio any such planner can reach at that site: where the cap is below
+10x, the 10x target is out of reach for this family of algorithms. LPA* and D*
+Lite expand a settled cell whose distance rose twice (``g := inf``, then ``d_new``)
+when its new key stays below ``C_new``: the *2-pass* floor adds those. D* keeps
+the same distances as ``h`` but need not correct every one (the table shows how
+often it stays above the floor).
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ import itertools
 import math
 import os
 import statistics
+import textwrap
 import time
 import zlib
 from collections.abc import Iterable, Sequence
@@ -90,6 +96,7 @@ __all__ = [
     "relevant_cells",
     "run_site",
     "sample_sites",
+    "settled_cells",
     "summarise",
     "target_lines",
     "verdict",
@@ -325,22 +332,51 @@ def _tolerance(c_new: float) -> float:
     return 1e-9 * (1.0 + c_new)
 
 
+def settled_cells(
+    d_old: NDArray[np.float64], h_old: NDArray[np.float64], c_old: float, target: Cell
+) -> NDArray[np.bool_]:
+    """The cells any LPA*/D* Lite search certainly left with ``g = d_old`` before the change.
+
+    Those whose old key ``[d_old + h_old; d_old]`` is below the old target's ``[c_old;
+    c_old]`` (``h_old`` toward the old target): the search expands every such cell
+    before it stops. The target itself is left out (D* Lite may stop with the start
+    over-consistent, never expanded).
+    """
+    tol = _tolerance(c_old)
+    result: NDArray[np.bool_] = (d_old + h_old <= c_old + tol) & (d_old < c_old - tol)
+    result[target[1], target[0]] = False
+    return result
+
+
 def relevant_cells(
     d_old: NDArray[np.float64],
     d_new: NDArray[np.float64],
     h: NDArray[np.float64],
     c_new: float,
+    target: Cell,
+    settled: NDArray[np.bool_] | None = None,
 ) -> NDArray[np.bool_]:
     """The cells an incremental ``g``-maintaining search must expand after a change.
 
     ``d_old``/``d_new``: true distances from the search root before and after the
     change (``inf`` where unreachable), ``h``: the heuristic toward the search target,
-    ``c_new``: the new optimal cost (``d_new`` at the target). A cell counts when its
-    distance changed and its key ``min(d_old, d_new) + h`` is at most ``c_new``.
+    ``c_new``: the new optimal cost (``d_new`` at ``target``). A cell counts when its
+    distance changed and its key ``min(d_old, d_new) + h`` is at most ``c_new``; the
+    target itself does not (D* Lite need not expand it).
+
+    With ``settled`` (:func:`settled_cells`) the count is a strict lower bound for
+    LPA* and D* Lite: a cell whose distance rose but whose new key ``d_new + h`` is
+    above ``c_new`` then only counts if the previous search settled it (its stale
+    ``g = d_old`` must be raised); one it never reached has ``g = inf`` and nothing
+    to undo.
     """
+    tol = _tolerance(c_new)
     changed = ~np.isclose(d_old, d_new, rtol=1e-12, atol=1e-9)  # inf == inf: unchanged
     key = np.minimum(d_old, d_new) + h
-    result: NDArray[np.bool_] = changed & (key <= c_new + _tolerance(c_new))
+    result: NDArray[np.bool_] = changed & (key <= c_new + tol)
+    if settled is not None:
+        result &= settled | (d_new + h <= c_new + tol)
+    result[target[1], target[0]] = False
     return result
 
 
@@ -350,20 +386,19 @@ def reexpanded_cells(
     h: NDArray[np.float64],
     c_new: float,
     target: Cell,
+    settled: NDArray[np.bool_],
 ) -> NDArray[np.bool_]:
     """The relevant cells LPA* and D* Lite must expand a second time.
 
-    A cell whose distance went up is under-consistent: its first expansion sets ``g``
-    to ``inf``, and if its new key ``d_new + h`` is still at most ``c_new`` it must be
-    expanded again to take ``d_new``. The target itself is left out (D* Lite stops
-    once ``rhs(start) <= g(start)``, without that second expansion).
+    A settled cell whose distance went up is under-consistent: its first expansion
+    sets ``g`` to ``inf``, and if its new key ``d_new + h`` is still at most ``c_new``
+    it must be expanded again to take ``d_new``. (The target is never relevant.)
     """
     tol = _tolerance(c_new)
     raised = d_new > d_old + tol
     result: NDArray[np.bool_] = (
-        relevant_cells(d_old, d_new, h, c_new) & raised & (d_new + h <= c_new + tol)
-    )
-    result[target[1], target[0]] = False
+        relevant_cells(d_old, d_new, h, c_new, target) & settled & raised
+    ) & (d_new + h <= c_new + tol)
     return result
 
 
@@ -384,7 +419,8 @@ class SiteResult:
     replan_expansions: int
     astar_expansions: int
     relevant: int  #: the floor: cells whose root distance changed with a key below C_new
-    reexpanded: int  #: relevant cells LPA* and D* Lite must expand twice
+    #: (settled-aware, see :func:`relevant_cells`)
+    two_pass: int  #: the LPA*/D* Lite floor: relevant cells plus their second expansions
     scratch_ms: float
     replan_ms: float
 
@@ -397,11 +433,6 @@ class SiteResult:
     def cap(self) -> float:
         """The best ratio the floor allows: scratch over relevant cells."""
         return self.scratch_expansions / max(self.relevant, 1)
-
-    @property
-    def two_pass(self) -> int:
-        """The floor of LPA* and D* Lite: relevant cells plus their second expansions."""
-        return self.relevant + self.reexpanded
 
 
 class DistanceMaps:
@@ -505,9 +536,15 @@ def run_site(
         old_cost = float(d_old[target[1], target[0]])
         if not math.isclose(old_cost, cost, rel_tol=1e-9):  # the path stayed legal
             raise AssertionError(f"a beside change moved the optimum {old_cost} -> {cost}")
-    h = heuristic_map(changed.grid.blocked.shape, target, changed.heuristic)
-    relevant = int(relevant_cells(d_old, d_new, h, cost).sum())
-    reexpanded = int(reexpanded_cells(d_old, d_new, h, cost, target).sum())
+    shape = changed.grid.blocked.shape
+    h = heuristic_map(shape, target, changed.heuristic)
+    # The previous search ran toward the old target (D* Lite's start before a move).
+    old_target = problem.start if root_is_goal else problem.goal
+    h_old = heuristic_map(shape, old_target, problem.heuristic)
+    c_old = float(d_old[old_target[1], old_target[0]])
+    settled = settled_cells(d_old, h_old, c_old, old_target)
+    relevant = int(relevant_cells(d_old, d_new, h, cost, target, settled).sum())
+    two_pass = relevant + int(reexpanded_cells(d_old, d_new, h, cost, target, settled).sum())
     return SiteResult(
         grid=case.label,
         size_class=case.size_class,
@@ -519,7 +556,7 @@ def run_site(
         replan_expansions=replanned.expansions,
         astar_expansions=reference.expansions,
         relevant=relevant,
-        reexpanded=reexpanded,
+        two_pass=two_pass,
         scratch_ms=scratch_ms,
         replan_ms=replan_ms,
     )
@@ -825,14 +862,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"  {case.label}: done ({time.perf_counter() - t_start:.0f} s)", flush=True)
 
     print()
-    print(
+    legend = (
         f"Replanning after a local change: {args.problems} problems per grid (long ones), "
         f"{args.sites} seeded sites per problem and placement, seed {args.seed}. across = "
         "the path cell and its 2 perpendicular neighbours blocked (detour forced); beside = "
         "up to 3 free cells next to the path blocked, the path stays legal (optimum "
         f"unchanged). move+sense: robot moved 10-80 % along, change {SENSE_AHEAD} steps "
-        "ahead. Root = goal for D*/D* Lite, start for LPA*. scratch = the same planner on "
-        "the changed grid; ratio = scratch / replan expansions (median, 10th percentile, "
+        "ahead. Root = goal for D*/D* Lite, start for LPA*. Expansion counts are medians "
+        "over the sites: scratch = the same planner on the changed grid, A* = A* there (for "
+        "reference), replan = the session's replan; ratio = scratch / replan expansions "
+        "(median, 10th percentile, "
         f"share >= {TARGET_RATIO:.0f}x); relevant = cells the floor says must be expanded; "
         "cap = scratch / relevant (median, share of sites where it allows "
         f"{TARGET_RATIO:.0f}x); >=floor = share of sites whose replan expanded at least "
@@ -841,6 +880,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "replan CPU time. sites: measured+skipped "
         "(no change fits, or it cuts the goal off)."
     )
+    print(textwrap.fill(legend, width=99))
     _print_table(
         [
             "grid",

@@ -30,6 +30,7 @@ from benchmarks.replan import (
     relevant_cells,
     run_site,
     sample_sites,
+    settled_cells,
     target_lines,
     verdict,
 )
@@ -110,9 +111,17 @@ def test_unknown_change_kind_is_refused() -> None:
 #   bottom row d_old 1 r 1+r 2+r 3+r 4+r  (unchanged: it never used (2, 0))
 # (3, 0) is reached from (3, 1) only (the diagonal (2, 1)->(3, 0) passes (2, 0));
 # (4, 0) diagonally from (3, 1); (5, 0) from (4, 0) or diagonally from (4, 1).
-# Changed: the top row from x = 2 on. C_new = 2 + 2r. Keys min(d_old, d_new) + h:
-# (2, 0) 2 + 2, (3, 0) 3 + 1, (4, 0) 4 + 0 are <= C_new; (5, 0) has 5 + 1 > C_new.
+# Changed: the top row from x = 2 on. C_old = 4, C_new = 2 + 2r. Keys min(d_old,
+# d_new) + h: (2, 0) 2 + 2 and (3, 0) 3 + 1 are <= C_new: relevant; (4, 0) is the
+# target (never counted); (5, 0) has 5 + 1 > C_new. Settled before the change (old
+# key [d + h; d] below [4; 4]): the top row x = 0..3 (keys tie at 4 with d < 4).
+# Neither relevant cell keeps a new key d_new + h <= C_new ((3, 0): 3 + r + 1), so
+# none is expanded twice: the 2-pass floor is 2 as well.
 HAND_ROWS = ["......", "......"]
+
+
+def _cells(mask: np.ndarray) -> set[tuple[int, int]]:
+    return {(int(x), int(y)) for y, x in zip(*np.nonzero(mask), strict=True)}
 
 
 def test_floor_counts_the_hand_made_grid() -> None:
@@ -122,32 +131,44 @@ def test_floor_counts_the_hand_made_grid() -> None:
     d_new = distances(grid.with_cells({wall: True}).blocked, root)
     c_new = float(d_new[target[1], target[0]])
     assert c_new == pytest.approx(2 + 2 * SQRT2)
-    changed = {(x, y) for y, x in zip(*np.nonzero(~np.isclose(d_old, d_new)), strict=True)}
-    assert changed == {(2, 0), (3, 0), (4, 0), (5, 0)}
+    assert _cells(~np.isclose(d_old, d_new)) == {(2, 0), (3, 0), (4, 0), (5, 0)}
     h = heuristic_map(grid.blocked.shape, target, Heuristic.OCTILE)
     assert h[0].tolist() == [4, 3, 2, 1, 0, 1]
-    relevant = relevant_cells(d_old, d_new, h, c_new)
-    assert {(int(x), int(y)) for y, x in zip(*np.nonzero(relevant), strict=True)} == {
-        (2, 0),
-        (3, 0),
-        (4, 0),
-    }
+    settled = settled_cells(d_old, h, 4.0, target)
+    assert _cells(settled) == {(0, 0), (1, 0), (2, 0), (3, 0)}
+    assert _cells(relevant_cells(d_old, d_new, h, c_new, target)) == {(2, 0), (3, 0)}
+    assert _cells(relevant_cells(d_old, d_new, h, c_new, target, settled)) == {(2, 0), (3, 0)}
+    assert not reexpanded_cells(d_old, d_new, h, c_new, target, settled).any()
     # DistanceMaps (block_cells plus a cut-off Dijkstra) gives the same counts.
     maps = DistanceMaps(grid)
     cut = maps.new(root, [wall], limit=c_new + 2.0)
-    assert int(relevant_cells(maps.old(root), cut, h, c_new).sum()) == 3
+    assert int(relevant_cells(maps.old(root), cut, h, c_new, target, settled).sum()) == 2
 
-    assert not reexpanded_cells(d_old, d_new, h, c_new, target).any()  # see below
+
+def test_unsettled_raised_cells_are_not_counted() -> None:
+    # The same change, but a previous search that settled nothing but the root: a
+    # raised cell past its new key ((3, 0): d_new + h = 4 + r > C_new) then holds no
+    # stale g and drops out; (2, 0), now blocked, too. Lowered or on-path cells
+    # would stay (none here).
+    grid = grid_from_rows(HAND_ROWS)
+    target = (4, 0)
+    d_old = distances(grid.blocked, (0, 0))
+    d_new = distances(grid.with_cells({(2, 0): True}).blocked, (0, 0))
+    h = heuristic_map(grid.blocked.shape, target, Heuristic.OCTILE)
+    c_new = float(d_new[0, 4])
+    nothing = np.zeros_like(grid.blocked)
+    assert not relevant_cells(d_old, d_new, h, c_new, target, nothing).any()
 
 
 # A corridor that narrows to one row: blocking (2, 0) forces (0,0) -> (1,1) -> (2,1)
 # -> (3,1) -> (3,0) -> ... -> (6,0) (the diagonal (2,1) -> (3,0) passes (2, 0), the
 # one (3,1) -> (4,0) passes the blocked (4, 1)), so by hand, with r = sqrt 2:
 #   top row d_old 0 1 2 3 4 5 6        d_new 0 1 inf 3+r 4+r 5+r 6+r
-# C_new = 6 + r. Changed: x = 2..6, keys x + (6 - x) = 6 <= C_new: all five relevant. The
-# raised cells x = 3..5 lie on the new optimal path (d_new + h = C_new, a tie LPA*'s
-# second key component breaks in their favour), so they are expanded twice; the
-# target (6, 0) is not counted twice. LPA* and D* Lite: at least 5 + 3 = 8 expansions.
+# C_old = 6, C_new = 6 + r. Changed: x = 2..6; keys x + (6 - x) = 6 <= C_new, so
+# x = 2..5 are relevant (6 is the target). All of them were settled (old keys tie at
+# 6 with d < 6). The raised x = 3..5 lie on the new optimal path (d_new + h = C_new,
+# a tie the second key component breaks in their favour): expanded twice. LPA* and
+# D* Lite need at least 4 + 3 = 7 expansions.
 NARROW_ROWS = [".......", "....###"]
 
 
@@ -159,17 +180,17 @@ def test_two_pass_floor_on_a_narrowing_corridor() -> None:
     assert d_new[0].tolist() == pytest.approx([0, 1, math.inf, *(k + SQRT2 for k in (3, 4, 5, 6))])
     c_new = float(d_new[0, 6])
     h = heuristic_map(grid.blocked.shape, target, Heuristic.OCTILE)
-    relevant = relevant_cells(d_old, d_new, h, c_new)
-    twice = reexpanded_cells(d_old, d_new, h, c_new, target)
-    assert {int(x) for x in np.nonzero(relevant[0])[0]} == {2, 3, 4, 5, 6}
-    assert not relevant[1].any()
-    assert {int(x) for x in np.nonzero(twice[0])[0]} == {3, 4, 5} and not twice[1].any()
+    settled = settled_cells(d_old, h, 6.0, target)
+    relevant = relevant_cells(d_old, d_new, h, c_new, target, settled)
+    twice = reexpanded_cells(d_old, d_new, h, c_new, target, settled)
+    assert _cells(relevant) == {(2, 0), (3, 0), (4, 0), (5, 0)}
+    assert _cells(twice) == {(3, 0), (4, 0), (5, 0)}
 
 
 @pytest.mark.parametrize("name", ["lpastar", "dstar_lite"])
 def test_floors_are_lower_bounds_on_the_hand_made_grids(name: str) -> None:
-    # (grid, root, target, wall, floor counted by hand above)
-    for rows, target, floor in ((HAND_ROWS, (4, 0), 3), (NARROW_ROWS, (6, 0), 8)):
+    # (grid, target, 2-pass floor counted by hand above); the root is (0, 0)
+    for rows, target, floor in ((HAND_ROWS, (4, 0), 2), (NARROW_ROWS, (6, 0), 7)):
         planner = _planner(name)
         # D* Lite is rooted at the goal: swap the ends so the root stays (0, 0).
         start, goal = ((0, 0), target) if name == "lpastar" else (target, (0, 0))
@@ -179,6 +200,30 @@ def test_floors_are_lower_bounds_on_the_hand_made_grids(name: str) -> None:
         session.replan()
         replanned = session.replan([CellChange((2, 0), True)])
         assert replanned.expansions >= floor
+
+
+@pytest.mark.parametrize("name", ["lpastar", "dstar_lite"])
+def test_floors_hold_on_random_grids(name: str) -> None:
+    # The measured counterpart of the argument: at no site, placement or change kind
+    # (move+sense included) do LPA* or D* Lite expand fewer cells than either floor.
+    astar = load_registry().get("astar")
+    root_is_goal = ROOT_IS_GOAL[name]
+    placements = [NEAR_TARGET, MID, NEAR_ROOT] + ([MOVE_SENSE] if root_is_goal else [])
+    measured = 0
+    for seed in range(6):
+        case = _small_case(seed, size=28)
+        maps = DistanceMaps(case.problems[0].grid)
+        for site in sample_sites(seed, case.label, 1, 2, placements):
+            for kind in (ACROSS, BESIDE):
+                r = run_site(
+                    _planner(name), case, site, kind,
+                    root_is_goal=root_is_goal, oracle=maps, astar=astar,
+                )  # fmt: skip
+                if r is None:
+                    continue
+                measured += 1
+                assert r.replan_expansions >= r.two_pass >= r.relevant, (seed, site, kind)
+    assert measured >= 6 * len(placements)
 
 
 def test_heuristic_map_euclidean() -> None:
@@ -256,18 +301,18 @@ def test_run_site_checks_costs_and_respects_the_floor(name: str, kind: str) -> N
             continue
         measured += 1
         assert r.cells >= 1 and r.scratch_expansions > 0 and r.astar_expansions > 0
-        if name != "dstar":  # the floor binds g-maintaining searches (D* counts otherwise)
-            assert r.replan_expansions >= r.relevant
-        assert r.relevant >= (1 if kind == ACROSS else 0)
+        assert r.relevant >= (1 if kind == ACROSS and site.placement != MOVE_SENSE else 0)
     assert measured >= len(placements)
 
 
-def _small_case() -> GridCase:
-    rng = np.random.default_rng(11)
-    blocked = rng.random((40, 40)) < 0.2
-    blocked[1, 1] = blocked[38, 38] = False
-    grid = Grid(blocked)
-    return GridCase("small", 256, (Problem(grid, (1, 1), (38, 38)),))
+def _small_case(seed: int = 11, size: int = 40) -> GridCase:
+    rng = np.random.default_rng(seed)
+    while True:
+        blocked = rng.random((size, size)) < 0.2
+        blocked[1, 1] = blocked[size - 2, size - 2] = False
+        grid = Grid(blocked)
+        if np.isfinite(distances(blocked, (1, 1))[size - 2, size - 2]):
+            return GridCase(f"small {seed}", 256, (Problem(grid, (1, 1), (size - 2, size - 2)),))
 
 
 # -- targets ----------------------------------------------------------------------------
@@ -286,7 +331,7 @@ def _result(ratio: float, cap: float, size: int = 512, kind: str = ACROSS) -> Si
         replan_expansions=round(scratch / ratio),
         astar_expansions=scratch,
         relevant=round(scratch / cap),
-        reexpanded=0,
+        two_pass=round(scratch / cap),
         scratch_ms=1.0,
         replan_ms=0.1,
     )
