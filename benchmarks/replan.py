@@ -86,6 +86,7 @@ __all__ = [
     "SiteResult",
     "SiteSpec",
     "Summary",
+    "TargetLine",
     "change_cells",
     "grid_cases",
     "heuristic_map",
@@ -637,10 +638,20 @@ def _group(
     return groups
 
 
+@dataclass(frozen=True, slots=True)
+class TargetLine:
+    """One checked target: a (size class, planner, placement, kind) group."""
+
+    passed: bool  #: median ratio >= TARGET_RATIO
+    allows: bool  #: the median site's floor cap >= TARGET_RATIO
+    every_site: bool  #: 10th percentile >= TARGET_RATIO (the claim at nine sites in ten)
+    text: str
+
+
 def target_lines(
     results: Sequence[SiteResult], skipped: dict[tuple[str, str, str, str], int] | None = None
-) -> list[tuple[bool, bool, str]]:
-    """One line per (size class, planner, placement, kind): ``(passed, floor allows, text)``.
+) -> list[TargetLine]:
+    """One line per (size class, planner, placement, kind), sorted as the results came.
 
     A group passes when its median ratio is at least :data:`TARGET_RATIO`; the floor
     allows the target when the median site's cap is at least that too.
@@ -659,15 +670,16 @@ def target_lines(
         )
         if not passed:
             text += " (ruled out by the floor)" if not allows else " (attainable, not reached)"
-        out.append((passed, allows, text))
+        out.append(TargetLine(passed, allows, s.ratio_p10 >= TARGET_RATIO, text))
     return out
 
 
-def verdict(lines: Sequence[tuple[bool, bool, str]]) -> str:
+def verdict(lines: Sequence[TargetLine]) -> str:
     """One line on issue 3 item 5, counted from the target lines."""
-    passed = sum(p for p, _, _ in lines)
-    floor_bound = sum(not p and not a for p, a, _ in lines)
+    passed = sum(t.passed for t in lines)
+    floor_bound = sum(not t.passed and not t.allows for t in lines)
     open_ = len(lines) - passed - floor_bound
+    robust = sum(t.every_site for t in lines)
     if passed == len(lines):
         head = "MET"
     elif open_ == 0:
@@ -676,9 +688,10 @@ def verdict(lines: Sequence[tuple[bool, bool, str]]) -> str:
         head = "NOT MET"
     return (
         f"Issue 3 item 5 (>= {TARGET_RATIO:.0f}x fewer expansions than from scratch after a "
-        f"local change, 256 and 512): {head}: {passed} of {len(lines)} targets pass; "
-        f"{floor_bound} fail where the floor caps the median site below "
-        f"{TARGET_RATIO:.0f}x; {open_} fail although the floor allows {TARGET_RATIO:.0f}x."
+        f"local change, 256 and 512): {head}: {passed} of {len(lines)} targets pass on the "
+        f"median ({robust} also at the 10th percentile); {floor_bound} fail where the floor "
+        f"caps the median site below {TARGET_RATIO:.0f}x; {open_} fail although the floor "
+        f"allows {TARGET_RATIO:.0f}x."
     )
 
 
@@ -910,8 +923,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "the floor's verdict after it):"
     )
     lines = target_lines(results, skipped)
-    for _, _, text in lines:
-        print(f"  {text}")
+    for line in lines:
+        print(f"  {line.text}")
     print(verdict(lines))
     if not args.no_static:
         _print_static(cases, planners, args.repeats)

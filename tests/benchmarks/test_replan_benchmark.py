@@ -345,20 +345,22 @@ def test_target_lines_pass_fail_and_the_floor() -> None:
     ]
     lines = target_lines(results)
     assert len(lines) == 3
-    by_text = {text.split(":")[0] + ":" + text.split(":")[1]: (p, a, text) for p, a, text in lines}
-    passed, allows, text = by_text["[PASS] 512: dstar_lite mid path, across"]
-    assert passed and allows
-    assert "median 20.0x" in text and "at 67% of 3 sites" in text
-    assert "reached at 2 of those 3" in text
-    passed, allows, text = by_text["[FAIL] 512: dstar_lite mid path, beside"]
-    assert not passed and not allows and "ruled out by the floor" in text
-    assert "floor cap median 6.0x" in text and "attainable at 0% of sites" in text
-    passed, allows, text = by_text["[FAIL] 256: dstar_lite mid path, across"]
-    assert not passed and allows and "attainable, not reached" in text
-    line = verdict(lines)
-    assert "NOT MET" in line and "1 of 3 targets pass" in line
-    assert "1 fail where the floor" in line and "1 fail although" in line
-    assert "MET:" in verdict([(True, True, "x")])
+    by_head = {line.text.split(":")[0] + ":" + line.text.split(":")[1]: line for line in lines}
+    line = by_head["[PASS] 512: dstar_lite mid path, across"]
+    assert line.passed and line.allows and not line.every_site  # p10 is below 10x
+    assert "median 20.0x" in line.text and "at 67% of 3 sites" in line.text
+    assert "reached at 2 of those 3" in line.text
+    line = by_head["[FAIL] 512: dstar_lite mid path, beside"]
+    assert not line.passed and not line.allows and "ruled out by the floor" in line.text
+    assert "floor cap median 6.0x" in line.text and "attainable at 0% of sites" in line.text
+    line = by_head["[FAIL] 256: dstar_lite mid path, across"]
+    assert not line.passed and line.allows and "attainable, not reached" in line.text
+    text = verdict(lines)
+    assert "NOT MET" in text and "1 of 3 targets pass on the median (0 also" in text
+    assert "1 fail where the floor" in text and "1 fail although" in text
+    robust = target_lines([_result(r, 100.0) for r in (20.0, 30.0, 40.0)])
+    assert robust[0].every_site
+    assert "MET: 1 of 1 targets pass on the median (1 also" in verdict(robust)
 
 
 def test_main_runs_end_to_end_on_random_grids(capsys: pytest.CaptureFixture[str]) -> None:
