@@ -598,6 +598,7 @@ class Summary:
     allowed: int  #: sites where the floor allows TARGET_RATIO
     at_floor: float  #: share of sites with replan expansions >= relevant cells
     two_pass: float  #: median LPA*/D* Lite floor (relevant + re-expanded)
+    two_pass_cap: float  #: median of scratch / 2-pass floor
     at_two_pass: float  #: share of sites with replan expansions >= that floor
     time_ratio: float  #: median scratch / replan CPU time
 
@@ -623,6 +624,7 @@ def summarise(results: Sequence[SiteResult], skipped: int = 0) -> Summary:
         allowed=int(np.sum(allowed)),
         at_floor=float(np.mean([r.replan_expansions >= r.relevant for r in results])),
         two_pass=statistics.median(r.two_pass for r in results),
+        two_pass_cap=statistics.median(r.scratch_expansions / max(r.two_pass, 1) for r in results),
         at_two_pass=float(np.mean([r.replan_expansions >= r.two_pass for r in results])),
         time_ratio=statistics.median(r.scratch_ms / max(r.replan_ms, 1e-6) for r in results),
     )
@@ -645,6 +647,9 @@ class TargetLine:
     passed: bool  #: median ratio >= TARGET_RATIO
     allows: bool  #: the median site's floor cap >= TARGET_RATIO
     every_site: bool  #: 10th percentile >= TARGET_RATIO (the claim at nine sites in ten)
+    #: the planner stayed at or above the 2-pass floor at every site of the group, and
+    #: that floor caps the median site below TARGET_RATIO
+    two_pass_bound: bool
     text: str
 
 
@@ -661,16 +666,23 @@ def target_lines(
         s = summarise(group, (skipped or {}).get((size, planner, placement, kind), 0))
         passed = s.ratio_median >= TARGET_RATIO
         allows = s.cap_median >= TARGET_RATIO
+        two_pass_bound = s.at_two_pass == 1.0 and s.two_pass_cap < TARGET_RATIO
         text = (
             f"[{'PASS' if passed else 'FAIL'}] {size}: {planner} {placement}, {kind}: "
             f"median {s.ratio_median:.1f}x, p10 {s.ratio_p10:.1f}x, "
             f">= {TARGET_RATIO:.0f}x at {s.ratio_share:.0%} of {s.sites} sites; floor cap "
             f"median {s.cap_median:.1f}x, {TARGET_RATIO:.0f}x attainable at "
-            f"{s.cap_share:.0%} of sites, reached at {s.reached} of those {s.allowed}"
+            f"{s.cap_share:.0%} of sites, reached at {s.reached} of those {s.allowed}; "
+            f"2-pass cap median {s.two_pass_cap:.1f}x"
         )
-        if not passed:
-            text += " (ruled out by the floor)" if not allows else " (attainable, not reached)"
-        out.append(TargetLine(passed, allows, s.ratio_p10 >= TARGET_RATIO, text))
+        if not passed and not allows:
+            text += " (ruled out by the floor)"
+        elif not passed and two_pass_bound:
+            text += " (attainable, but not for a search that expands raised cells twice)"
+        elif not passed:
+            text += " (attainable, not reached)"
+        line = TargetLine(passed, allows, s.ratio_p10 >= TARGET_RATIO, two_pass_bound, text)
+        out.append(line)
     return out
 
 
@@ -680,6 +692,7 @@ def verdict(lines: Sequence[TargetLine]) -> str:
     floor_bound = sum(not t.passed and not t.allows for t in lines)
     open_ = len(lines) - passed - floor_bound
     robust = sum(t.every_site for t in lines)
+    two_pass = sum(not t.passed and t.allows and t.two_pass_bound for t in lines)
     if passed == len(lines):
         head = "MET"
     elif open_ == 0:
@@ -691,7 +704,8 @@ def verdict(lines: Sequence[TargetLine]) -> str:
         f"local change, 256 and 512): {head}: {passed} of {len(lines)} targets pass on the "
         f"median ({robust} also at the 10th percentile); {floor_bound} fail where the floor "
         f"caps the median site below {TARGET_RATIO:.0f}x; {open_} fail although the floor "
-        f"allows {TARGET_RATIO:.0f}x."
+        f"allows {TARGET_RATIO:.0f}x, {two_pass} of them held below it by the planner's own "
+        "2-pass floor."
     )
 
 

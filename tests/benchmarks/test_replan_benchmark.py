@@ -318,7 +318,9 @@ def _small_case(seed: int = 11, size: int = 40) -> GridCase:
 # -- targets ----------------------------------------------------------------------------
 
 
-def _result(ratio: float, cap: float, size: int = 512, kind: str = ACROSS) -> SiteResult:
+def _result(
+    ratio: float, cap: float, size: int = 512, kind: str = ACROSS, two_pass_cap: float = 0.0
+) -> SiteResult:
     scratch = 10_000
     return SiteResult(
         grid="g",
@@ -331,7 +333,7 @@ def _result(ratio: float, cap: float, size: int = 512, kind: str = ACROSS) -> Si
         replan_expansions=round(scratch / ratio),
         astar_expansions=scratch,
         relevant=round(scratch / cap),
-        two_pass=round(scratch / cap),
+        two_pass=round(scratch / (two_pass_cap or cap)),
         scratch_ms=1.0,
         replan_ms=0.1,
     )
@@ -355,9 +357,15 @@ def test_target_lines_pass_fail_and_the_floor() -> None:
     assert "floor cap median 6.0x" in line.text and "attainable at 0% of sites" in line.text
     line = by_head["[FAIL] 256: dstar_lite mid path, across"]
     assert not line.passed and line.allows and "attainable, not reached" in line.text
+    assert not line.two_pass_bound  # its 2-pass floor (= relevant here) allows 10x
     text = verdict(lines)
     assert "NOT MET" in text and "1 of 3 targets pass on the median (0 also" in text
     assert "1 fail where the floor" in text and "1 fail although" in text
+    # A planner at its 2-pass floor at every site, that floor capping it below 10x:
+    bound = [_result(r, 50.0, two_pass_cap=8.0) for r in (4.0, 5.0, 6.0)]
+    (line,) = target_lines(bound)
+    assert line.two_pass_bound and "not for a search that expands raised cells twice" in line.text
+    assert "1 of them held below it by the planner's own 2-pass floor" in verdict([line])
     robust = target_lines([_result(r, 100.0) for r in (20.0, 30.0, 40.0)])
     assert robust[0].every_site
     assert "MET: 1 of 1 targets pass on the median (1 also" in verdict(robust)
