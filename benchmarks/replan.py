@@ -85,6 +85,7 @@ __all__ = [
     "GridCase",
     "SiteResult",
     "SiteSpec",
+    "Skip",
     "Summary",
     "TargetLine",
     "change_cells",
@@ -99,6 +100,7 @@ __all__ = [
     "sample_sites",
     "settled_cells",
     "summarise",
+    "summary_rows",
     "target_lines",
     "verdict",
 ]
@@ -436,6 +438,23 @@ class SiteResult:
         return self.scratch_expansions / max(self.relevant, 1)
 
 
+@dataclass(frozen=True, slots=True)
+class Skip:
+    """A site that was not measured, and why."""
+
+    grid: str
+    size_class: int
+    planner: str
+    placement: str
+    kind: str
+    reason: str  #: NO_CELLS or CUT_OFF
+
+
+#: Skip reasons: no free cell fits the change; the change cuts the goal off (both
+#: searches agree there is no path; the floor needs a finite new cost).
+NO_CELLS, CUT_OFF = "no cell fits", "cuts the goal off"
+
+
 class DistanceMaps:
     """Root-distance maps of one grid from the oracle, before a change (cached per
     root) and after blocking some cells."""
@@ -486,11 +505,11 @@ def run_site(
     root_is_goal: bool,
     oracle: DistanceMaps,
     astar: Planner,
-) -> SiteResult | None:
-    """Plan, change at ``site``, replan and plan from scratch; ``None`` if no change fits.
+) -> SiteResult | Skip:
+    """Plan, change at ``site``, replan and plan from scratch; a :class:`Skip` if no
+    change fits there or it cuts the goal off (after checking that the replan, the
+    scratch plan and A* all say so).
 
-    A site whose change cuts the start off from the goal is skipped too (``None``),
-    after checking that both searches say so: the floor needs a finite ``C_new``.
     Raises ``AssertionError`` when the replan, the scratch plan and the oracle disagree.
     """
     problem = case.problems[site.problem]
@@ -512,8 +531,13 @@ def run_site(
     cells = change_cells(problem, path, index, kind, site.side)
     if start is not None:
         cells = [c for c in cells if c != start]
+    label = placement_label(site.placement, root_is_goal)
+
+    def skip(reason: str) -> Skip:
+        return Skip(case.label, case.size_class, planner.name, label, kind, reason)
+
     if not cells:
-        return None
+        return skip(NO_CELLS)
     t0 = time.process_time_ns()
     replanned = session.replan([CellChange(c, True) for c in cells], start=start)
     replan_ms = _cpu_ms(t0)
@@ -526,7 +550,7 @@ def run_site(
     if math.isnan(cost):
         if reference.status is not Status.NO_PATH:
             raise AssertionError(f"{planner.name} found no path, A* says {reference.status}")
-        return None
+        return skip(CUT_OFF)
     root, target = (changed.goal, changed.start) if root_is_goal else (changed.start, changed.goal)
     d_old = oracle.old(root)
     d_new = oracle.new(root, cells, limit=cost * (1 + 1e-9) + 2.0)
@@ -550,7 +574,7 @@ def run_site(
         grid=case.label,
         size_class=case.size_class,
         planner=planner.name,
-        placement=placement_label(site.placement, root_is_goal),
+        placement=label,
         kind=kind,
         cells=len(cells),
         scratch_expansions=scratch.expansions,
@@ -630,14 +654,26 @@ def summarise(results: Sequence[SiteResult], skipped: int = 0) -> Summary:
     )
 
 
-def _group(
-    results: Iterable[SiteResult], by_grid: bool
-) -> dict[tuple[str, str, str, str], list[SiteResult]]:
-    groups: dict[tuple[str, str, str, str], list[SiteResult]] = {}
+GroupKey = tuple[str, str, str, str]
+
+
+def _key(r: SiteResult | Skip, by_grid: bool) -> GroupKey:
+    return (r.grid if by_grid else str(r.size_class), r.planner, r.placement, r.kind)
+
+
+def _group(results: Iterable[SiteResult], by_grid: bool) -> dict[GroupKey, list[SiteResult]]:
+    groups: dict[GroupKey, list[SiteResult]] = {}
     for r in results:
-        head = r.grid if by_grid else str(r.size_class)
-        groups.setdefault((head, r.planner, r.placement, r.kind), []).append(r)
+        groups.setdefault(_key(r, by_grid), []).append(r)
     return groups
+
+
+def _skip_counts(skips: Iterable[Skip], by_grid: bool) -> dict[GroupKey, dict[str, int]]:
+    counts: dict[GroupKey, dict[str, int]] = {}
+    for k in skips:
+        reasons = counts.setdefault(_key(k, by_grid), {})
+        reasons[k.reason] = reasons.get(k.reason, 0) + 1
+    return counts
 
 
 @dataclass(frozen=True, slots=True)
@@ -653,24 +689,26 @@ class TargetLine:
     text: str
 
 
-def target_lines(
-    results: Sequence[SiteResult], skipped: dict[tuple[str, str, str, str], int] | None = None
-) -> list[TargetLine]:
+def target_lines(results: Sequence[SiteResult], skips: Sequence[Skip] = ()) -> list[TargetLine]:
     """One line per (size class, planner, placement, kind), sorted as the results came.
 
     A group passes when its median ratio is at least :data:`TARGET_RATIO`; the floor
     allows the target when the median site's cap is at least that too.
     """
     out = []
-    for (size, planner, placement, kind), group in _group(results, by_grid=False).items():
-        s = summarise(group, (skipped or {}).get((size, planner, placement, kind), 0))
+    skipped = _skip_counts(skips, by_grid=False)
+    for key, group in _group(results, by_grid=False).items():
+        size, planner, placement, kind = key
+        s = summarise(group, sum(skipped.get(key, {}).values()))
         passed = s.ratio_median >= TARGET_RATIO
         allows = s.cap_median >= TARGET_RATIO
         two_pass_bound = s.at_two_pass == 1.0 and s.two_pass_cap < TARGET_RATIO
         text = (
             f"[{'PASS' if passed else 'FAIL'}] {size}: {planner} {placement}, {kind}: "
             f"median {s.ratio_median:.1f}x, p10 {s.ratio_p10:.1f}x, "
-            f">= {TARGET_RATIO:.0f}x at {s.ratio_share:.0%} of {s.sites} sites; floor cap "
+            f">= {TARGET_RATIO:.0f}x at {s.ratio_share:.0%} of {s.sites} sites"
+            + (f" (+{s.skipped} skipped)" if s.skipped else "")
+            + "; floor cap "
             f"median {s.cap_median:.1f}x, {TARGET_RATIO:.0f}x attainable at "
             f"{s.cap_share:.0%} of sites, reached at {s.reached} of those {s.allowed}; "
             f"2-pass cap median {s.two_pass_cap:.1f}x"
@@ -721,12 +759,18 @@ def _print_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> None:
         print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip())
 
 
-def _summary_rows(
-    results: Sequence[SiteResult], skipped: dict[tuple[str, str, str, str], int]
-) -> list[list[str]]:
+def summary_rows(results: Sequence[SiteResult], skips: Sequence[Skip]) -> list[list[str]]:
+    """The replanning table's rows: one per (grid, planner, placement, kind)."""
+    groups = _group(results, by_grid=True)
+    skipped = _skip_counts(skips, by_grid=True)
     rows = []
-    for key, group in _group(results, by_grid=True).items():
-        s = summarise(group, skipped.get(key, 0))
+    for key in dict.fromkeys([*groups, *skipped]):  # a group may hold skips only
+        n_skipped = sum(skipped.get(key, {}).values())
+        if key not in groups:
+            why = ", ".join(f"{n} {reason}" for reason, n in sorted(skipped[key].items()))
+            rows.append([*key, f"0+{n_skipped}", f"(no site measured: {why})"] + [""] * 13)
+            continue
+        s = summarise(groups[key], n_skipped)
         rows.append(
             [
                 *key,
@@ -864,7 +908,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             )  # fmt: skip
 
     results: list[SiteResult] = []
-    skipped: dict[tuple[str, str, str, str], int] = {}
+    skips: list[Skip] = []
     for case in cases:
         oracle = DistanceMaps(case.problems[0].grid)
         for p in planners:
@@ -878,12 +922,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         p, case, site, kind,
                         root_is_goal=root_is_goal[p.name], oracle=oracle, astar=astar,
                     )  # fmt: skip
-                    if r is None:
-                        label = placement_label(site.placement, root_is_goal[p.name])
-                        key = (case.label, p.name, label, kind)
-                        skipped[key] = skipped.get(key, 0) + 1
-                        size_key = (str(case.size_class), p.name, label, kind)
-                        skipped[size_key] = skipped.get(size_key, 0) + 1
+                    if isinstance(r, Skip):
+                        skips.append(r)
                     else:
                         results.append(r)
         print(f"  {case.label}: done ({time.perf_counter() - t_start:.0f} s)", flush=True)
@@ -904,8 +944,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{TARGET_RATIO:.0f}x); >=floor = share of sites whose replan expanded at least "
         "the relevant count; 2-pass = relevant + the raised ones LPA*/D* Lite must expand "
         "again (median), >=2-pass = share of sites at or above it; time = scratch / "
-        "replan CPU time. sites: measured+skipped "
-        "(no change fits, or it cuts the goal off)."
+        "replan CPU time. sites: measured+skipped (no free cell fits the change, or it "
+        "cuts the goal off: no path, no floor)."
     )
     print(textwrap.fill(legend, width=99))
     _print_table(
@@ -929,14 +969,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             ">=2-pass",
             "time",
         ],
-        _summary_rows(results, skipped),
+        summary_rows(results, skips),
     )
     print()
     print(
         f"Targets (PASS: median ratio >= {TARGET_RATIO:.0f}x over the size class's sites; "
         "the floor's verdict after it):"
     )
-    lines = target_lines(results, skipped)
+    lines = target_lines(results, skips)
     for line in lines:
         print(f"  {line.text}")
     print(verdict(lines))

@@ -12,14 +12,18 @@ from benchmarks.oracle import distances
 from benchmarks.replan import (
     ACROSS,
     BESIDE,
+    CUT_OFF,
     MID,
     MOVE_SENSE,
     NEAR_ROOT,
     NEAR_TARGET,
+    NO_CELLS,
     WINDOWS,
     DistanceMaps,
     GridCase,
     SiteResult,
+    SiteSpec,
+    Skip,
     change_cells,
     grid_cases,
     heuristic_map,
@@ -31,6 +35,7 @@ from benchmarks.replan import (
     run_site,
     sample_sites,
     settled_cells,
+    summary_rows,
     target_lines,
     verdict,
 )
@@ -219,7 +224,7 @@ def test_floors_hold_on_random_grids(name: str) -> None:
                     _planner(name), case, site, kind,
                     root_is_goal=root_is_goal, oracle=maps, astar=astar,
                 )  # fmt: skip
-                if r is None:
+                if isinstance(r, Skip):
                     continue
                 measured += 1
                 assert r.replan_expansions >= r.two_pass >= r.relevant, (seed, site, kind)
@@ -297,12 +302,34 @@ def test_run_site_checks_costs_and_respects_the_floor(name: str, kind: str) -> N
             root_is_goal=ROOT_IS_GOAL[name], oracle=DistanceMaps(small.problems[0].grid),
             astar=astar,
         )  # fmt: skip
-        if r is None:
+        if isinstance(r, Skip):
             continue
         measured += 1
         assert r.cells >= 1 and r.scratch_expansions > 0 and r.astar_expansions > 0
         assert r.relevant >= (1 if kind == ACROSS and site.placement != MOVE_SENSE else 0)
     assert measured >= len(placements)
+
+
+@pytest.mark.parametrize("name", ["dstar", "dstar_lite", "lpastar"])
+def test_sites_that_cut_the_goal_off_or_fit_no_change_are_skipped(name: str) -> None:
+    # A one-cell-wide corridor: blocking the path cuts the goal off; nothing is beside.
+    grid = grid_from_rows([".........."])
+    case = GridCase("corridor", 256, (Problem(grid, (0, 0), (9, 0)),))
+    site = SiteSpec(0, MID, 0.5, 1)
+    maps = DistanceMaps(grid)
+    astar = load_registry().get("astar")
+    root_is_goal = ROOT_IS_GOAL[name]
+    cut, none = (
+        run_site(
+            _planner(name), case, site, k, root_is_goal=root_is_goal, oracle=maps, astar=astar
+        )
+        for k in (ACROSS, BESIDE)
+    )
+    assert isinstance(cut, Skip) and cut.reason == CUT_OFF
+    assert isinstance(none, Skip) and none.reason == NO_CELLS
+    (row_cut, row_none) = summary_rows([], [cut, none])
+    assert row_cut[4] == "0+1" and CUT_OFF in row_cut[5]
+    assert row_none[4] == "0+1" and NO_CELLS in row_none[5]
 
 
 def _small_case(seed: int = 11, size: int = 40) -> GridCase:
