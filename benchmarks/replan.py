@@ -33,14 +33,16 @@ every such cell whose key lies below the target's new key, that is every cell ``
 other than the target with ``d_old(s) != d_new(s)`` and ``min(d_old(s), d_new(s)) +
 h(target, s) <= C_new`` (``C_new`` the new optimal cost), except a cell whose
 distance rose past that key and which the previous search never settled (it holds
-no stale ``g`` to undo; this matters after a start move). Those are the *relevant*
-cells, counted with distance maps from the oracle; ``scratch / relevant`` caps the
-expansion ratio any such planner can reach at that site: where the cap is below
-10x, the 10x target is out of reach for this family of algorithms. LPA* and D*
-Lite expand a settled cell whose distance rose twice (``g := inf``, then ``d_new``)
-when its new key stays below ``C_new``: the *2-pass* floor adds those. D* keeps
-the same distances as ``h`` but need not correct every one (the table shows how
-often it stays above the floor).
+no stale ``g`` to undo; this matters after a start move). When the optimum rose,
+the cells with an unchanged distance whose new key is below ``C_new`` but whose old
+key was above ``C_old`` (never reached before: the *band*) must be expanded too.
+Those are the *relevant* cells, counted with distance maps from the oracle;
+``scratch / relevant`` caps the expansion ratio any such planner can reach at that
+site: where the cap is below 10x, the 10x target is out of reach for this family of
+algorithms. LPA* and D* Lite expand a settled cell whose distance rose twice (``g :=
+inf``, then ``d_new``) when its new key stays below ``C_new``: the *2-pass* floor
+adds those. D* keeps the same distances as ``h`` but need not correct every one
+(the table shows how often it stays above the floor).
 """
 
 from __future__ import annotations
@@ -88,6 +90,7 @@ __all__ = [
     "Skip",
     "Summary",
     "TargetLine",
+    "band_cells",
     "change_cells",
     "grid_cases",
     "heuristic_map",
@@ -405,6 +408,30 @@ def reexpanded_cells(
     return result
 
 
+def band_cells(
+    d_old: NDArray[np.float64],
+    d_new: NDArray[np.float64],
+    h: NDArray[np.float64],
+    c_new: float,
+    h_old: NDArray[np.float64],
+    c_old: float,
+) -> NDArray[np.bool_]:
+    """New territory: unchanged cells the previous search never reached but must now.
+
+    When the optimum rises, cells whose new key ``[d_new + h; d_new]`` is below the
+    target's ``[c_new; c_new]`` end every LPA*/D* Lite search with ``g = d_new``; one
+    whose old key ``d_old + h_old`` lay above ``c_old`` was never expanded (``g =
+    inf``) and needs an expansion now, although its distance did not change. (Twice
+    the kernels' key tolerance keeps tied keys out.)
+    """
+    tol = _tolerance(c_new)
+    unchanged = np.isclose(d_old, d_new, rtol=1e-12, atol=1e-9) & np.isfinite(d_new)
+    never_expanded = d_old + h_old > c_old + 2 * _tolerance(c_old)
+    below = (d_new + h <= c_new + tol) & (d_new < c_new - tol)
+    result: NDArray[np.bool_] = unchanged & never_expanded & below
+    return result
+
+
 # -- running one site -------------------------------------------------------------------
 
 
@@ -421,8 +448,10 @@ class SiteResult:
     scratch_expansions: int
     replan_expansions: int
     astar_expansions: int
-    relevant: int  #: the floor: cells whose root distance changed with a key below C_new
-    #: (settled-aware, see :func:`relevant_cells`)
+    #: the floor: cells whose root distance changed with a key below C_new (settled-aware,
+    #: see :func:`relevant_cells`) plus the band (:func:`band_cells`)
+    relevant: int
+    band: int  #: of those, unchanged cells first reached now (the optimum rose)
     two_pass: int  #: the LPA*/D* Lite floor: relevant cells plus their second expansions
     scratch_ms: float
     replan_ms: float
@@ -569,7 +598,8 @@ def run_site(
     c_old = float(d_old[old_target[1], old_target[0]])
     settled = settled_cells(d_old, h_old, c_old, old_target)
     relevant = int(relevant_cells(d_old, d_new, h, cost, target, settled).sum())
-    two_pass = relevant + int(reexpanded_cells(d_old, d_new, h, cost, target, settled).sum())
+    band = int(band_cells(d_old, d_new, h, cost, h_old, c_old).sum())
+    twice = int(reexpanded_cells(d_old, d_new, h, cost, target, settled).sum())
     return SiteResult(
         grid=case.label,
         size_class=case.size_class,
@@ -580,8 +610,9 @@ def run_site(
         scratch_expansions=scratch.expansions,
         replan_expansions=replanned.expansions,
         astar_expansions=reference.expansions,
-        relevant=relevant,
-        two_pass=two_pass,
+        relevant=relevant + band,
+        band=band,
+        two_pass=relevant + band + twice,
         scratch_ms=scratch_ms,
         replan_ms=replan_ms,
     )
@@ -616,6 +647,7 @@ class Summary:
     ratio_p10: float
     ratio_share: float  #: share of sites with ratio >= TARGET_RATIO
     relevant: float  #: median relevant cells
+    band: float  #: median band cells among them
     cap_median: float
     cap_share: float  #: share of sites where the floor allows TARGET_RATIO
     reached: int  #: sites with ratio >= TARGET_RATIO among those where the floor allows it
@@ -642,6 +674,7 @@ def summarise(results: Sequence[SiteResult], skipped: int = 0) -> Summary:
         ratio_p10=float(np.percentile(ratios, 10)),
         ratio_share=float(np.mean(ratios >= TARGET_RATIO)),
         relevant=statistics.median(r.relevant for r in results),
+        band=statistics.median(r.band for r in results),
         cap_median=float(np.median(caps)),
         cap_share=float(np.mean(allowed)),
         reached=int(np.sum(allowed & (ratios >= TARGET_RATIO))),
@@ -768,7 +801,7 @@ def summary_rows(results: Sequence[SiteResult], skips: Sequence[Skip]) -> list[l
         n_skipped = sum(skipped.get(key, {}).values())
         if key not in groups:
             why = ", ".join(f"{n} {reason}" for reason, n in sorted(skipped[key].items()))
-            rows.append([*key, f"0+{n_skipped}", f"(no site measured: {why})"] + [""] * 13)
+            rows.append([*key, f"0+{n_skipped}", f"(no site measured: {why})"] + [""] * 14)
             continue
         s = summarise(groups[key], n_skipped)
         rows.append(
@@ -782,6 +815,7 @@ def summary_rows(results: Sequence[SiteResult], skips: Sequence[Skip]) -> list[l
                 f"{s.ratio_p10:.1f}x",
                 f"{s.ratio_share:.0%}",
                 f"{s.relevant:.0f}",
+                f"{s.band:.0f}",
                 f"{s.cap_median:.1f}x",
                 f"{s.cap_share:.0%}",
                 f"{s.at_floor:.0%}",
@@ -939,7 +973,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "over the sites: scratch = the same planner on the changed grid, A* = A* there (for "
         "reference), replan = the session's replan; ratio = scratch / replan expansions "
         "(median, 10th percentile, "
-        f"share >= {TARGET_RATIO:.0f}x); relevant = cells the floor says must be expanded; "
+        f"share >= {TARGET_RATIO:.0f}x); relevant = cells the floor says must be expanded "
+        "(band = those of them first reached now, their distance unchanged); "
         "cap = scratch / relevant (median, share of sites where it allows "
         f"{TARGET_RATIO:.0f}x); >=floor = share of sites whose replan expanded at least "
         "the relevant count; 2-pass = relevant + the raised ones LPA*/D* Lite must expand "
@@ -962,6 +997,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "p10",
             f">={TARGET_RATIO:.0f}x",
             "relevant",
+            "band",
             "cap",
             "cap>=10",
             ">=floor",

@@ -24,6 +24,7 @@ from benchmarks.replan import (
     SiteResult,
     SiteSpec,
     Skip,
+    band_cells,
     change_cells,
     grid_cases,
     heuristic_map,
@@ -121,7 +122,10 @@ def test_unknown_change_kind_is_refused() -> None:
 # target (never counted); (5, 0) has 5 + 1 > C_new. Settled before the change (old
 # key [d + h; d] below [4; 4]): the top row x = 0..3 (keys tie at 4 with d < 4).
 # Neither relevant cell keeps a new key d_new + h <= C_new ((3, 0): 3 + r + 1), so
-# none is expanded twice: the 2-pass floor is 2 as well.
+# none is expanded twice. The band: the optimum rose from 4 to 2 + 2r, and the bottom
+# cells (1, 1), (2, 1), (3, 1) have keys r + (2 + r), (1 + r) + (1 + r), (2 + r) + r,
+# all exactly 2 + 2r (a tie won on d < C_new) and above C_old = 4: never reached, now
+# needed. (0, 1) has 1 + (3 + r) > C_new. Floor: 2 + 3 = 5; the 2-pass floor is 5 too.
 HAND_ROWS = ["......", "......"]
 
 
@@ -144,6 +148,7 @@ def test_floor_counts_the_hand_made_grid() -> None:
     assert _cells(relevant_cells(d_old, d_new, h, c_new, target)) == {(2, 0), (3, 0)}
     assert _cells(relevant_cells(d_old, d_new, h, c_new, target, settled)) == {(2, 0), (3, 0)}
     assert not reexpanded_cells(d_old, d_new, h, c_new, target, settled).any()
+    assert _cells(band_cells(d_old, d_new, h, c_new, h, 4.0)) == {(1, 1), (2, 1), (3, 1)}
     # DistanceMaps (block_cells plus a cut-off Dijkstra) gives the same counts.
     maps = DistanceMaps(grid)
     cut = maps.new(root, [wall], limit=c_new + 2.0)
@@ -172,8 +177,10 @@ def test_unsettled_raised_cells_are_not_counted() -> None:
 # C_old = 6, C_new = 6 + r. Changed: x = 2..6; keys x + (6 - x) = 6 <= C_new, so
 # x = 2..5 are relevant (6 is the target). All of them were settled (old keys tie at
 # 6 with d < 6). The raised x = 3..5 lie on the new optimal path (d_new + h = C_new,
-# a tie the second key component breaks in their favour): expanded twice. LPA* and
-# D* Lite need at least 4 + 3 = 7 expansions.
+# a tie the second key component breaks in their favour): expanded twice. The band:
+# the bottom row x = 0..3, keys 1 + (5 + r) = C_new (a tie) and (x - 1 + r) +
+# (6 - x - 1 + r) = 4 + 2r for x >= 1, all in (C_old, C_new]. LPA* and D* Lite need
+# at least 4 + 4 + 3 = 11 expansions.
 NARROW_ROWS = [".......", "....###"]
 
 
@@ -190,12 +197,14 @@ def test_two_pass_floor_on_a_narrowing_corridor() -> None:
     twice = reexpanded_cells(d_old, d_new, h, c_new, target, settled)
     assert _cells(relevant) == {(2, 0), (3, 0), (4, 0), (5, 0)}
     assert _cells(twice) == {(3, 0), (4, 0), (5, 0)}
+    band = band_cells(d_old, d_new, h, c_new, h, 6.0)
+    assert _cells(band) == {(0, 1), (1, 1), (2, 1), (3, 1)}
 
 
 @pytest.mark.parametrize("name", ["lpastar", "dstar_lite"])
 def test_floors_are_lower_bounds_on_the_hand_made_grids(name: str) -> None:
     # (grid, target, 2-pass floor counted by hand above); the root is (0, 0)
-    for rows, target, floor in ((HAND_ROWS, (4, 0), 2), (NARROW_ROWS, (6, 0), 7)):
+    for rows, target, floor in ((HAND_ROWS, (4, 0), 5), (NARROW_ROWS, (6, 0), 11)):
         planner = _planner(name)
         # D* Lite is rooted at the goal: swap the ends so the root stays (0, 0).
         start, goal = ((0, 0), target) if name == "lpastar" else (target, (0, 0))
@@ -360,6 +369,7 @@ def _result(
         replan_expansions=round(scratch / ratio),
         astar_expansions=scratch,
         relevant=round(scratch / cap),
+        band=0,
         two_pass=round(scratch / (two_pass_cap or cap)),
         scratch_ms=1.0,
         replan_ms=0.1,
