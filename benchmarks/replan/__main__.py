@@ -1,0 +1,5 @@
+"""``python -m benchmarks.replan``."""
+
+from benchmarks.replan.cli import main
+
+raise SystemExit(main())
