@@ -30,7 +30,7 @@ h(R)``", and the tie ``f == h(R)`` matters: a RAISE state on the robot's own cha
 and stopping there returns a chain through a state whose cost just went up. Float
 sums of the same costs in another order differ by an ulp, so the heap may even put
 the robot ahead of a state it truly ties with. So processing goes on while ``R`` is
-NEW or the top has ``f <= h(R) + EPS``; the only state past the paper's stopping
+NEW or the top has ``f <= h(R) + COST_EPS``; the only state past the paper's stopping
 point that this expands is the robot itself (any other state with ``k >= h(R)`` has
 ``f >= h(R) + 1``). The paper's first loop (until the start is CLOSED) is the same
 test, which also covers a robot moved onto a state the search never reached.
@@ -39,10 +39,10 @@ Infinite costs: an edge into or out of a blocked cell (or one whose diagonal a
 blocked side cell forbids) costs ``inf``. A NEW state offered an infinite value
 stays NEW (it knows nothing useful yet) and a state whose key would be ``inf`` is not
 queued: it would only ever be popped after every finite state, and processing it
-cannot lower anything. Comparisons of path costs use a tolerance ``EPS`` far below
-any real difference of two grid path costs (sums of 1 and sqrt(2)) yet far above
-float rounding, so equal costs reached along different sums do not start spurious
-RAISE waves.
+cannot lower anything. Comparisons of path costs use the tolerance ``COST_EPS`` of
+:mod:`plugins.kernels.space`, far below any real difference of two grid path costs
+(sums of 1 and sqrt(2)) yet far above float rounding, so equal costs reached along
+different sums do not start spurious RAISE waves.
 """
 
 from __future__ import annotations
@@ -64,12 +64,11 @@ from plugins.kernels.changes import (
 )
 from plugins.kernels.heap import heap_arrays, heap_pop, heap_push
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
-from plugins.kernels.space import SearchSpace, heuristic
+from plugins.kernels.space import COST_EPS, SearchSpace, costs_differ, heuristic
 
 __all__ = [
     "BIAS_EPSILON",
     "CLOSED",
-    "EPS",
     "NEW",
     "OPEN",
     "DStarSession",
@@ -82,8 +81,6 @@ I64 = NDArray[np.int64]
 F64 = NDArray[np.float64]
 
 NEW, OPEN, CLOSED = 0, 1, 2
-#: Tolerance on path-cost comparisons (see the module docstring).
-EPS = 1e-7
 #: The paper's epsilon added to ``d_curr`` per robot move: makes stale keys strict
 #: lower bounds, so a stale state never wins a tie against a current one.
 BIAS_EPSILON = 1e-6
@@ -115,16 +112,9 @@ def _g(p: int, robot: int, wp: int, hkind: int) -> float:
 
 @njit(cache=True, inline="always")
 def _clearly_less(f1: float, k1: float, f2: float, k2: float) -> bool:
-    # (f1, k1) < (f2, k2) lexicographically, with f values within EPS counted as a tie:
-    # sums of the same costs in another order differ by rounding, never by EPS.
-    return f1 < f2 - EPS or (f1 <= f2 + EPS and k1 < k2 - EPS)
-
-
-@njit(cache=True, inline="always")
-def _differs(a: float, b: float) -> bool:
-    if a == b:
-        return False
-    return abs(a - b) > EPS
+    # (f1, k1) < (f2, k2) lexicographically, with f values within COST_EPS counted as a tie:
+    # sums of the same costs in another order differ by rounding, never by COST_EPS.
+    return f1 < f2 - COST_EPS or (f1 <= f2 + COST_EPS and k1 < k2 - COST_EPS)
 
 
 @njit(cache=True, inline="always")
@@ -186,7 +176,7 @@ def _process(
             # Stop once no queued state ties with or beats the robot: ties on f must be
             # processed (a RAISE state on the robot's chain can tie with it), and the
             # heap's float order may put the robot ahead of a state it truly ties with.
-            if size == 0 or fval > hr + EPS:
+            if size == 0 or fval > hr + COST_EPS:
                 heap_size[0] = size
                 return FOUND if hr < INF else EXHAUSTED
         elif size == 0:
@@ -205,7 +195,7 @@ def _process(
         # Move tests are written out in each loop (an inlined helper returning an
         # `or` chain compiles to much slower code); a blocked x has no edges at all.
         xfree = free[x] != 0
-        if hx > kval + EPS:
+        if hx > kval + COST_EPS:
             # RAISE: try to lower h(x) through neighbours already settled below val.
             for k in range(n_moves):
                 y = x + offsets[k]
@@ -216,11 +206,11 @@ def _process(
                     c = costs[k]
                 hy = h[y]
                 fy = hy + _g(y, robot, wp, hkind)
-                if _clearly_less(fy, hy, fval, kval) and hx > hy + c + EPS:
+                if _clearly_less(fy, hy, fval, kval) and hx > hy + c + COST_EPS:
                     b[x] = y
                     hx = hy + c
                     h[x] = hx
-        if hx <= kval + EPS:
+        if hx <= kval + COST_EPS:
             # LOWER: pass the (settled or lowered) cost on to every neighbour it improves.
             for k in range(n_moves):
                 y = x + offsets[k]
@@ -238,7 +228,7 @@ def _process(
                         )  # fmt: skip
                     continue
                 hy = h[y]
-                if (b[y] == x and _differs(hy, nv)) or (b[y] != x and hy > nv + EPS):
+                if (b[y] == x and costs_differ(hy, nv)) or (b[y] != x and hy > nv + COST_EPS):
                     b[y] = x
                     size = _insert(
                         y, nv, wp, hkind, robot, focus_id, d_curr,
@@ -262,19 +252,19 @@ def _process(
                         )  # fmt: skip
                     continue
                 hy = h[y]
-                if b[y] == x and _differs(hy, nv):
+                if b[y] == x and costs_differ(hy, nv):
                     b[y] = x
                     size = _insert(
                         y, nv, wp, hkind, robot, focus_id, d_curr,
                         h, kk, tag, r, k1, k2, items, pos, size, counters,
                     )  # fmt: skip
-                elif b[y] != x and hy > nv + EPS:
+                elif b[y] != x and hy > nv + COST_EPS:
                     # x can lower y: queue x again as a LOWER state (k = h(x)).
                     size = _insert(
                         x, hx, wp, hkind, robot, focus_id, d_curr,
                         h, kk, tag, r, k1, k2, items, pos, size, counters,
                     )  # fmt: skip
-                elif b[y] != x and hx > hy + c + EPS and t == CLOSED:
+                elif b[y] != x and hx > hy + c + COST_EPS and t == CLOSED:
                     fy = hy + _g(y, robot, wp, hkind)
                     if not _clearly_less(fy, hy, fval, kval):
                         # y could lower x but is not settled below val: reopen it (when in

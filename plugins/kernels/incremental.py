@@ -3,7 +3,7 @@
 Both planners keep, for every cell ``s``, its distance estimate ``g(s)`` and the
 one-step lookahead ``rhs(s) = min over neighbours s' of c(s, s') + g(s')`` (0 at the
 search's *source*), and a priority queue that holds exactly the locally
-inconsistent cells (``g != rhs``) keyed ``[min(g, rhs) + h(s, target) + km;
+inconsistent cells (``g`` and ``rhs`` differ) keyed ``[min(g, rhs) + h(s, target) + km;
 min(g, rhs)]``. LPA* searches forward (source = start, target = goal, ``km = 0``);
 D* Lite searches backward (source = goal, target = the current start, ``km`` grows
 by ``h(s_last, s_start)`` when the start moves). The grid graph is symmetric (a
@@ -20,6 +20,15 @@ condition ``rhs(s_start) > g(s_start)``), without it once ``rhs == g`` (LPA*).
 A popped cell whose key is stale (computed under a smaller ``km``) is re-queued
 with its fresh key and not expanded; while ``km == 0`` no key can be stale (the
 start never moved) and the test is skipped.
+
+Costs are compared within :data:`plugins.kernels.space.COST_EPS`
+(:func:`~plugins.kernels.space.costs_differ`): consistency, the lowering of an
+``rhs``, the test that an ``rhs`` came through a raised cell, and the targets's
+consistency at the stop. Equal costs summed along different routes differ by an
+ulp; compared exactly, each such ulp counted as a change and started a wave through
+every cell behind it (on open ground a replan re-expanded up to 8.7 times the cells
+the change required, on MovingAI den520d over 1000 times). Stored values are always
+float sums along real paths, so the tolerance never accumulates.
 
 The expansion loop is written for speed the way :mod:`plugins.kernels.best_first`
 is, without changing what it computes: legality by movement model
@@ -76,6 +85,7 @@ from plugins.kernels.changes import (
 from plugins.kernels.heap import heap_push, heap_remove
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import (
+    COST_EPS,
     MODE_FOUR,
     MODE_OCTILE,
     SQRT2,
@@ -83,6 +93,7 @@ from plugins.kernels.space import (
     STEP_DY,
     STRAIGHT_SIDES,
     SearchSpace,
+    costs_differ,
     heuristic,
     movement_mode,
 )
@@ -199,7 +210,7 @@ def _update_vertex(
     """
     gs = g[s]
     rs = rhs[s]
-    if gs != rs:
+    if costs_differ(gs, rs):
         m = min(gs, rs)
         if pos[s] < 0:
             generated += 1
@@ -266,9 +277,9 @@ def compute_shortest_path(
         else:
             top_less = t1 < s1 or (t1 == s1 and t2 < m)
         if strict:
-            go = top_less or rhs[target] > g[target]
+            go = top_less or rhs[target] > g[target] + COST_EPS
         else:
-            go = top_less or rhs[target] != g[target]
+            go = top_less or costs_differ(rhs[target], g[target])
         if not go or size == 0:
             break
         if done >= limit:
@@ -352,7 +363,7 @@ def compute_shortest_path(
                     i = -1
                     stamp[s] = mark
                     touched += 1
-                elif c < rhs[s]:
+                elif c < rhs[s] - COST_EPS:
                     gs = g[s]
                     i = pos[s]
                     if st != mark:
@@ -363,7 +374,7 @@ def compute_shortest_path(
                 rhs[s] = c
                 # UpdateVertex(s) written out, with heap_push's sift up for the usual
                 # case (a new item or a lower key); the rest as _update_vertex does it.
-                if gs == c:
+                if not costs_differ(gs, c):
                     if i >= 0:
                         size = heap_remove(k1, k2, items, pos, size, s)
                     continue
@@ -398,7 +409,7 @@ def compute_shortest_path(
                 continue
             # Only a neighbour whose rhs came through u can have lost it.
             # (A never-initialised neighbour has rhs = inf, and g_old is finite.)
-            if s != source and stamp[s] != 0 and rhs[s] == costs[k] + g_old:
+            if s != source and stamp[s] != 0 and not costs_differ(rhs[s], costs[k] + g_old):
                 rhs[s] = _best_rhs(free, offsets, costs, mode, sides, g, stamp, s)
                 touched += _touch(stamp, mark, s)
                 hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
@@ -430,7 +441,7 @@ def _refresh(
         return size
     _init(stamp, g, rhs, pos, u)
     best = _best_rhs(free, offsets, costs, mode, sides, g, stamp, u)
-    if best != rhs[u]:
+    if costs_differ(best, rhs[u]):
         rhs[u] = best
         counters[3] += _touch(stamp, mark, u)
     h = heuristic(u, target, wp, hkind)

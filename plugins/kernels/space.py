@@ -30,6 +30,7 @@ from plugins.contract import Problem
 from plugins.grid import Cell, Heuristic, Movement
 
 __all__ = [
+    "COST_EPS",
     "H_EUCLIDEAN",
     "H_OCTILE",
     "H_ZERO",
@@ -40,6 +41,7 @@ __all__ = [
     "STEP_DY",
     "STRAIGHT_SIDES",
     "SearchSpace",
+    "costs_differ",
     "count_path",
     "fill_path",
     "heuristic",
@@ -50,6 +52,14 @@ __all__ = [
 H_ZERO, H_OCTILE, H_EUCLIDEAN = 0, 1, 2
 _H_KIND = {Heuristic.OCTILE: H_OCTILE, Heuristic.EUCLIDEAN: H_EUCLIDEAN}
 SQRT2 = math.sqrt(2.0)
+#: Tolerance for comparing path costs. A path cost is ``a + b * sqrt(2)`` (a straight
+#: and b diagonal moves); two different such sums differ by at least about
+#: ``1 / (3 * b)`` (sqrt(2) is badly approximable), over 1e-7 for any path a 4-million
+#: cell grid holds, while the same sum added up in another order differs only by
+#: rounding, far below it on grids of that size. Comparing costs within ``COST_EPS``
+#: therefore decides as exact arithmetic would: equal costs reached along different
+#: routes do not start waves of ulp-sized "changes" through the incremental searches.
+COST_EPS = 1e-7
 MODE_FOUR, MODE_OCTILE, MODE_CUTTING = 0, 1, 2
 # Direction k of neighbour_table's order: E, W, S, N, then SE, NE, SW, NW.
 STEP_DX = np.array([1, -1, 0, 0, 1, 1, -1, -1], dtype=np.int64)
@@ -70,6 +80,16 @@ def heuristic(p: int, q: int, wp: int, kind: int) -> float:
             return dx + (SQRT2 - 1.0) * dy
         return dy + (SQRT2 - 1.0) * dx
     return math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True, inline="always")
+def costs_differ(a: float, b: float) -> bool:
+    """``a`` and ``b`` are different path costs: not equal within :data:`COST_EPS`.
+
+    ``inf`` equals ``inf`` (``abs(inf - inf)`` is nan, and nan compares false) and
+    differs from every finite cost.
+    """
+    return abs(a - b) > COST_EPS
 
 
 @njit(cache=True)

@@ -240,6 +240,29 @@ def test_floors_hold_on_random_grids(name: str) -> None:
     assert measured >= 6 * len(placements)
 
 
+@pytest.mark.parametrize("name", ["lpastar", "dstar_lite"])
+def test_equal_cost_routes_start_no_waves_on_open_ground(name: str) -> None:
+    # On open ground every cell has many equal-cost routes to the root, whose float
+    # sums differ by an ulp. Compared exactly, a replan there took such an ulp for a
+    # change and re-expanded thousands of cells whose distance had not changed (8.7x
+    # the 2-pass floor for LPA*, 3.1x for D* Lite on this grid); compared within
+    # COST_EPS it expands what the change requires and no more.
+    astar = load_registry().get("astar")
+    problem = Problem(Grid.empty(96, 96), (3, 5), (92, 90))
+    case = GridCase("open", 256, (problem,))
+    maps = DistanceMaps(problem.grid)
+    worst = 0.0
+    for site in sample_sites(1, "open", 1, 8, [NEAR_TARGET, MID, NEAR_ROOT]):
+        for kind in (ACROSS, BESIDE):
+            r = run_site(
+                _planner(name), case, site, kind,
+                root_is_goal=ROOT_IS_GOAL[name], oracle=maps, astar=astar,
+            )  # fmt: skip
+            assert not isinstance(r, Skip)
+            worst = max(worst, r.replan_expansions / max(r.two_pass, 1))
+    assert worst <= 1.25
+
+
 def test_heuristic_map_euclidean() -> None:
     h = heuristic_map((3, 4), (0, 0), Heuristic.EUCLIDEAN)
     assert h[2, 3] == pytest.approx(math.hypot(3, 2))

@@ -17,7 +17,7 @@ from plugins.contract import Budget, CellChange, Planner, PlanResult, Problem, S
 from plugins.grid import Cell, Grid, Movement
 from plugins.kernels.changes import affected_vertices, max_affected_vertices
 from plugins.kernels.incremental import IncrementalSession
-from plugins.kernels.space import SearchSpace, heuristic
+from plugins.kernels.space import COST_EPS, SearchSpace, heuristic
 
 
 def out_edges(blocked: NDArray[np.bool_], movement: Movement) -> dict[Cell, set[Cell]]:
@@ -140,7 +140,11 @@ def assert_queue_invariant(session: IncrementalSession) -> None:
     init = session._stamp != 0
     g = np.where(init, session._g, np.inf)
     rhs = np.where(init, session._rhs, np.inf)
-    assert sorted(items.tolist()) == np.flatnonzero(g != rhs).tolist()
+    # Inconsistent: g and rhs differ by more than COST_EPS (equal costs summed along
+    # different routes are equal: see plugins.kernels.space.COST_EPS).
+    with np.errstate(invalid="ignore"):  # inf - inf
+        differ = (g != rhs) & ~(np.abs(g - rhs) <= COST_EPS)
+    assert sorted(items.tolist()) == np.flatnonzero(differ).tolist()
     assert np.array_equal(session._pos[items], np.arange(size))
     k1, k2 = session._k1[:size], session._k2[:size]
     m = np.minimum(g[items], rhs[items])

@@ -4,6 +4,7 @@ direction tables the specialised kernels read instead of the side offsets."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -11,13 +12,16 @@ import pytest
 from plugins.contract import Problem
 from plugins.grid import Grid, Movement
 from plugins.kernels.space import (
+    COST_EPS,
     MODE_CUTTING,
     MODE_FOUR,
     MODE_OCTILE,
+    SQRT2,
     STEP_DX,
     STEP_DY,
     STRAIGHT_SIDES,
     SearchSpace,
+    costs_differ,
     movement_mode,
 )
 
@@ -64,3 +68,13 @@ def test_a_table_in_another_order_is_refused() -> None:
     )
     with pytest.raises(ValueError, match="standard neighbour table"):
         movement_mode(swapped)
+
+
+def test_costs_differ_within_the_tolerance_only() -> None:
+    routes = (1.0 + SQRT2) + SQRT2, (SQRT2 + SQRT2) + 1.0  # one cost, two float sums
+    assert routes[0] != routes[1]
+    assert not costs_differ(*routes)
+    assert costs_differ(2.0 + SQRT2, 3.0 + SQRT2)
+    assert costs_differ(1.0, 1.0 + 3 * COST_EPS)
+    assert not costs_differ(math.inf, math.inf)
+    assert costs_differ(math.inf, 1e9)
