@@ -9,7 +9,7 @@ import numpy as np
 from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
 from plugins.errors import UnsupportedMovementError
 from plugins.grid import Movement
-from plugins.kernels.heap import heap_push
+from plugins.kernels.heap import ABSENT, heap_push
 from plugins.kernels.jps import count_jump_path, fill_jump_path, jps_search
 from plugins.kernels.slicing import BUDGET, FOUND, run_in_slices
 from plugins.kernels.space import SearchSpace, heuristic
@@ -72,7 +72,7 @@ class JPSPlanner(Planner):
         cell[0] = space.start
         g[0] = 0.0
         parent[0] = -1
-        pos[0] = -1
+        pos[0] = ABSENT
         h0 = heuristic(space.start, goal, wp, hkind)
         heap_size[0] = heap_push(k1, k2, items, pos, 0, 0, h0, h0)
         counters[1] = counters[2] = counters[4] = 1

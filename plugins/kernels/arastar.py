@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.kernels.heap import heap_pop, heap_push
+from plugins.kernels.heap import ABSENT, heap_pop, heap_push
 from plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
 from plugins.kernels.space import heuristic
 
@@ -107,7 +107,7 @@ def rekey(
     size = heap_size[0]
     for i in range(size):
         s = items[i]
-        pos[s] = -1
+        pos[s] = ABSENT
         incons[m] = s
         m += 1
     size = 0

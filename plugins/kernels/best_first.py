@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from plugins.contract import Budget, PlanResult, Problem, Status
 from plugins.grid import SQRT2
+from plugins.kernels.heap import ABSENT, heap_pop, heap_push
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import (
     H_ZERO,
@@ -31,11 +32,12 @@ from plugins.kernels.space import (
 
 __all__ = ["BestFirstOutcome", "best_first_search", "plan_best_first", "plan_result", "status_of"]
 
-#: ``pos[p]`` says what a state is: ``UNSEEN`` (0, so ``np.zeros`` initialises it
-#: without touching memory), ``CLOSED``, or ``slot + 1`` while it is on the open
-#: list. ``g`` and ``parent`` are only written, and only read, where ``pos != 0``,
-#: so they need no O(n) initialisation either.
-UNSEEN = 0
+#: ``pos[p]`` says what a state is: ``UNSEEN`` (the heap's ``ABSENT``, 0, so
+#: ``np.zeros`` initialises it without touching memory), ``CLOSED``, or the heap's
+#: ``slot + 1`` while it is on the open list. ``g`` and ``parent`` are only
+#: written, and only read, where ``pos != 0``, so they need no O(n) initialisation
+#: either.
+UNSEEN = ABSENT
 CLOSED = -1
 U8 = NDArray[np.uint8]
 I32 = NDArray[np.int32]
@@ -63,11 +65,10 @@ def _best_first_kernel(
     dxs: I64, dys: I64, sides: I64, g: F64, parent: I32,
     k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64, counters: I64, limit: int,
 ) -> int:  # fmt: skip
-    # One function on purpose: heap.py's push/pop even with inline="always" (and pos
-    # initialised to -1) measured 211 / 239 ns per expansion at 500 / 1000 against
-    # 184 / 204 for these hand-inlined loops (pos + 1 encoding, zero-initialised).
-    # Straight moves need no side check, and a diagonal's side cells are straight
-    # neighbours already read (kept as bits), so each cell is read once.
+    # One compiled function: the heap's functions are inline="always" (heap.py says
+    # what keeps them as fast as the loops written out). Straight moves need no side
+    # check, and a diagonal's side cells are straight neighbours already read (kept
+    # as bits), so each cell is read once.
     size = heap_size[0]
     expansions = counters[0]
     generated = counters[1]
@@ -86,37 +87,7 @@ def _best_first_kernel(
         if p == goal:
             code = FOUND
             break
-        # Pop the minimum: sift the hole left at the root down, then fill it.
-        size -= 1
-        if size > 0:
-            lf = k1[size]
-            lh = k2[size]
-            last = items[size]
-            i = 0
-            while True:
-                c = 2 * i + 1
-                if c >= size:
-                    break
-                fc = k1[c]
-                r = c + 1
-                if r < size:
-                    fr = k1[r]
-                    if fr < fc or (fr == fc and k2[r] < k2[c]):
-                        c = r
-                        fc = fr
-                if fc < lf or (fc == lf and k2[c] < lh):
-                    k1[i] = fc
-                    k2[i] = k2[c]
-                    moved = items[c]
-                    items[i] = moved
-                    pos[moved] = i + 1
-                    i = c
-                else:
-                    break
-            k1[i] = lf
-            k2[i] = lh
-            items[i] = last
-            pos[last] = i + 1
+        _, size = heap_pop(k1, k2, items, pos, size)
         pos[p] = CLOSED
         done += 1
         expansions += 1
@@ -146,29 +117,9 @@ def _best_first_kernel(
             parent[q] = p
             h = _h(px + dx, py + dy, gx, gy, hkind)
             f = gq + weight * h
-            # g only ever decreases, so the key only moves up: sift the hole up.
             if pq == UNSEEN:
                 touched += 1
-                i = size
-                size += 1
-            else:
-                i = pq - 1
-            while i > 0:
-                up = (i - 1) >> 1
-                fu = k1[up]
-                if f < fu or (f == fu and h < k2[up]):
-                    k1[i] = fu
-                    k2[i] = k2[up]
-                    moved = items[up]
-                    items[i] = moved
-                    pos[moved] = i + 1
-                    i = up
-                else:
-                    break
-            k1[i] = f
-            k2[i] = h
-            items[i] = q
-            pos[q] = i + 1
+            size = heap_push(k1, k2, items, pos, size, q, f, h)
             generated += 1
         if size > peak:
             peak = size
@@ -250,8 +201,8 @@ def best_first_search(
     h0 = heuristic(start, space.goal, space.wp, hkind)
     g[start] = 0.0
     parent[start] = -1
-    k1[0], k2[0], items[0], pos[start] = weight * h0, h0, start, 1
-    heap_size = np.ones(1, dtype=np.int64)
+    heap_size = np.zeros(1, dtype=np.int64)
+    heap_size[0] = heap_push(k1, k2, items, pos, 0, start, weight * h0, h0)
     counters[1:] = 1
 
     def step(limit: int) -> int:

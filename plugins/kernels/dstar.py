@@ -387,6 +387,7 @@ class DStarSession:
         self._tag = np.zeros(n, dtype=np.uint8)
         self._b = np.full(n, -1, dtype=np.int32)
         self._r = np.zeros(n, dtype=np.int32)
+        # pos comes zeroed (the heap's ABSENT): every state starts off the queue.
         self._k1, self._k2, self._items, self._pos = heap_arrays(n, n)
         self._heap_size = np.zeros(1, dtype=np.int64)
         self._counters = np.zeros(_COUNTERS, dtype=np.int64)

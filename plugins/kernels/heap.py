@@ -1,15 +1,33 @@
 """An indexed binary min-heap over parallel numpy arrays, keyed lexicographically
-on ``(k1, k2)``, with ``pos[item]`` giving an item's slot (``-1`` when absent), so
-keys can be decreased, increased or removed in O(log n).
+on ``(k1, k2)``, with ``pos[item]`` giving an item's slot, so keys can be decreased,
+increased or removed in O(log n).
+
+``pos[item]`` is ``slot + 1`` while the item is on the heap and :data:`ABSENT` (0)
+once it is off it, so ``np.zeros`` initialises ``pos`` without touching memory (the
+OS zeroes pages on first use: a short search on a large grid does not pay for the
+whole grid). Any value ``<= 0`` reads as "not on the heap"; the negative ones are
+the caller's to use (best_first marks closed states ``-1``).
 
 Sifts move a hole rather than swapping (one write per level instead of three).
 Every function here except :func:`heap_remove` is ``inline="always"``: numba splices
-it into the calling kernel at the IR level, so the arrays are not reference-counted
-per call (which on a hot path costs more than the sift itself). Called from Python
-they are ordinary compiled functions.
-:mod:`plugins.kernels.best_first` and the expansion loop of
-:mod:`plugins.kernels.incremental` keep hand-inlined copies of the same loops: they
-measured faster still (see the comment in best_first and incremental's docstring).
+it into the calling kernel at the IR level, so no call with array arguments sits in
+a search loop. Called from Python they are ordinary compiled functions.
+
+Kernels use these functions rather than writing the loops out: the same heap
+layout, and so the same tie-breaking, everywhere. That costs nothing as long as
+every array argument is used on every path through the inlined function. Numba
+binds the arguments of an inlined function to new variables, one reference count
+increment each, and decrements them where they die; its reference-count pruning
+removes the pair only when one decrement closes every path. :func:`heap_pop` once
+skipped the sift when the heap ran empty (``if size > 0``): the arrays then died on
+two paths, four increments and four decrements (``NRT_incref``/``NRT_decref`` calls
+for ``k1``, ``k2``, ``items``, ``pos``) stayed in every pop of the calling loop, and
+an A* expansion took 172 ns against 140 ns with the loop written out (a kernel
+timing outside the repository, on the MovingAI game-map scenarios). Neither the
+``(item, size)`` tuple, nor this slot encoding against ``-1`` for absent, nor
+:func:`heap_push`'s test for an increased key measured above noise there. So
+:func:`heap_pop` sifts unconditionally (with one item left the sift writes it back
+into slot 0, then ``pos`` marks it absent): keep it branch-free over the arrays.
 """
 
 from __future__ import annotations
@@ -18,10 +36,13 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["heap_arrays", "heap_pop", "heap_push", "heap_remove"]
+__all__ = ["ABSENT", "heap_arrays", "heap_pop", "heap_push", "heap_remove"]
 
 F64 = NDArray[np.float64]
 I32 = NDArray[np.int32]
+
+#: ``pos`` of an item not on the heap (what the heap writes when one leaves it).
+ABSENT = 0
 
 
 def heap_arrays(capacity: int, n_items: int) -> tuple[F64, F64, I32, I32]:
@@ -30,7 +51,7 @@ def heap_arrays(capacity: int, n_items: int) -> tuple[F64, F64, I32, I32]:
         np.empty(capacity, dtype=np.float64),
         np.empty(capacity, dtype=np.float64),
         np.empty(capacity, dtype=np.int32),
-        np.full(n_items, -1, dtype=np.int32),
+        np.zeros(n_items, dtype=np.int32),
     )
 
 
@@ -47,14 +68,14 @@ def _place_up(
             k2[i] = k2[up]
             moved = items[up]
             items[i] = moved
-            pos[moved] = i
+            pos[moved] = i + 1
             i = up
         else:
             break
     k1[i] = key1
     k2[i] = key2
     items[i] = item
-    pos[item] = i
+    pos[item] = i + 1
 
 
 @njit(cache=True, inline="always")
@@ -78,14 +99,14 @@ def _place_down(
             k2[i] = k2[c]
             moved = items[c]
             items[i] = moved
-            pos[moved] = i
+            pos[moved] = i + 1
             i = c
         else:
             break
     k1[i] = key1
     k2[i] = key2
     items[i] = item
-    pos[item] = i
+    pos[item] = i + 1
 
 
 @njit(cache=True, inline="always")
@@ -93,7 +114,7 @@ def heap_push(
     k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float
 ) -> int:
     """Insert ``item`` or change its key; returns the new size."""
-    i = pos[item]
+    i = pos[item] - 1
     if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and key2 > k2[i])):
         _place_down(k1, k2, items, pos, i, size, item, key1, key2)  # an increase
         return size
@@ -109,22 +130,23 @@ def heap_pop(k1: F64, k2: F64, items: I32, pos: I32, size: int) -> tuple[int, in
     """Remove the minimum; returns ``(item, new_size)``. ``size`` must be positive."""
     top = items[0]
     size -= 1
-    pos[top] = -1
-    if size > 0:
-        _place_down(k1, k2, items, pos, 0, size, items[size], k1[size], k2[size])
+    # No `if size > 0` around the sift: see the module docstring. With size == 0 the
+    # last item is top itself, written back into slot 0 and then marked absent.
+    _place_down(k1, k2, items, pos, 0, size, items[size], k1[size], k2[size])
+    pos[top] = ABSENT
     return top, size
 
 
 @njit(cache=True)
 def heap_remove(k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int) -> int:
     """Remove ``item`` if present; returns the new size."""
-    i = pos[item]
+    i = pos[item] - 1
     if i < 0:
         return size
     last = size - 1
-    pos[item] = -1
+    pos[item] = ABSENT
     if i != last:
         moved, key1, key2 = items[last], k1[last], k2[last]
         _place_up(k1, k2, items, pos, i, moved, key1, key2)
-        _place_down(k1, k2, items, pos, pos[moved], last, moved, key1, key2)
+        _place_down(k1, k2, items, pos, pos[moved] - 1, last, moved, key1, key2)
     return last

@@ -24,13 +24,12 @@ start never moved) and the test is skipped.
 The expansion loop is written for speed the way :mod:`plugins.kernels.best_first`
 is, without changing what it computes: legality by movement model
 (:func:`plugins.kernels.space.movement_mode`; each cell read once, the straight
-neighbours' freeness kept as bits for the diagonals), the heap's pop and its sift
-up for a lowered neighbour written out in the loop (same code as
-:mod:`plugins.kernels.heap`, so the same heap layout and tie-breaking: measured
-faster than the inlined functions), a single ``stamp`` read per neighbour serving
-both the lazy initialisation and the ``touched`` count, and the counters kept in
-locals. The rarer paths (under-consistent expansions, key
-increases, removals, cell changes) use the shared helpers.
+neighbours' freeness kept as bits for the diagonals), UpdateVertex of a lowered
+neighbour written out around :func:`plugins.kernels.heap.heap_push` (its g and
+whether it is queued are known there), a single ``stamp`` read per neighbour
+serving both the lazy initialisation and the ``touched`` count, and the counters
+kept in locals. The rarer paths (under-consistent expansions, cell changes) use the
+shared helpers.
 
 :func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled.
 Every edge whose legality reads that cell changes: the edges into and out of it
@@ -73,7 +72,7 @@ from plugins.kernels.changes import (
     current_grid,
     max_affected_vertices,
 )
-from plugins.kernels.heap import heap_push, heap_remove
+from plugins.kernels.heap import ABSENT, heap_pop, heap_push, heap_remove
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import (
     MODE_FOUR,
@@ -133,7 +132,7 @@ def _init(stamp: I32, g: F64, rhs: F64, pos: I32, s: int) -> None:
     if stamp[s] == 0:
         g[s] = INF
         rhs[s] = INF
-        pos[s] = -1
+        pos[s] = ABSENT
         stamp[s] = FRESH
 
 
@@ -201,12 +200,12 @@ def _update_vertex(
     rs = rhs[s]
     if gs != rs:
         m = min(gs, rs)
-        if pos[s] < 0:
+        if pos[s] == ABSENT:
             generated += 1
         size = heap_push(k1, k2, items, pos, size, s, m + h + km, m)
         if size > peak:
             peak = size
-    elif pos[s] >= 0:
+    elif pos[s] != ABSENT:
         size = heap_remove(k1, k2, items, pos, size, s)
     return size, generated, peak
 
@@ -285,39 +284,7 @@ def compute_shortest_path(
                 # expansion.
                 size = heap_push(k1, k2, items, pos, size, u, new1, mu)
                 continue
-        # Pop u (items[0]): sift the hole left at the root down, then fill it with
-        # the last item (heap_pop's loop, written out: see the module docstring).
-        size -= 1
-        pos[u] = -1
-        if size > 0:
-            lf = k1[size]
-            lh = k2[size]
-            last = items[size]
-            i = 0
-            while True:
-                ch = 2 * i + 1
-                if ch >= size:
-                    break
-                fc = k1[ch]
-                r = ch + 1
-                if r < size:
-                    fr = k1[r]
-                    if fr < fc or (fr == fc and k2[r] < k2[ch]):
-                        ch = r
-                        fc = fr
-                if fc < lf or (fc == lf and k2[ch] < lh):
-                    k1[i] = fc
-                    k2[i] = k2[ch]
-                    moved = items[ch]
-                    items[i] = moved
-                    pos[moved] = i
-                    i = ch
-                else:
-                    break
-            k1[i] = lf
-            k2[i] = lh
-            items[i] = last
-            pos[last] = i
+        _, size = heap_pop(k1, k2, items, pos, size)
         done += 1
         expansions += 1
         touched += _touch(stamp, mark, u)
@@ -346,53 +313,33 @@ def compute_shortest_path(
                 st = stamp[s]
                 if st == 0:
                     # Never initialised (g = rhs = inf, off the queue): c < inf, so it
-                    # is lowered and touched, with no read of its state.
+                    # is lowered and touched, with no read of its state (pos is only
+                    # written, for heap_push to read).
                     g[s] = INF
                     gs = INF
-                    i = -1
+                    pos[s] = ABSENT
+                    queued = False
                     stamp[s] = mark
                     touched += 1
                 elif c < rhs[s]:
                     gs = g[s]
-                    i = pos[s]
+                    queued = pos[s] != ABSENT
                     if st != mark:
                         stamp[s] = mark
                         touched += 1
                 else:
                     continue
                 rhs[s] = c
-                # UpdateVertex(s) written out, with heap_push's sift up for the usual
-                # case (a new item or a lower key); the rest as _update_vertex does it.
+                # UpdateVertex(s) written out: g(s) and whether s is queued are known.
                 if gs == c:
-                    if i >= 0:
+                    if queued:
                         size = heap_remove(k1, k2, items, pos, size, s)
                     continue
                 m = min(gs, c)
                 key1 = m + _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind) + km
-                if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and m > k2[i])):
-                    # A higher key than queued: only under a grown km (stale keys).
-                    size = heap_push(k1, k2, items, pos, size, s, key1, m)
-                else:
-                    if i < 0:
-                        generated += 1
-                        i = size
-                        size += 1
-                    while i > 0:
-                        up = (i - 1) >> 1
-                        fu = k1[up]
-                        if key1 < fu or (key1 == fu and m < k2[up]):
-                            k1[i] = fu
-                            k2[i] = k2[up]
-                            moved = items[up]
-                            items[i] = moved
-                            pos[moved] = i
-                            i = up
-                        else:
-                            break
-                    k1[i] = key1
-                    k2[i] = m
-                    items[i] = s
-                    pos[s] = i
+                if not queued:
+                    generated += 1
+                size = heap_push(k1, k2, items, pos, size, s, key1, m)
                 if size > peak:
                     peak = size
                 continue
@@ -563,7 +510,7 @@ class IncrementalSession:
         source = self._space.goal if backward else self._space.start
         self._g[source] = np.inf
         self._rhs[source] = 0.0
-        self._pos[source] = -1
+        self._pos[source] = ABSENT
         self._stamp[source] = FRESH
         h0 = float(heuristic(source, self._target(), self._space.wp, self._space.hkind))
         self._heap_size[0] = heap_push(

@@ -28,7 +28,7 @@ densely in order of first touch. A search touches a few hundred cells of a map o
 a quarter of a million, spread over it: with per-cell arrays each touch wrote three
 or four fresh pages (the page faults cost more than the jumps on 512 x 512 maps);
 now only ``slot_of`` is written sparsely. A node is closed exactly when it is off
-the heap (``pos < 0``): every touched node is pushed at once, and with a
+the heap (``pos == ABSENT``): every touched node is pushed at once, and with a
 consistent heuristic a popped node is final. Arrays come from the caller
 (``slot_of`` zeroed, the rest uninitialised), with ``heap_size`` and
 ``counters``: expansions, generated, peak OPEN size, cells scanned by jumps, nodes.
@@ -40,7 +40,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.kernels.heap import heap_pop, heap_push
+from plugins.kernels.heap import ABSENT, heap_pop, heap_push
 from plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
 from plugins.kernels.space import SQRT2, heuristic
 
@@ -127,8 +127,8 @@ def _relax(
         slot_of[j] = sj + 1
         cell[sj] = j
         g[sj] = np.inf
-        pos[sj] = -1
-    elif pos[sj] < 0:  # closed
+        pos[sj] = ABSENT
+    elif pos[sj] == ABSENT:  # closed
         return size
     ax = abs(j % wp - p % wp)
     ay = abs(j // wp - p // wp)

@@ -47,7 +47,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from plugins.contract import Budget, Planner, PlanResult, Problem, Status
-from plugins.kernels.heap import heap_pop, heap_push
+from plugins.kernels.heap import ABSENT, heap_pop, heap_push
 from plugins.kernels.space import SQRT2, SearchSpace, heuristic
 
 __all__ = [
@@ -201,7 +201,7 @@ def _iterate(
     g[s] = 0.0
     parent[s] = -1
     state[s] = _OPEN
-    pos[s] = -1
+    pos[s] = ABSENT
     touched[0] = s
     n_touched = 1
     hs = _h(h, s, goal, wp, hkind, counters)
@@ -228,7 +228,7 @@ def _iterate(
             gq = gp + costs[k]
             if sq == _NEW:
                 state[q] = _OPEN
-                pos[q] = -1
+                pos[q] = ABSENT
                 touched[n_touched] = q
                 n_touched += 1
             elif gq >= g[q]:

@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from plugins.kernels.heap import heap_arrays, heap_pop, heap_push, heap_remove
+from plugins.kernels.heap import ABSENT, heap_arrays, heap_pop, heap_push, heap_remove
 
 OPS = st.lists(
     st.tuples(st.sampled_from(["push", "push", "pop", "remove"]), st.integers(0, 29),
@@ -35,10 +35,10 @@ def test_heap_matches_a_model(ops: list[tuple[str, int, int, int]]) -> None:
             model.pop(item, None)
         assert size == len(model)
         for j in range(size):
-            assert pos[items[j]] == j
+            assert pos[items[j]] == j + 1  # slot + 1
             assert (k1[j], k2[j]) == model[int(items[j])]
             if j:
                 up = (j - 1) // 2
                 assert (k1[up], k2[up]) <= (k1[j], k2[j])
         absent = np.setdiff1d(np.arange(n), list(model))
-        assert (pos[absent] == -1).all()
+        assert (pos[absent] == ABSENT).all()

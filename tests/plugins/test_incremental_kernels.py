@@ -105,7 +105,7 @@ class _PoisonedSessions(Planner):
         unset = session._stamp == 0
         session._g[unset] = -1.0
         session._rhs[unset] = -2.0
-        session._pos[unset] = 0
+        session._pos[unset] = 1  # slot 0 (pos is slot + 1)
         return session
 
     def plan(self, problem: Problem, params: Planner.Params, budget: Budget) -> PlanResult:
@@ -141,7 +141,7 @@ def assert_queue_invariant(session: IncrementalSession) -> None:
     g = np.where(init, session._g, np.inf)
     rhs = np.where(init, session._rhs, np.inf)
     assert sorted(items.tolist()) == np.flatnonzero(g != rhs).tolist()
-    assert np.array_equal(session._pos[items], np.arange(size))
+    assert np.array_equal(session._pos[items], np.arange(1, size + 1))  # slot + 1
     k1, k2 = session._k1[:size], session._k2[:size]
     m = np.minimum(g[items], rhs[items])
     assert np.array_equal(k2, m)
