@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from plugins.contract import Budget, PlanResult, Problem, Status
 from plugins.grid import SQRT2
-from plugins.kernels.heap import ABSENT, heap_pop, heap_push
+from plugins.kernels.heap import ABSENT, heap_lower, heap_pop, heap_push
 from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
 from plugins.kernels.space import (
     H_ZERO,
@@ -119,7 +119,8 @@ def _best_first_kernel(
             f = gq + weight * h
             if pq == UNSEEN:
                 touched += 1
-            size = heap_push(k1, k2, items, pos, size, q, f, h)
+            # g only drops, h is fixed: the key of a queued state only drops.
+            size = heap_lower(k1, k2, items, pos, size, q, f, h, pq)
             generated += 1
         if size > peak:
             peak = size

@@ -36,7 +36,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["ABSENT", "heap_arrays", "heap_pop", "heap_push", "heap_remove"]
+__all__ = ["ABSENT", "heap_arrays", "heap_lower", "heap_pop", "heap_push", "heap_remove"]
 
 F64 = NDArray[np.float64]
 I32 = NDArray[np.int32]
@@ -110,19 +110,39 @@ def _place_down(
 
 
 @njit(cache=True, inline="always")
-def heap_push(
-    k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float
-) -> int:
-    """Insert ``item`` or change its key; returns the new size."""
-    i = pos[item] - 1
-    if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and key2 > k2[i])):
-        _place_down(k1, k2, items, pos, i, size, item, key1, key2)  # an increase
-        return size
+def heap_lower(
+    k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float,
+    pos_item: int,
+) -> int:  # fmt: skip
+    """Insert ``item`` or lower its key (never raise it: :func:`heap_push`); the new size.
+
+    ``pos_item`` is ``pos[item]`` as the caller read it (after the last heap call).
+    For kernels whose keys only drop while queued (A*: ``g`` drops, ``h`` is fixed)
+    and which have just read ``pos[item]`` to classify the state: measured against
+    the loops written out, :func:`heap_push` there cost 2-4 % of A*'s time on
+    250 x 250 random grids (its test for a raised key), and reading ``pos[item]``
+    again here 1-3 % (the stores in between, to ``g`` and ``parent``, may alias
+    ``pos`` as far as the compiler knows, so the load is repeated).
+    """
+    i = pos_item - 1
     if i < 0:
         i = size
         size += 1
     _place_up(k1, k2, items, pos, i, item, key1, key2)
     return size
+
+
+@njit(cache=True, inline="always")
+def heap_push(
+    k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float
+) -> int:
+    """Insert ``item`` or change its key; returns the new size."""
+    at = pos[item]
+    i = at - 1
+    if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and key2 > k2[i])):
+        _place_down(k1, k2, items, pos, i, size, item, key1, key2)  # a raise
+        return size
+    return heap_lower(k1, k2, items, pos, size, item, key1, key2, at)
 
 
 @njit(cache=True, inline="always")

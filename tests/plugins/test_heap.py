@@ -6,10 +6,10 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from plugins.kernels.heap import ABSENT, heap_arrays, heap_pop, heap_push, heap_remove
+from plugins.kernels.heap import ABSENT, heap_arrays, heap_lower, heap_pop, heap_push, heap_remove
 
 OPS = st.lists(
-    st.tuples(st.sampled_from(["push", "push", "pop", "remove"]), st.integers(0, 29),
+    st.tuples(st.sampled_from(["push", "push", "lower", "pop", "remove"]), st.integers(0, 29),
               st.integers(0, 4), st.integers(0, 2)),
     max_size=120,
 )  # fmt: skip
@@ -26,6 +26,12 @@ def test_heap_matches_a_model(ops: list[tuple[str, int, int, int]]) -> None:
         if op == "push":  # insert, decrease or increase
             size = heap_push(k1, k2, items, pos, size, item, float(a), float(b))
             model[item] = (float(a), float(b))
+        elif op == "lower":  # insert or decrease only: a raise is heap_push's
+            key = (float(a), float(b))
+            if item in model and key > model[item]:
+                continue
+            size = heap_lower(k1, k2, items, pos, size, item, key[0], key[1], int(pos[item]))
+            model[item] = key
         elif op == "pop" and model:
             best = min(model.values())
             top, size = heap_pop(k1, k2, items, pos, size)
