@@ -13,21 +13,25 @@ Every function here except :func:`heap_remove` is ``inline="always"``: numba spl
 it into the calling kernel at the IR level, so no call with array arguments sits in
 a search loop. Called from Python they are ordinary compiled functions.
 
-Kernels use these functions rather than writing the loops out: the same heap
-layout, and so the same tie-breaking, everywhere. That costs nothing as long as
-every array argument is used on every path through the inlined function. Numba
-binds the arguments of an inlined function to new variables, one reference count
-increment each, and decrements them where they die; its reference-count pruning
-removes the pair only when one decrement closes every path. :func:`heap_pop` once
-skipped the sift when the heap ran empty (``if size > 0``): the arrays then died on
-two paths, four increments and four decrements (``NRT_incref``/``NRT_decref`` calls
-for ``k1``, ``k2``, ``items``, ``pos``) stayed in every pop of the calling loop, and
-an A* expansion took 172 ns against 140 ns with the loop written out (a kernel
-timing outside the repository, on the MovingAI game-map scenarios). Neither the
-``(item, size)`` tuple, nor this slot encoding against ``-1`` for absent, nor
-:func:`heap_push`'s test for an increased key measured above noise there. So
-:func:`heap_pop` sifts unconditionally (with one item left the sift writes it back
-into slot 0, then ``pos`` marks it absent): keep it branch-free over the arrays.
+Kernels use these functions rather than writing the loops out: one heap layout,
+and so one tie-breaking, everywhere. Against the loops written out (best_first's
+A* and Dijkstra, incremental's LPA* and D* Lite, timed side by side) they cost
+nothing, under two rules the measurements gave:
+
+* An inlined function uses every array argument on every path. numba binds an
+  inlined function's arguments to new variables, a reference-count increment
+  each, with the decrement where the variable dies. When the arrays died on two
+  paths (heap_pop skipped the sift under ``if size > 0``) the pairs survived
+  numba's reference-count pruning: four ``NRT_incref`` and four ``NRT_decref``
+  calls (``k1``, ``k2``, ``items``, ``pos``) per pop in the calling loop, and an A*
+  expansion took 172 ns against 140 ns with the loop written out (MovingAI
+  game-map scenarios). So :func:`heap_pop` sifts unconditionally: with one item
+  left the sift writes it back into slot 0, and ``pos`` then marks it absent.
+* A hot loop whose keys only drop calls :func:`heap_lower` with the ``pos`` value
+  it already read (see there for what that saves).
+
+Neither the ``(item, size)`` tuple :func:`heap_pop` returns nor the ``pos``
+encoding (``slot + 1`` against ``-1`` for absent) measured above noise.
 """
 
 from __future__ import annotations

@@ -284,7 +284,7 @@ def compute_shortest_path(
                 # expansion.
                 size = heap_push(k1, k2, items, pos, size, u, new1, mu)
                 continue
-        _, size = heap_pop(k1, k2, items, pos, size)
+        _, size = heap_pop(k1, k2, items, pos, size)  # u, peeked above
         done += 1
         expansions += 1
         touched += _touch(stamp, mark, u)
