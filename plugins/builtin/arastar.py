@@ -95,7 +95,9 @@ class ARAStarPlanner(Planner):
         epsilon = params.initial_epsilon
         g[space.start] = 0.0
         h0 = heuristic(space.start, goal, wp, hkind)
-        heap_size[0] = heap_push(k1, k2, items, pos, 0, space.start, epsilon * h0, h0)
+        heap_size[0] = heap_push(
+            k1, k2, items, pos, 0, space.start, epsilon * h0, h0, int(pos[space.start])
+        )
         counters[1] = counters[2] = 1
 
         solutions: list[Solution] = []

@@ -72,9 +72,8 @@ class JPSPlanner(Planner):
         cell[0] = space.start
         g[0] = 0.0
         parent[0] = -1
-        pos[0] = ABSENT
         h0 = heuristic(space.start, goal, wp, hkind)
-        heap_size[0] = heap_push(k1, k2, items, pos, 0, 0, h0, h0)
+        heap_size[0] = heap_push(k1, k2, items, pos, 0, 0, h0, h0, ABSENT)
         counters[1] = counters[2] = counters[4] = 1
 
         def step(limit: int) -> int:

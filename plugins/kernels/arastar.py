@@ -75,7 +75,7 @@ def improve_path(
                 parent[q] = p
                 if closed[q] != pass_id:
                     h = heuristic(q, goal, wp, hkind)
-                    size = heap_push(k1, k2, items, pos, size, q, gq + epsilon * h, h)
+                    size = heap_push(k1, k2, items, pos, size, q, gq + epsilon * h, h, pos[q])
                     counters[1] += 1
                     if size > counters[2]:
                         counters[2] = size
@@ -114,7 +114,7 @@ def rekey(
     for i in range(m):
         s = incons[i]
         h = heuristic(s, goal, wp, hkind)
-        size = heap_push(k1, k2, items, pos, size, s, g[s] + epsilon * h, h)
+        size = heap_push(k1, k2, items, pos, size, s, g[s] + epsilon * h, h, pos[s])
     heap_size[0] = size
     n_incons[0] = 0
 

@@ -203,7 +203,7 @@ def best_first_search(
     g[start] = 0.0
     parent[start] = -1
     heap_size = np.zeros(1, dtype=np.int64)
-    heap_size[0] = heap_push(k1, k2, items, pos, 0, start, weight * h0, h0)
+    heap_size[0] = heap_push(k1, k2, items, pos, 0, start, weight * h0, h0, int(pos[start]))
     counters[1:] = 1
 
     def step(limit: int) -> int:

@@ -150,7 +150,9 @@ def _insert(
     kk[x] = kx
     tag[x] = OPEN
     r[x] = focus_id
-    size = heap_push(k1, k2, items, pos, size, x, kx + _g(x, robot, wp, hkind) + d_curr, kx)
+    size = heap_push(
+        k1, k2, items, pos, size, x, kx + _g(x, robot, wp, hkind) + d_curr, kx, pos[x]
+    )
     counters[1] += 1
     if size > counters[2]:
         counters[2] = size
@@ -175,7 +177,7 @@ def _process(
                 break
             r[top] = focus_id
             key = kk[top] + _g(top, robot, wp, hkind) + d_curr
-            size = heap_push(k1, k2, items, pos, size, top, key, kk[top])
+            size = heap_push(k1, k2, items, pos, size, top, key, kk[top], pos[top])
         fval = INF
         kval = INF
         if size > 0:

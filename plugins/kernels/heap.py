@@ -27,8 +27,9 @@ nothing, under two rules the measurements gave:
   expansion took 172 ns against 140 ns with the loop written out (MovingAI
   game-map scenarios). So :func:`heap_pop` sifts unconditionally: with one item
   left the sift writes it back into slot 0, and ``pos`` then marks it absent.
-* A hot loop whose keys only drop calls :func:`heap_lower` with the ``pos`` value
-  it already read (see there for what that saves).
+* Key changes take ``pos[item]`` from the caller, who has usually read it anyway
+  (:func:`heap_push`), and a hot loop whose keys only drop skips the test for a
+  raised key (:func:`heap_lower`): see there for what each saves.
 
 Neither the ``(item, size)`` tuple :func:`heap_pop` returns nor the ``pos``
 encoding (``slot + 1`` against ``-1`` for absent) measured above noise.
@@ -114,19 +115,37 @@ def _place_down(
 
 
 @njit(cache=True, inline="always")
+def heap_push(
+    k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float,
+    pos_item: int,
+) -> int:  # fmt: skip
+    """Insert ``item`` or change its key; returns the new size.
+
+    ``pos_item`` is ``pos[item]`` as the caller read it (no heap call since), or
+    :data:`ABSENT` for an item the caller knows is not queued (its ``pos`` need not
+    have been written then). Kernels usually have it at hand, having classified the
+    item; passing it saves a load the compiler repeats, since the stores in between
+    (to ``g``, ``parent``, ...) may alias ``pos`` as far as it knows. Measured: D*
+    Lite and LPA* 1-2 % faster with it than with ``pos[item]`` read here.
+    """
+    i = pos_item - 1
+    if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and key2 > k2[i])):
+        _place_down(k1, k2, items, pos, i, size, item, key1, key2)  # a raise
+        return size
+    return heap_lower(k1, k2, items, pos, size, item, key1, key2, pos_item)
+
+
+@njit(cache=True, inline="always")
 def heap_lower(
     k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float,
     pos_item: int,
 ) -> int:  # fmt: skip
-    """Insert ``item`` or lower its key (never raise it: :func:`heap_push`); the new size.
+    """:func:`heap_push` for a key that is new or not above the queued one.
 
-    ``pos_item`` is ``pos[item]`` as the caller read it (after the last heap call).
-    For kernels whose keys only drop while queued (A*: ``g`` drops, ``h`` is fixed)
-    and which have just read ``pos[item]`` to classify the state: measured against
-    the loops written out, :func:`heap_push` there cost 2-4 % of A*'s time on
-    250 x 250 random grids (its test for a raised key), and reading ``pos[item]``
-    again here 1-3 % (the stores in between, to ``g`` and ``parent``, may alias
-    ``pos`` as far as the compiler knows, so the load is repeated).
+    Saves heap_push's test for a raised key, for kernels whose keys only drop while
+    queued (A*: ``g`` drops, ``h`` is fixed). Measured on A*: 2-4 % of its time on
+    250 x 250 random grids when ``pos[item]`` was also read in the function, about
+    1 % on the game maps with it passed in.
     """
     i = pos_item - 1
     if i < 0:
@@ -134,19 +153,6 @@ def heap_lower(
         size += 1
     _place_up(k1, k2, items, pos, i, item, key1, key2)
     return size
-
-
-@njit(cache=True, inline="always")
-def heap_push(
-    k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float
-) -> int:
-    """Insert ``item`` or change its key; returns the new size."""
-    at = pos[item]
-    i = at - 1
-    if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and key2 > k2[i])):
-        _place_down(k1, k2, items, pos, i, size, item, key1, key2)  # a raise
-        return size
-    return heap_lower(k1, k2, items, pos, size, item, key1, key2, at)
 
 
 @njit(cache=True, inline="always")

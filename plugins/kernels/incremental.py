@@ -26,7 +26,7 @@ is, without changing what it computes: legality by movement model
 (:func:`plugins.kernels.space.movement_mode`; each cell read once, the straight
 neighbours' freeness kept as bits for the diagonals), UpdateVertex of a lowered
 neighbour written out around :func:`plugins.kernels.heap.heap_push` (its g and
-whether it is queued are known there), a single ``stamp`` read per neighbour
+pos are known there), a single ``stamp`` read per neighbour
 serving both the lazy initialisation and the ``touched`` count, and the counters
 kept in locals. The rarer paths (under-consistent expansions, cell changes) use the
 shared helpers.
@@ -202,7 +202,7 @@ def _update_vertex(
         m = min(gs, rs)
         if pos[s] == ABSENT:
             generated += 1
-        size = heap_push(k1, k2, items, pos, size, s, m + h + km, m)
+        size = heap_push(k1, k2, items, pos, size, s, m + h + km, m, pos[s])
         if size > peak:
             peak = size
     elif pos[s] != ABSENT:
@@ -282,7 +282,7 @@ def compute_shortest_path(
             if t1 < new1 or (t1 == new1 and t2 < mu):
                 # The key was computed under an older km (or start): refresh it, no
                 # expansion.
-                size = heap_push(k1, k2, items, pos, size, u, new1, mu)
+                size = heap_push(k1, k2, items, pos, size, u, new1, mu, pos[u])
                 continue
         _, size = heap_pop(k1, k2, items, pos, size)  # u, peeked above
         done += 1
@@ -313,24 +313,24 @@ def compute_shortest_path(
                 st = stamp[s]
                 if st == 0:
                     # Never initialised (g = rhs = inf, off the queue): c < inf, so it
-                    # is lowered and touched, with no read of its state (pos is only
-                    # written, for heap_push to read).
+                    # is lowered and touched, with no read of its state.
                     g[s] = INF
                     gs = INF
-                    pos[s] = ABSENT
+                    at = ABSENT  # its pos is garbage: heap_push writes it
                     queued = False
                     stamp[s] = mark
                     touched += 1
                 elif c < rhs[s]:
                     gs = g[s]
-                    queued = pos[s] != ABSENT
+                    at = pos[s]
+                    queued = at != ABSENT
                     if st != mark:
                         stamp[s] = mark
                         touched += 1
                 else:
                     continue
                 rhs[s] = c
-                # UpdateVertex(s) written out: g(s) and whether s is queued are known.
+                # UpdateVertex(s) written out: g(s) and pos(s) are known here.
                 if gs == c:
                     if queued:
                         size = heap_remove(k1, k2, items, pos, size, s)
@@ -339,7 +339,7 @@ def compute_shortest_path(
                 key1 = m + _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind) + km
                 if not queued:
                     generated += 1
-                size = heap_push(k1, k2, items, pos, size, s, key1, m)
+                size = heap_push(k1, k2, items, pos, size, s, key1, m, at)
                 if size > peak:
                     peak = size
                 continue
@@ -514,7 +514,7 @@ class IncrementalSession:
         self._stamp[source] = FRESH
         h0 = float(heuristic(source, self._target(), self._space.wp, self._space.hkind))
         self._heap_size[0] = heap_push(
-            self._k1, self._k2, self._items, self._pos, 0, source, h0, 0.0
+            self._k1, self._k2, self._items, self._pos, 0, source, h0, 0.0, ABSENT
         )
 
     # -- views -----------------------------------------------------------------------

@@ -138,7 +138,7 @@ def _relax(
         g[sj] = gj
         parent[sj] = ps
         h = heuristic(j, goal, wp, hkind)
-        size = heap_push(k1, k2, items, pos, size, sj, gj + h, h)
+        size = heap_push(k1, k2, items, pos, size, sj, gj + h, h, pos[sj])
         counters[1] += 1
         if size > counters[2]:
             counters[2] = size

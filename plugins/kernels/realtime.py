@@ -164,7 +164,7 @@ def _learn_dijkstra(
     for i in range(n_touched):
         t = touched[i]
         if state[t] == _OPEN:
-            size = heap_push(k1, k2, items, pos, size, t, h[t], 0.0)
+            size = heap_push(k1, k2, items, pos, size, t, h[t], 0.0, pos[t])
     pending = n_closed
     while size > 0 and pending > 0:
         p, size = heap_pop(k1, k2, items, pos, size)
@@ -181,7 +181,7 @@ def _learn_dijkstra(
             v = hp + costs[k]
             if v < h[q]:
                 h[q] = v
-                size = heap_push(k1, k2, items, pos, size, q, v, 0.0)
+                size = heap_push(k1, k2, items, pos, size, q, v, 0.0, pos[q])
     for i in range(n_closed):
         c = closed[i]
         if saved[i] > h[c]:
@@ -201,11 +201,10 @@ def _iterate(
     g[s] = 0.0
     parent[s] = -1
     state[s] = _OPEN
-    pos[s] = ABSENT
     touched[0] = s
     n_touched = 1
     hs = _h(h, s, goal, wp, hkind, counters)
-    size = heap_push(k1, k2, items, pos, 0, s, hs, hs)
+    size = heap_push(k1, k2, items, pos, 0, s, hs, hs, ABSENT)
     n_closed = 0
     n_moves = offsets.shape[0]
     peak = 1
@@ -236,7 +235,7 @@ def _iterate(
             g[q] = gq
             parent[q] = p
             hq = _h(h, q, goal, wp, hkind, counters)
-            size = heap_push(k1, k2, items, pos, size, q, gq + hq, hq)
+            size = heap_push(k1, k2, items, pos, size, q, gq + hq, hq, pos[q])
             counters[GENERATED] += 1
         if size > peak:
             peak = size

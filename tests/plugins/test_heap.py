@@ -24,7 +24,7 @@ def test_heap_matches_a_model(ops: list[tuple[str, int, int, int]]) -> None:
     model: dict[int, tuple[float, float]] = {}
     for op, item, a, b in ops:
         if op == "push":  # insert, decrease or increase
-            size = heap_push(k1, k2, items, pos, size, item, float(a), float(b))
+            size = heap_push(k1, k2, items, pos, size, item, float(a), float(b), int(pos[item]))
             model[item] = (float(a), float(b))
         elif op == "lower":  # insert or decrease only: a raise is heap_push's
             key = (float(a), float(b))
