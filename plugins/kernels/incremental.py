@@ -25,11 +25,10 @@ The expansion loop is written for speed the way :mod:`plugins.kernels.best_first
 is, without changing what it computes: legality by movement model
 (:func:`plugins.kernels.space.movement_mode`; each cell read once, the straight
 neighbours' freeness kept as bits for the diagonals), UpdateVertex of a lowered
-neighbour written out around :func:`plugins.kernels.heap.heap_push` (its g and
-pos are known there), a single ``stamp`` read per neighbour
-serving both the lazy initialisation and the ``touched`` count, and the counters
-kept in locals. The rarer paths (under-consistent expansions, cell changes) use the
-shared helpers.
+neighbour written out around :func:`plugins.kernels.heap.heap_push` (its g and pos
+are known there), a single ``stamp`` read per neighbour serving both the lazy
+initialisation and the ``touched`` count, and the counters kept in locals. The
+rarer paths (under-consistent expansions, cell changes) use the shared helpers.
 
 :func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled.
 Every edge whose legality reads that cell changes: the edges into and out of it
