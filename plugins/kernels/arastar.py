@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.kernels.heap import heap_pop, heap_push
+from plugins.kernels.heap import ABSENT, heap_pop, heap_push
 from plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
 from plugins.kernels.space import heuristic
 
@@ -75,7 +75,7 @@ def improve_path(
                 parent[q] = p
                 if closed[q] != pass_id:
                     h = heuristic(q, goal, wp, hkind)
-                    size = heap_push(k1, k2, items, pos, size, q, gq + epsilon * h, h)
+                    size = heap_push(k1, k2, items, pos, size, q, gq + epsilon * h, h, pos[q])
                     counters[1] += 1
                     if size > counters[2]:
                         counters[2] = size
@@ -107,14 +107,14 @@ def rekey(
     size = heap_size[0]
     for i in range(size):
         s = items[i]
-        pos[s] = -1
+        pos[s] = ABSENT
         incons[m] = s
         m += 1
     size = 0
     for i in range(m):
         s = incons[i]
         h = heuristic(s, goal, wp, hkind)
-        size = heap_push(k1, k2, items, pos, size, s, g[s] + epsilon * h, h)
+        size = heap_push(k1, k2, items, pos, size, s, g[s] + epsilon * h, h, pos[s])
     heap_size[0] = size
     n_incons[0] = 0
 

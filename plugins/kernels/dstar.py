@@ -140,7 +140,9 @@ def _insert(
     kk[x] = kx
     tag[x] = OPEN
     r[x] = focus_id
-    size = heap_push(k1, k2, items, pos, size, x, kx + _g(x, robot, wp, hkind) + d_curr, kx)
+    size = heap_push(
+        k1, k2, items, pos, size, x, kx + _g(x, robot, wp, hkind) + d_curr, kx, pos[x]
+    )
     counters[1] += 1
     if size > counters[2]:
         counters[2] = size
@@ -165,7 +167,7 @@ def _process(
                 break
             r[top] = focus_id
             key = kk[top] + _g(top, robot, wp, hkind) + d_curr
-            size = heap_push(k1, k2, items, pos, size, top, key, kk[top])
+            size = heap_push(k1, k2, items, pos, size, top, key, kk[top], pos[top])
         fval = INF
         kval = INF
         if size > 0:
@@ -377,6 +379,7 @@ class DStarSession:
         self._tag = np.zeros(n, dtype=np.uint8)
         self._b = np.full(n, -1, dtype=np.int32)
         self._r = np.zeros(n, dtype=np.int32)
+        # pos comes zeroed (the heap's ABSENT): every state starts off the queue.
         self._k1, self._k2, self._items, self._pos = heap_arrays(n, n)
         self._heap_size = np.zeros(1, dtype=np.int64)
         self._counters = np.zeros(_COUNTERS, dtype=np.int64)

@@ -1,15 +1,38 @@
 """An indexed binary min-heap over parallel numpy arrays, keyed lexicographically
-on ``(k1, k2)``, with ``pos[item]`` giving an item's slot (``-1`` when absent), so
-keys can be decreased, increased or removed in O(log n).
+on ``(k1, k2)``, with ``pos[item]`` giving an item's slot, so keys can be decreased,
+increased or removed in O(log n).
+
+``pos[item]`` is ``slot + 1`` while the item is on the heap and :data:`ABSENT` (0)
+once it is off it, so ``np.zeros`` initialises ``pos`` without touching memory (the
+OS zeroes pages on first use: a short search on a large grid does not pay for the
+whole grid). Any value ``<= 0`` reads as "not on the heap"; the negative ones are
+the caller's to use (best_first marks closed states ``-1``).
 
 Sifts move a hole rather than swapping (one write per level instead of three).
 Every function here except :func:`heap_remove` is ``inline="always"``: numba splices
-it into the calling kernel at the IR level, so the arrays are not reference-counted
-per call (which on a hot path costs more than the sift itself). Called from Python
-they are ordinary compiled functions.
-:mod:`plugins.kernels.best_first` and the expansion loop of
-:mod:`plugins.kernels.incremental` keep hand-inlined copies of the same loops: they
-measured faster still (see the comment in best_first and incremental's docstring).
+it into the calling kernel at the IR level, so no call with array arguments sits in
+a search loop. Called from Python they are ordinary compiled functions.
+
+Kernels use these functions rather than writing the loops out: one heap layout,
+and so one tie-breaking, everywhere. Against the loops written out (best_first's
+A* and Dijkstra, incremental's LPA* and D* Lite, timed side by side) they cost
+nothing, under two rules the measurements gave:
+
+* An inlined function uses every array argument on every path. numba binds an
+  inlined function's arguments to new variables, a reference-count increment
+  each, with the decrement where the variable dies. When the arrays died on two
+  paths (heap_pop skipped the sift under ``if size > 0``) the pairs survived
+  numba's reference-count pruning: four ``NRT_incref`` and four ``NRT_decref``
+  calls (``k1``, ``k2``, ``items``, ``pos``) per pop in the calling loop, and an A*
+  expansion took 172 ns against 140 ns with the loop written out (MovingAI
+  game-map scenarios). So :func:`heap_pop` sifts unconditionally: with one item
+  left the sift writes it back into slot 0, and ``pos`` then marks it absent.
+* Key changes take ``pos[item]`` from the caller, who has usually read it anyway
+  (:func:`heap_push`), and a hot loop whose keys only drop skips the test for a
+  raised key (:func:`heap_lower`): see there for what each saves.
+
+Neither the ``(item, size)`` tuple :func:`heap_pop` returns nor the ``pos``
+encoding (``slot + 1`` against ``-1`` for absent) measured above noise.
 """
 
 from __future__ import annotations
@@ -18,10 +41,13 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["heap_arrays", "heap_pop", "heap_push", "heap_remove"]
+__all__ = ["ABSENT", "heap_arrays", "heap_lower", "heap_pop", "heap_push", "heap_remove"]
 
 F64 = NDArray[np.float64]
 I32 = NDArray[np.int32]
+
+#: ``pos`` of an item not on the heap (what the heap writes when one leaves it).
+ABSENT = 0
 
 
 def heap_arrays(capacity: int, n_items: int) -> tuple[F64, F64, I32, I32]:
@@ -30,7 +56,7 @@ def heap_arrays(capacity: int, n_items: int) -> tuple[F64, F64, I32, I32]:
         np.empty(capacity, dtype=np.float64),
         np.empty(capacity, dtype=np.float64),
         np.empty(capacity, dtype=np.int32),
-        np.full(n_items, -1, dtype=np.int32),
+        np.zeros(n_items, dtype=np.int32),
     )
 
 
@@ -47,14 +73,14 @@ def _place_up(
             k2[i] = k2[up]
             moved = items[up]
             items[i] = moved
-            pos[moved] = i
+            pos[moved] = i + 1
             i = up
         else:
             break
     k1[i] = key1
     k2[i] = key2
     items[i] = item
-    pos[item] = i
+    pos[item] = i + 1
 
 
 @njit(cache=True, inline="always")
@@ -78,25 +104,50 @@ def _place_down(
             k2[i] = k2[c]
             moved = items[c]
             items[i] = moved
-            pos[moved] = i
+            pos[moved] = i + 1
             i = c
         else:
             break
     k1[i] = key1
     k2[i] = key2
     items[i] = item
-    pos[item] = i
+    pos[item] = i + 1
 
 
 @njit(cache=True, inline="always")
 def heap_push(
-    k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float
-) -> int:
-    """Insert ``item`` or change its key; returns the new size."""
-    i = pos[item]
+    k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float,
+    pos_item: int,
+) -> int:  # fmt: skip
+    """Insert ``item`` or change its key; returns the new size.
+
+    ``pos_item`` is ``pos[item]`` as the caller read it (no heap call since), or
+    :data:`ABSENT` for an item the caller knows is not queued (its ``pos`` need not
+    have been written then). Kernels usually have it at hand, having classified the
+    item; passing it saves a load the compiler repeats, since the stores in between
+    (to ``g``, ``parent``, ...) may alias ``pos`` as far as it knows. Measured: D*
+    Lite and LPA* 1-2 % faster with it than with ``pos[item]`` read here.
+    """
+    i = pos_item - 1
     if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and key2 > k2[i])):
-        _place_down(k1, k2, items, pos, i, size, item, key1, key2)  # an increase
+        _place_down(k1, k2, items, pos, i, size, item, key1, key2)  # a raise
         return size
+    return heap_lower(k1, k2, items, pos, size, item, key1, key2, pos_item)
+
+
+@njit(cache=True, inline="always")
+def heap_lower(
+    k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float,
+    pos_item: int,
+) -> int:  # fmt: skip
+    """:func:`heap_push` for a key that is new or not above the queued one.
+
+    Saves heap_push's test for a raised key, for kernels whose keys only drop while
+    queued (A*: ``g`` drops, ``h`` is fixed). Measured on A*: 2-4 % of its time on
+    250 x 250 random grids when ``pos[item]`` was also read in the function, about
+    1 % on the game maps with it passed in.
+    """
+    i = pos_item - 1
     if i < 0:
         i = size
         size += 1
@@ -109,22 +160,23 @@ def heap_pop(k1: F64, k2: F64, items: I32, pos: I32, size: int) -> tuple[int, in
     """Remove the minimum; returns ``(item, new_size)``. ``size`` must be positive."""
     top = items[0]
     size -= 1
-    pos[top] = -1
-    if size > 0:
-        _place_down(k1, k2, items, pos, 0, size, items[size], k1[size], k2[size])
+    # No `if size > 0` around the sift: see the module docstring. With size == 0 the
+    # last item is top itself, written back into slot 0 and then marked absent.
+    _place_down(k1, k2, items, pos, 0, size, items[size], k1[size], k2[size])
+    pos[top] = ABSENT
     return top, size
 
 
 @njit(cache=True)
 def heap_remove(k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int) -> int:
     """Remove ``item`` if present; returns the new size."""
-    i = pos[item]
+    i = pos[item] - 1
     if i < 0:
         return size
     last = size - 1
-    pos[item] = -1
+    pos[item] = ABSENT
     if i != last:
         moved, key1, key2 = items[last], k1[last], k2[last]
         _place_up(k1, k2, items, pos, i, moved, key1, key2)
-        _place_down(k1, k2, items, pos, pos[moved], last, moved, key1, key2)
+        _place_down(k1, k2, items, pos, pos[moved] - 1, last, moved, key1, key2)
     return last

@@ -47,7 +47,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from plugins.contract import Budget, Planner, PlanResult, Problem, Status
-from plugins.kernels.heap import heap_pop, heap_push
+from plugins.kernels.heap import ABSENT, heap_pop, heap_push
 from plugins.kernels.space import SQRT2, SearchSpace, heuristic
 
 __all__ = [
@@ -164,7 +164,7 @@ def _learn_dijkstra(
     for i in range(n_touched):
         t = touched[i]
         if state[t] == _OPEN:
-            size = heap_push(k1, k2, items, pos, size, t, h[t], 0.0)
+            size = heap_push(k1, k2, items, pos, size, t, h[t], 0.0, pos[t])
     pending = n_closed
     while size > 0 and pending > 0:
         p, size = heap_pop(k1, k2, items, pos, size)
@@ -181,7 +181,7 @@ def _learn_dijkstra(
             v = hp + costs[k]
             if v < h[q]:
                 h[q] = v
-                size = heap_push(k1, k2, items, pos, size, q, v, 0.0)
+                size = heap_push(k1, k2, items, pos, size, q, v, 0.0, pos[q])
     for i in range(n_closed):
         c = closed[i]
         if saved[i] > h[c]:
@@ -201,11 +201,10 @@ def _iterate(
     g[s] = 0.0
     parent[s] = -1
     state[s] = _OPEN
-    pos[s] = -1
     touched[0] = s
     n_touched = 1
     hs = _h(h, s, goal, wp, hkind, counters)
-    size = heap_push(k1, k2, items, pos, 0, s, hs, hs)
+    size = heap_push(k1, k2, items, pos, 0, s, hs, hs, ABSENT)
     n_closed = 0
     n_moves = offsets.shape[0]
     peak = 1
@@ -228,7 +227,7 @@ def _iterate(
             gq = gp + costs[k]
             if sq == _NEW:
                 state[q] = _OPEN
-                pos[q] = -1
+                pos[q] = ABSENT
                 touched[n_touched] = q
                 n_touched += 1
             elif gq >= g[q]:
@@ -236,7 +235,7 @@ def _iterate(
             g[q] = gq
             parent[q] = p
             hq = _h(h, q, goal, wp, hkind, counters)
-            size = heap_push(k1, k2, items, pos, size, q, gq + hq, hq)
+            size = heap_push(k1, k2, items, pos, size, q, gq + hq, hq, pos[q])
             counters[GENERATED] += 1
         if size > peak:
             peak = size
