@@ -23,7 +23,7 @@ start never moved) and the test is skipped.
 
 Costs are compared within :data:`plugins.kernels.space.COST_EPS`
 (:func:`~plugins.kernels.space.costs_differ`): consistency, the lowering of an
-``rhs``, the test that an ``rhs`` came through a raised cell, and the targets's
+``rhs``, the test that an ``rhs`` came through a raised cell, and the target's
 consistency at the stop. Equal costs summed along different routes differ by an
 ulp; compared exactly, each such ulp counted as a change and started a wave through
 every cell behind it (on open ground a replan re-expanded up to 8.7 times the cells
