@@ -27,6 +27,7 @@ from plugins.kernels.space import (
     STRAIGHT_SIDES,
     SearchSpace,
     heuristic,
+    heuristic_xy,
     movement_mode,
 )
 
@@ -43,20 +44,6 @@ U8 = NDArray[np.uint8]
 I32 = NDArray[np.int32]
 I64 = NDArray[np.int64]
 F64 = NDArray[np.float64]
-
-
-@njit(cache=True)
-def _h(qx: int, qy: int, gx: int, gy: int, hkind: int) -> float:
-    # From coordinates, not flat indices: no integer division per generated state.
-    if hkind == 0:
-        return 0.0
-    dx = float(abs(qx - gx))
-    dy = float(abs(qy - gy))
-    if hkind == 1:
-        if dx > dy:
-            return dx + (SQRT2 - 1.0) * dy
-        return dy + (SQRT2 - 1.0) * dx
-    return math.sqrt(dx * dx + dy * dy)
 
 
 @njit(cache=True)
@@ -115,7 +102,8 @@ def _best_first_kernel(
                 continue
             g[q] = gq
             parent[q] = p
-            h = _h(px + dx, py + dy, gx, gy, hkind)
+            # From coordinates, not flat indices: no integer division per state.
+            h = heuristic_xy(px + dx - gx, py + dy - gy, hkind)
             f = gq + weight * h
             if pq == UNSEEN:
                 touched += 1

@@ -64,7 +64,6 @@ exactly the state a fully initialised one would.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -86,13 +85,13 @@ from plugins.kernels.space import (
     COST_EPS,
     MODE_FOUR,
     MODE_OCTILE,
-    SQRT2,
     STEP_DX,
     STEP_DY,
     STRAIGHT_SIDES,
     SearchSpace,
     costs_differ,
     heuristic,
+    heuristic_xy,
     movement_mode,
 )
 
@@ -152,10 +151,13 @@ def _g_of(stamp: I32, g: F64, s: int) -> float:
 
 
 @njit(cache=True, inline="always")
-def _best_rhs(
+def _best_neighbour(
     free: U8, offsets: I64, costs: F64, mode: int, sides: I64, g: F64, stamp: I32, s: int
-) -> float:
+) -> tuple[float, int]:
+    # min over legal neighbours q of c(s, q) + g(q), and the first q attaining it (-1
+    # if none is finite): rhs(s) when recomputed, and the path trace's next step.
     best = INF
+    arg = -1
     straight = 0
     for k in range(_moves_from(free, s, offsets.shape[0])):
         q = s + offsets[k]
@@ -168,7 +170,8 @@ def _best_rhs(
         c = costs[k] + _g_of(stamp, g, q)
         if c < best:
             best = c
-    return best
+            arg = q
+    return best, arg
 
 
 @njit(cache=True, inline="always")
@@ -179,21 +182,6 @@ def _touch(stamp: I32, mark: int, s: int) -> int:
         stamp[s] = mark
         return 1
     return 0
-
-
-@njit(cache=True, inline="always")
-def _h_xy(dx: int, dy: int, kind: int) -> float:
-    # space.heuristic from coordinate differences (the same arithmetic, so the same
-    # bits): the expansion loop knows the neighbours' coordinates without dividing.
-    if kind == 0:
-        return 0.0
-    dx = abs(dx)
-    dy = abs(dy)
-    if kind == 1:
-        if dx > dy:
-            return dx + (SQRT2 - 1.0) * dy
-        return dy + (SQRT2 - 1.0) * dx
-    return math.sqrt(dx * dx + dy * dy)
 
 
 @njit(cache=True, inline="always")
@@ -288,7 +276,7 @@ def compute_shortest_path(
         ux = u - uy * wp
         if check_keys:
             mu = min(g[u], rhs[u])
-            new1 = mu + _h_xy(ux - tx, uy - ty, hkind) + km
+            new1 = mu + heuristic_xy(ux - tx, uy - ty, hkind) + km
             if t1 < new1 or (t1 == new1 and t2 < mu):
                 # The key was computed under an older km (or start): refresh it, no
                 # expansion.
@@ -346,7 +334,7 @@ def compute_shortest_path(
                         size = heap_remove(k1, k2, items, pos, size, s)
                     continue
                 m = min(gs, c)
-                key1 = m + _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind) + km
+                key1 = m + heuristic_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind) + km
                 if not queued:
                     generated += 1
                 size = heap_push(k1, k2, items, pos, size, s, key1, m, at)
@@ -356,14 +344,14 @@ def compute_shortest_path(
             # Only a neighbour whose rhs came through u can have lost it.
             # (A never-initialised neighbour has rhs = inf, and g_old is finite.)
             if s != source and stamp[s] != 0 and not costs_differ(rhs[s], costs[k] + g_old):
-                rhs[s] = _best_rhs(free, offsets, costs, mode, sides, g, stamp, s)
+                rhs[s] = _best_neighbour(free, offsets, costs, mode, sides, g, stamp, s)[0]
                 touched += _touch(stamp, mark, s)
-                hs = _h_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
+                hs = heuristic_xy(ux + dxs[k] - tx, uy + dys[k] - ty, hkind)
                 size, generated, peak = _update_vertex(
                     g, rhs, k1, k2, items, pos, size, s, hs, km, generated, peak
                 )
         if not over:
-            hu = _h_xy(ux - tx, uy - ty, hkind)
+            hu = heuristic_xy(ux - tx, uy - ty, hkind)
             size, generated, peak = _update_vertex(
                 g, rhs, k1, k2, items, pos, size, u, hu, km, generated, peak
             )
@@ -386,7 +374,7 @@ def _refresh(
     if u == source:
         return size
     _init(stamp, g, rhs, pos, u)
-    best = _best_rhs(free, offsets, costs, mode, sides, g, stamp, u)
+    best = _best_neighbour(free, offsets, costs, mode, sides, g, stamp, u)[0]
     if costs_differ(best, rhs[u]):
         rhs[u] = best
         counters[3] += _touch(stamp, mark, u)
@@ -445,21 +433,7 @@ def trace_path(
         n += 1
         if p == source:
             return n
-        best = INF
-        nxt = -1
-        straight = 0
-        for k in range(_moves_from(free, p, offsets.shape[0])):
-            q = p + offsets[k]
-            if free[q] == 0:
-                continue
-            if k < 4:
-                straight |= 1 << k
-            elif mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
-                continue
-            c = costs[k] + _g_of(stamp, g, q)
-            if c < best:
-                best = c
-                nxt = q
+        _, nxt = _best_neighbour(free, offsets, costs, mode, sides, g, stamp, p)
         if nxt < 0:
             return TRACE_NO_PATH
         p = nxt

@@ -45,6 +45,7 @@ __all__ = [
     "count_path",
     "fill_path",
     "heuristic",
+    "heuristic_xy",
     "movement_mode",
     "neighbour_table",
 ]
@@ -69,17 +70,27 @@ STRAIGHT_SIDES = np.array([0, 0, 0, 0, 0b0101, 0b1001, 0b0110, 0b1010], dtype=np
 
 
 @njit(cache=True, inline="always")
-def heuristic(p: int, q: int, wp: int, kind: int) -> float:
-    """Distance estimate between flat indices ``p`` and ``q``."""
+def heuristic_xy(dx: int, dy: int, kind: int) -> float:
+    """Distance estimate for a coordinate difference ``(dx, dy)`` (either sign).
+
+    Kernels that know a neighbour's coordinates call this directly, saving the
+    integer divisions of :func:`heuristic`; both give the same bits.
+    """
     if kind == 0:
         return 0.0
-    dx = abs(p % wp - q % wp)
-    dy = abs(p // wp - q // wp)
+    ax = float(abs(dx))
+    ay = float(abs(dy))
     if kind == 1:
-        if dx > dy:
-            return dx + (SQRT2 - 1.0) * dy
-        return dy + (SQRT2 - 1.0) * dx
-    return math.sqrt(dx * dx + dy * dy)
+        if ax > ay:
+            return ax + (SQRT2 - 1.0) * ay
+        return ay + (SQRT2 - 1.0) * ax
+    return math.sqrt(ax * ax + ay * ay)
+
+
+@njit(cache=True, inline="always")
+def heuristic(p: int, q: int, wp: int, kind: int) -> float:
+    """Distance estimate between flat indices ``p`` and ``q``."""
+    return heuristic_xy(p % wp - q % wp, p // wp - q // wp, kind)
 
 
 @njit(cache=True, inline="always")
