@@ -20,6 +20,8 @@ RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin gridpilot \
 
 WORKDIR /opt/gridpilot/src
 COPY pyproject.toml README.md ./
+# src/gridpilot holds the package root and links to the folders copied beside it.
+COPY src ./src
 COPY plugins ./plugins
 COPY selector ./selector
 COPY benchmarks ./benchmarks
@@ -30,7 +32,7 @@ RUN pip install . \
 
 # Compile every installed planner's kernels once (tiny plans), writing numba's cache;
 # fail the build if a planner does not warm.
-RUN python -c "from service.worker import load_planners, warm_up; \
+RUN python -c "from gridpilot.service.worker import load_planners, warm_up; \
 report = warm_up(load_planners()); print(report); \
 assert report and all(v == 'ok' for v in report.values()), report" \
     && chown -R gridpilot:gridpilot /opt/gridpilot/numba-cache

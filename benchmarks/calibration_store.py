@@ -1,8 +1,8 @@
 """Calibrations in the benchmark database: fit from sweeps, store, activate, look up.
 
-The selector layer (:mod:`selector`) knows no SQL; this module turns result rows into
-:class:`selector.rows.Observation` values, fits and evaluates with the selector's
-functions, and stores a :class:`selector.calibrated.CalibrationModel` as JSON in the
+The selector layer (:mod:`gridpilot.selector`) knows no SQL; this module turns result rows into
+:class:`gridpilot.selector.rows.Observation` values, fits and evaluates with the selector's
+functions, and stores a :class:`gridpilot.selector.calibrated.CalibrationModel` as JSON in the
 ``calibrations`` table with its provenance (method, sweeps, planner versions, when,
 evaluation scores). Exactly one calibration is active at a time, or none (then the
 service uses the paper's rule).
@@ -21,17 +21,18 @@ from sqlalchemy import inspect, select
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session
 
-from benchmarks.db import results
-from benchmarks.db.base import default_database_url, make_engine, make_session_factory
-from benchmarks.db.grids import get_grid, to_grid
-from benchmarks.db.results import CalibrationRecord, InstanceRecord, ResultRecord
-from plugins.contract import Problem
-from plugins.grid import Grid, Movement
-from selector.calibrated import CalibratedSelector, CalibrationModel, fit
-from selector.evaluation import cross_validate
-from selector.features import compute_features
-from selector.paper import PaperSelector, Selector
-from selector.rows import Observation
+from gridpilot.benchmarks.db import results
+from gridpilot.benchmarks.db.base import default_database_url, make_engine, make_session_factory
+from gridpilot.benchmarks.db.grids import get_grid, to_grid
+from gridpilot.benchmarks.db.results import CalibrationRecord, InstanceRecord, ResultRecord
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.grid import Grid, Movement
+from gridpilot.selector.calibrated import CalibratedSelector, CalibrationModel, fit
+from gridpilot.selector.evaluation import cross_validate
+from gridpilot.selector.features import compute_features
+from gridpilot.selector.paper import Selector
+from gridpilot.selector.planning import default_selector
+from gridpilot.selector.rows import Observation
 
 __all__ = [
     "CalibrationNotFoundError",
@@ -182,14 +183,14 @@ def active_selector(*, url: str | None = None) -> Selector:
         ":memory:",
     )
     if on_disk and not Path(str(parsed.database)).exists():
-        return PaperSelector()
+        return default_selector()
     engine = make_engine(url)
     try:
         if not inspect(engine).has_table(CalibrationRecord.__tablename__):
-            return PaperSelector()
+            return default_selector()
         with make_session_factory(engine)() as session:
             record = get_active_calibration(session)
-            return PaperSelector() if record is None else selector_for(record)
+            return default_selector() if record is None else selector_for(record)
     finally:
         engine.dispose()
 

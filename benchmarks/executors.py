@@ -2,7 +2,7 @@
 
 A :class:`Task` is one planner on one instance, self-contained and picklable (the
 grid travels bit-packed). :func:`run_task` measures it through
-:func:`plugins.harness.measure` and turns every failure into an outcome, so no
+:func:`gridpilot.plugins.harness.measure` and turns every failure into an outcome, so no
 case is ever dropped. Executors only run tasks and hand the outcomes back to the
 caller's callback, in the caller's process: the runner is the single writer.
 
@@ -75,11 +75,11 @@ def _none_if_nan(x: float | None) -> float | None:
 
 def run_task(task: Task) -> Outcome:
     """Measure ``task`` (in whatever process runs it); never raises."""
-    from plugins.contract import Budget, Problem
-    from plugins.errors import GridpilotError, PlannerFault
-    from plugins.grid import Grid, Heuristic, Movement
-    from plugins.harness import measure
-    from plugins.registry import default_registry
+    from gridpilot.plugins.contract import Budget, Problem
+    from gridpilot.plugins.errors import GridpilotError, PlannerFault
+    from gridpilot.plugins.grid import Grid, Heuristic, Movement
+    from gridpilot.plugins.harness import measure
+    from gridpilot.plugins.registry import default_registry
 
     t0 = time.perf_counter()
     base: Outcome = {"planner_version": "?", "repeats": task.repeats, "pid": os.getpid()}

@@ -35,9 +35,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, Problem, Status
-from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
-from plugins.grid import Cell, Grid, Heuristic, Movement
+from gridpilot.plugins.contract import Budget, Problem, Status
+from gridpilot.plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
+from gridpilot.plugins.grid import Cell, Grid, Heuristic, Movement
 
 __all__ = [
     "PERSONALISED_GOAL",
@@ -144,8 +144,8 @@ def optimal_cost(
     grid: Grid, start: Cell, goal: Cell, movement: Movement = Movement.OCTILE
 ) -> float | None:
     """Optimal path cost by A* with the octile heuristic (``None`` when unreachable)."""
-    from plugins.builtin.astar import AStarPlanner
-    from plugins.harness import validate_path
+    from gridpilot.plugins.builtin.astar import AStarPlanner
+    from gridpilot.plugins.harness import validate_path
 
     problem = Problem(grid, start, goal, movement, Heuristic.OCTILE)
     result = AStarPlanner().plan(problem, AStarPlanner.Params(), Budget())

@@ -1,7 +1,7 @@
 """An independent shortest-path oracle: scipy's csgraph Dijkstra over a move graph
 built here from the blocked array and the movement rules alone (no gridpilot kernel
 code). The tests check the planners against it and the replanning benchmark measures
-its lower bound with it (:mod:`benchmarks.replan`). Cells are numbered
+its lower bound with it (:mod:`gridpilot.benchmarks.replan`). Cells are numbered
 ``y * width + x``."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from plugins.grid import Cell, Movement
+from gridpilot.plugins.grid import Cell, Movement
 
 __all__ = ["block_cells", "cost", "distances", "move_graph"]
 

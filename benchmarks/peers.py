@@ -1,6 +1,6 @@
 """Our A* against peer pathfinders on the same random grids, in one run.
 
-Run ``python -m benchmarks.peers`` (``--help`` for sizes and instance counts). For
+Run ``python -m gridpilot.benchmarks.peers`` (``--help`` for sizes and instance counts). For
 every size it builds seeded random grids (density 0.25), picks a start and a goal
 far apart in the largest 4-connected component (with no corner cutting,
 4-connectivity decides reachability), and solves every problem with each solver:
@@ -43,10 +43,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from plugins.builtin.astar import AStarPlanner
-from plugins.contract import Budget, Problem, Status
-from plugins.grid import SQRT2, Cell, Grid
-from plugins.harness import path_cost
+from gridpilot.plugins.builtin.astar import AStarPlanner
+from gridpilot.plugins.contract import Budget, Problem, Status
+from gridpilot.plugins.grid import SQRT2, Cell, Grid
+from gridpilot.plugins.harness import path_cost
 
 __all__ = ["Instance", "main", "make_instance", "solvers"]
 
@@ -223,7 +223,9 @@ def _cpu_ms(fn: Callable[[], Any]) -> tuple[Any, float]:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the comparison and print the table; returns 1 if any solver disagrees."""
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.peers", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m gridpilot.benchmarks.peers", description=__doc__
+    )
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     parser.add_argument("--instances", type=int, default=5, help="grids per size")
     parser.add_argument("--density", type=float, default=0.25)

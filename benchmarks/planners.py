@@ -1,9 +1,9 @@
 """Planner benchmark: every installed planner, side by side, on the paper's settings
 and on MovingAI game maps.
 
-Run ``python -m benchmarks.planners`` (``--help`` for options). Planners come from
-:func:`plugins.registry.load_registry`, so any planner installed as a plugin is
-included. Every figure is measured by :func:`plugins.harness.measure` (one uncounted
+Run ``python -m gridpilot.benchmarks.planners`` (``--help`` for options). Planners come from
+:func:`gridpilot.plugins.registry.load_registry`, so any planner installed as a plugin is
+included. Every figure is measured by :func:`gridpilot.plugins.harness.measure` (one uncounted
 warm-up call, ``--repeats`` timed calls, memory in a call of its own) and printed as
 medians over the instances of a setting, with each planner's time as a ratio to A*'s
 on the same instances. Speed figures on a shared machine are noisy: compare the
@@ -33,12 +33,12 @@ from pathlib import Path
 
 import numpy as np
 
-from plugins.contract import Budget, Planner, Problem, Status
-from plugins.formats import read_movingai_map, read_scenarios
-from plugins.grid import Grid, Heuristic
-from plugins.harness import measure, validate_path
-from plugins.kernels.flood import reachable
-from plugins.registry import load_registry
+from gridpilot.plugins.contract import Budget, Planner, Problem, Status
+from gridpilot.plugins.formats import read_movingai_map, read_scenarios
+from gridpilot.plugins.grid import Grid, Heuristic
+from gridpilot.plugins.harness import measure, validate_path
+from gridpilot.plugins.kernels.flood import reachable
+from gridpilot.plugins.registry import load_registry
 
 __all__ = ["Instance", "Row", "main", "movingai_instances", "random_instances", "run_setting"]
 
@@ -235,7 +235,9 @@ def check_targets(results: dict[str, list[Row]], game_setting: str | None) -> li
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the benchmark and print its tables and target checks."""
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.planners", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m gridpilot.benchmarks.planners", description=__doc__
+    )
     parser.add_argument("--instances", type=int, default=10, help="random grids per setting")
     parser.add_argument("--repeats", type=int, default=5, help="timed calls per problem")
     parser.add_argument("--per-map", type=int, default=5, help="long scenarios per MovingAI map")

@@ -14,14 +14,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from benchmarks.generators import (
+from gridpilot.benchmarks.generators import (
     GenerationFailure,
     Instance,
     movingai_instances,
     personalised_instance,
     random_instance,
 )
-from plugins.grid import Heuristic
+from gridpilot.plugins.grid import Heuristic
 
 __all__ = [
     "PAPER_PLANNERS",

@@ -21,7 +21,12 @@ from sqlalchemy import Select, func, select
 from sqlalchemy.orm import Session
 from sqlalchemy.sql.elements import ColumnElement
 
-from benchmarks.db.results import RESULT_METRICS, InstanceRecord, ResultRecord, SweepRecord
+from gridpilot.benchmarks.db.results import (
+    RESULT_METRICS,
+    InstanceRecord,
+    ResultRecord,
+    SweepRecord,
+)
 
 __all__ = [
     "COLUMNS",

@@ -21,8 +21,8 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
-from benchmarks.presets import PAPER_PLANNERS, get_preset
-from benchmarks.queries import get_sweep, result_rows
+from gridpilot.benchmarks.presets import PAPER_PLANNERS, get_preset
+from gridpilot.benchmarks.queries import get_sweep, result_rows
 
 __all__ = ["CLAIMS", "METRICS", "Aggregates", "Claim", "aggregate", "check_claims", "write_report"]
 
@@ -255,7 +255,7 @@ def _need(agg: Aggregates, metric: str, planners: Sequence[str]) -> str | None:
 
 
 def _paper_planners(agg: Aggregates) -> list[str]:
-    from benchmarks.presets import PAPER_PLANNERS
+    from gridpilot.benchmarks.presets import PAPER_PLANNERS
 
     return [p for p in agg.planners if p in PAPER_PLANNERS]
 

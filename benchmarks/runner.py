@@ -27,20 +27,20 @@ from sqlalchemy import select
 from sqlalchemy.engine import Engine
 from sqlalchemy.orm import Session
 
-from benchmarks.db.base import make_engine, make_session_factory
-from benchmarks.db.migrate import upgrade
-from benchmarks.db.results import (
+from gridpilot.benchmarks.db.base import make_engine, make_session_factory
+from gridpilot.benchmarks.db.migrate import upgrade
+from gridpilot.benchmarks.db.results import (
     RESULT_METRICS,
     SweepRecord,
     done_keys,
     insert_result,
     put_instance,
 )
-from benchmarks.executors import DaskExecutor, Executor, LocalExecutor, Outcome, Task
-from benchmarks.generators import GenerationFailure, Instance
-from benchmarks.presets import PAPER_PRESETS, Preset, get_preset
-from plugins.errors import UnknownPlannerError
-from plugins.registry import Registry, default_registry
+from gridpilot.benchmarks.executors import DaskExecutor, Executor, LocalExecutor, Outcome, Task
+from gridpilot.benchmarks.generators import GenerationFailure, Instance
+from gridpilot.benchmarks.presets import PAPER_PRESETS, Preset, get_preset
+from gridpilot.plugins.errors import UnknownPlannerError
+from gridpilot.plugins.registry import Registry, default_registry
 
 __all__ = [
     "SweepSummary",

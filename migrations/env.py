@@ -1,12 +1,12 @@
 """Alembic environment: migrates the connection or URL handed over by
-:mod:`benchmarks.db.migrate` against the models' metadata."""
+:mod:`gridpilot.benchmarks.db.migrate` against the models' metadata."""
 
 from __future__ import annotations
 
 from alembic import context
 from sqlalchemy.engine import Connection
 
-from benchmarks.db import Base, default_database_url, make_engine
+from gridpilot.benchmarks.db import Base, default_database_url, make_engine
 
 config = context.config
 target_metadata = Base.metadata

@@ -4,7 +4,7 @@ the measuring harness, the conformance suite and the built-in planners.
 Nothing here knows HTTP, SQL or the selector.
 """
 
-from plugins.contract import (
+from gridpilot.plugins.contract import (
     ENTRY_POINT_GROUP,
     Budget,
     CellChange,
@@ -16,7 +16,7 @@ from plugins.contract import (
     Solution,
     Status,
 )
-from plugins.errors import (
+from gridpilot.plugins.errors import (
     BadParametersError,
     BlockedEndpointError,
     BudgetExceededError,
@@ -30,7 +30,7 @@ from plugins.errors import (
     PluginLoadError,
     UnknownPlannerError,
 )
-from plugins.grid import Cell, Grid, Heuristic, Movement
+from gridpilot.plugins.grid import Cell, Grid, Heuristic, Movement
 
 __all__ = [
     "ENTRY_POINT_GROUP",

@@ -2,7 +2,7 @@
 
 A plugin author runs it in a few lines::
 
-    from plugins.conformance import parametrize_with_checks
+    from gridpilot.plugins.conformance import parametrize_with_checks
     from my_plugin import MyPlanner
 
     @parametrize_with_checks([MyPlanner])
@@ -18,7 +18,7 @@ Checks every planner gets
 -------------------------
 ``metadata``
     ``name`` is a short lower-case id, ``version`` and ``description`` are set,
-    ``family`` is a :class:`~plugins.contract.Family`.
+    ``family`` is a :class:`~gridpilot.plugins.contract.Family`.
 ``params_defaults``
     ``Params()`` validates, equals ``parse_params({})``, survives a JSON round trip.
 ``params_rejected``
@@ -29,7 +29,7 @@ Checks every planner gets
     and non-negative integer counters.
 ``legal_paths``
     Every returned path passes the harness validator
-    (:func:`plugins.harness.validate_path`): in bounds, free cells, neighbour moves,
+    (:func:`gridpilot.plugins.harness.validate_path`): in bounds, free cells, neighbour moves,
     the movement model's corner rule; a ``no_path`` claim is re-checked.
 ``endpoints``
     A path starts at the start and ends at the goal; ``found`` exactly when the
@@ -115,7 +115,7 @@ import numpy as np
 import pydantic
 import pytest
 
-from plugins.contract import (
+from gridpilot.plugins.contract import (
     Budget,
     CellChange,
     Family,
@@ -124,15 +124,15 @@ from plugins.contract import (
     Problem,
     Status,
 )
-from plugins.errors import (
+from gridpilot.plugins.errors import (
     BadParametersError,
     BlockedEndpointError,
     EndpointError,
     InputError,
     OutOfBoundsError,
 )
-from plugins.grid import SQRT2, Cell, Grid, Heuristic, Movement
-from plugins.harness import validate_path
+from gridpilot.plugins.grid import SQRT2, Cell, Grid, Heuristic, Movement
+from gridpilot.plugins.harness import validate_path
 
 __all__ = [
     "Capabilities",
@@ -166,7 +166,7 @@ class Capabilities:
         Which family checks run (see the module docstring).
     movements
         Movement models to test; ``None`` probes each: a planner may refuse a
-        non-default model with a typed :class:`~plugins.errors.InputError`, which
+        non-default model with a typed :class:`~gridpilot.plugins.errors.InputError`, which
         then drops that model. The default 8-connected model is always required.
     moves_start
         Whether sessions accept ``replan(start=...)``; ``None`` probes: a

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from plugins.errors import GridFormatError, GridTooLargeError
-from plugins.grid import DEFAULT_MAX_CELLS, Cell, Grid
+from gridpilot.plugins.errors import GridFormatError, GridTooLargeError
+from gridpilot.plugins.grid import DEFAULT_MAX_CELLS, Cell, Grid
 
 __all__ = [
     "MOVINGAI_BLOCKED",
@@ -136,14 +136,28 @@ def parse_movingai_map(text: str, *, max_cells: int | None = DEFAULT_MAX_CELLS) 
     return Grid(array)
 
 
+def _read_map_text(path: str | Path) -> str:
+    # A missing, unreadable or non-ASCII file is a bad map file, named in the message.
+    try:
+        return Path(path).read_text(encoding="ascii")
+    except FileNotFoundError:
+        raise GridFormatError(f"map file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise GridFormatError(f"map file {str(path)!r} is a directory") from None
+    except UnicodeDecodeError as exc:
+        raise GridFormatError(
+            f"map file {str(path)!r} is not ASCII text (byte {exc.start})"
+        ) from None
+
+
 def read_movingai_map(path: str | Path, *, max_cells: int | None = DEFAULT_MAX_CELLS) -> Grid:
     """Read a MovingAI ``.map`` file."""
-    return parse_movingai_map(Path(path).read_text(encoding="ascii"), max_cells=max_cells)
+    return parse_movingai_map(_read_map_text(path), max_cells=max_cells)
 
 
 def load_grid_file(path: str | Path, *, max_cells: int | None = DEFAULT_MAX_CELLS) -> Grid:
     """Read a MovingAI ``.map`` or a text-rows file, told apart by the first line."""
-    text = Path(path).read_text(encoding="ascii")
+    text = _read_map_text(path)
     if text.lstrip().startswith(("type ", "height ", "width ")):
         return parse_movingai_map(text, max_cells=max_cells)
     rows = [line for line in text.splitlines() if line.strip()]

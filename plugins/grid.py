@@ -16,7 +16,7 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import NDArray
 
-from plugins.errors import GridFormatError, GridTooLargeError
+from gridpilot.plugins.errors import GridFormatError, GridTooLargeError
 
 __all__ = [
     "DEFAULT_MAX_CELLS",

@@ -24,12 +24,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, Planner, PlanResult, Problem, Solution, Status
-from plugins.errors import PlannerFault
-from plugins.grid import SQRT2, Movement
-from plugins.kernels.flood import reachable
+from gridpilot.plugins.contract import Budget, Planner, PlanResult, Problem, Solution, Status
+from gridpilot.plugins.errors import PlannerFault
+from gridpilot.plugins.grid import SQRT2, Movement
+from gridpilot.plugins.kernels.flood import reachable
 
-__all__ = ["Metrics", "measure", "path_cost", "validate_path"]
+__all__ = ["Metrics", "PlanOutcome", "measure", "path_cost", "plan_once", "validate_path"]
 
 _NO_LIMITS = Budget()  # frozen, so one shared default is safe
 
@@ -177,20 +177,27 @@ def _timed(
     return result, (time.perf_counter_ns() - t0) / 1e6
 
 
-def memory_peak_kb(planner: Planner, problem: Problem, params: Any, budget: Budget) -> float:
-    """Peak KB allocated by one ``plan()`` call, measured by tracemalloc."""
+def _traced(
+    planner: Planner, problem: Problem, params: Any, budget: Budget
+) -> tuple[PlanResult, float]:
+    # One call under tracemalloc: its result and the peak KB it allocated.
     was_tracing = tracemalloc.is_tracing()
     if not was_tracing:
         tracemalloc.start()
     try:
         tracemalloc.reset_peak()
         before = tracemalloc.get_traced_memory()[0]
-        planner.plan(problem, params, budget)
+        result = planner.plan(problem, params, budget)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         if not was_tracing:
             tracemalloc.stop()
-    return max(peak - before, 0) / 1024.0
+    return result, max(peak - before, 0) / 1024.0
+
+
+def memory_peak_kb(planner: Planner, problem: Problem, params: Any, budget: Budget) -> float:
+    """Peak KB allocated by one ``plan()`` call, measured by tracemalloc."""
+    return _traced(planner, problem, params, budget)[1]
 
 
 def measure(
@@ -263,3 +270,63 @@ def measure(
         extras=dict(result.extras),
     )
     return Measurement(result, metrics)
+
+
+#: Figures of the full protocol that one run does not have, left out of its metrics.
+_PROTOCOL_ONLY = {
+    "solving_time_ms_mean",
+    "solving_time_ms_std",
+    "solving_time_ms_min",
+    "solving_time_ms_max",
+    "repeats",
+    "optimal_cost",
+    "suboptimality",
+    "status",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class PlanOutcome:
+    """One checked run of a planner: its status, path and JSON-ready metrics."""
+
+    status: Status
+    path: NDArray[np.int32]
+    metrics: dict[str, Any]
+
+
+def plan_once(
+    planner: Planner,
+    problem: Problem,
+    params: Any,
+    budget: Budget = _NO_LIMITS,
+    *,
+    memory: bool = False,
+) -> PlanOutcome:
+    """Run ``planner`` once (no warm-up, no repeats) and measure it, as a plan request does.
+
+    With ``memory``, ``memory_kb`` is measured in one further call of its own, within
+    what is left of the budget's time limit; a figure that cannot be had is ``None``.
+    """
+    started = time.perf_counter_ns()
+    measured = measure(planner, problem, params, budget, warmup=False, memory=False)
+    metrics = {k: v for k, v in measured.metrics.as_dict().items() if k not in _PROTOCOL_ONLY}
+    status = measured.metrics.status
+    if memory and status is not Status.BUDGET_EXHAUSTED:
+        limit = budget.time_limit_ms
+        remaining = None if limit is None else limit - (time.perf_counter_ns() - started) / 1e6
+        if remaining is None or remaining > 0:
+            memory_budget = Budget(time_limit_ms=remaining, max_expansions=budget.max_expansions)
+            metrics["memory_kb"] = _memory_of_same_outcome(planner, problem, params, memory_budget)
+    for key, value in list(metrics.items()):
+        if isinstance(value, float) and not math.isfinite(value):
+            metrics[key] = None
+    path = np.ascontiguousarray(measured.result.path, dtype=np.int32)
+    return PlanOutcome(status, path, metrics)
+
+
+def _memory_of_same_outcome(
+    planner: Planner, problem: Problem, params: Any, budget: Budget
+) -> float | None:
+    # A run that ends differently from the timed one measured something else: no figure.
+    result, kb = _traced(planner, problem, params, budget)
+    return None if result.status is Status.BUDGET_EXHAUSTED else kb

@@ -25,14 +25,14 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
-from plugins.builtin.astar import AStarPlanner
-from plugins.builtin.dijkstra import DijkstraPlanner
-from plugins.builtin.lrtastar import LRTAStarPlanner
-from plugins.builtin.rtaastar import RTAAStarPlanner
-from plugins.contract import Budget, Planner, Problem, Status
-from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
-from plugins.grid import Grid, Heuristic
-from plugins.harness import measure, validate_path
+from gridpilot.plugins.builtin.astar import AStarPlanner
+from gridpilot.plugins.builtin.dijkstra import DijkstraPlanner
+from gridpilot.plugins.builtin.lrtastar import LRTAStarPlanner
+from gridpilot.plugins.builtin.rtaastar import RTAAStarPlanner
+from gridpilot.plugins.contract import Budget, Planner, Problem, Status
+from gridpilot.plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
+from gridpilot.plugins.grid import Grid, Heuristic
+from gridpilot.plugins.harness import measure, validate_path
 
 SETTINGS = ((100, 70.0), (250, 140.0))
 MOVINGAI_MAPS = ("arena", "den520d", "Berlin_0_256", "random512-10-0", "8room_000")

@@ -17,12 +17,12 @@ import time
 
 import numpy as np
 
-from plugins.builtin.astar import AStarPlanner
-from plugins.contract import Budget, Problem
-from plugins.grid import Grid
-from plugins.harness import measure
-from selector import CalibratedSelector, CalibrationModel, Priority, compute_features
-from selector.calibrated import Leaf, Split, TreeRule
+from gridpilot.plugins.builtin.astar import AStarPlanner
+from gridpilot.plugins.contract import Budget, Problem
+from gridpilot.plugins.grid import Grid
+from gridpilot.plugins.harness import measure
+from gridpilot.selector import CalibratedSelector, CalibrationModel, Priority, compute_features
+from gridpilot.selector.calibrated import Leaf, Split, TreeRule
 
 
 def _problem(n: int, seed: int) -> Problem:

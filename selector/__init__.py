@@ -2,12 +2,19 @@
 
 Pure: no HTTP, no SQL. :class:`PaperSelector` is the paper's Algorithm 1;
 :class:`CalibratedSelector` runs a :class:`CalibrationModel` fitted from benchmark
-observations (:mod:`selector.calibrated`), scored by :mod:`selector.evaluation`.
+observations (:mod:`gridpilot.selector.calibrated`), scored by
+:mod:`gridpilot.selector.evaluation`.
 """
 
-from selector.calibrated import CalibratedSelector, CalibrationModel, fit, fit_threshold, fit_tree
-from selector.features import Features, compute_features
-from selector.paper import (
+from gridpilot.selector.calibrated import (
+    CalibratedSelector,
+    CalibrationModel,
+    fit,
+    fit_threshold,
+    fit_tree,
+)
+from gridpilot.selector.features import Features, compute_features
+from gridpilot.selector.paper import (
     PAPER_THRESHOLD,
     Decision,
     FeatureSelector,
@@ -17,7 +24,7 @@ from selector.paper import (
     decide_paper,
     select_paper,
 )
-from selector.rows import Observation
+from gridpilot.selector.rows import Observation
 
 __all__ = [
     "PAPER_THRESHOLD",

@@ -12,7 +12,7 @@ Two methods, one interface (:class:`CalibratedSelector`), one serialisable model
     A small cost-sensitive decision tree over every feature and every planner seen.
 
 Both fit by minimising the total regret (selected metric / best metric on the
-instance, see :mod:`selector.rows`) over the training instances, not a label
+instance, see :mod:`gridpilot.selector.rows`) over the training instances, not a label
 impurity: a split is worth making only when it lowers the regret of the picks. Each
 leaf or segment picks the planner with the least total regret on its training
 instances and remembers the runners-up as the alternatives a decision reports.
@@ -33,10 +33,10 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from plugins.contract import Problem
-from selector.features import COMPONENT_FEATURES, compute_features
-from selector.paper import Decision, Priority, decide_paper
-from selector.rows import Observation, PerformanceTable, performance_table
+from gridpilot.plugins.contract import Problem
+from gridpilot.selector.features import COMPONENT_FEATURES, compute_features
+from gridpilot.selector.paper import Decision, Priority, decide_paper
+from gridpilot.selector.rows import Observation, PerformanceTable, performance_table
 
 __all__ = [
     "METHODS",

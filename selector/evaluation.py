@@ -13,7 +13,7 @@ held-out fold; scores pool every held-out instance (each is tested exactly once)
     every optimal planner is right);
 ``mean_regret``, ``worst_regret``
     selected metric / best metric (1 is perfect; an unsolved or unmeasured pick
-    counts as worst, see :mod:`selector.rows`);
+    counts as worst, see :mod:`gridpilot.selector.rows`);
 ``gap_closed``
     ``(SBS - selector) / (SBS - VBS)`` on mean regret, where the single best solver
     (SBS) is the one planner with the least mean regret on each training part
@@ -32,9 +32,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from selector.calibrated import CalibratedSelector, fit_threshold, fit_tree
-from selector.paper import FeatureSelector, PaperSelector, Priority
-from selector.rows import FAILURE_PENALTY, Observation, PerformanceTable, performance_table
+from gridpilot.selector.calibrated import CalibratedSelector, fit_threshold, fit_tree
+from gridpilot.selector.paper import FeatureSelector, PaperSelector, Priority
+from gridpilot.selector.rows import (
+    FAILURE_PENALTY,
+    Observation,
+    PerformanceTable,
+    performance_table,
+)
 
 __all__ = [
     "DEFAULT_FITTERS",

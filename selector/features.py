@@ -1,6 +1,6 @@
 """Problem features for the selector, cheap next to the planner they help choose.
 
-Every feature is a number read off a :class:`plugins.contract.Problem`:
+Every feature is a number read off a :class:`gridpilot.plugins.contract.Problem`:
 
 ============================  ==========================================================
 ``width``, ``height``         grid size in cells
@@ -32,9 +32,9 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import Problem
-from plugins.grid import Heuristic
-from plugins.kernels.flood import component_size
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.grid import Heuristic
+from gridpilot.plugins.kernels.flood import component_size
 
 __all__ = [
     "BASE_FEATURES",

@@ -17,7 +17,7 @@ from enum import StrEnum
 from types import MappingProxyType
 from typing import Protocol
 
-from plugins.contract import Problem
+from gridpilot.plugins.contract import Problem
 
 __all__ = [
     "PAPER_THRESHOLD",

@@ -12,8 +12,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from selector.paper import FeatureSelector, Priority
-from selector.rows import TIE_RTOL, Observation, performance_table
+from gridpilot.selector.paper import FeatureSelector, Priority
+from gridpilot.selector.rows import TIE_RTOL, Observation, performance_table
 
 __all__ = ["table1_markdown"]
 

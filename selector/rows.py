@@ -21,7 +21,7 @@ from types import MappingProxyType
 import numpy as np
 from numpy.typing import NDArray
 
-from selector.paper import Priority
+from gridpilot.selector.paper import Priority
 
 __all__ = [
     "FAILURE_PENALTY",
@@ -58,7 +58,7 @@ class Observation:
     group
         Instance family or map: cross-validation never splits a group.
     features
-        The instance's features (:func:`selector.features.compute_features`).
+        The instance's features (:func:`gridpilot.selector.features.compute_features`).
     status
         ``found`` counts as solved; anything else (``no_path``, ``budget_exhausted``,
         ``fault``, ``error``, ``timeout``) counts as worst.

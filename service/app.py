@@ -15,17 +15,17 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from starlette.concurrency import run_in_threadpool
 
-import plugins
-from benchmarks.db.base import make_engine, make_session_factory
-from benchmarks.db.migrate import head_revision, is_at_head, upgrade
-from service import routes
-from service.pool import WorkerPool
-from service.problems import install_problem_handlers
-from service.selection import ActiveSelector
-from service.settings import Settings
-from service.state import MapCache, ServiceState
-from service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
-from service.worker import load_planners, warm_up
+from gridpilot import plugins
+from gridpilot.benchmarks.db.base import make_engine, make_session_factory
+from gridpilot.benchmarks.db.migrate import head_revision, is_at_head, upgrade
+from gridpilot.service import routes
+from gridpilot.service.pool import WorkerPool
+from gridpilot.service.problems import install_problem_handlers
+from gridpilot.service.selection import ActiveSelector
+from gridpilot.service.settings import Settings
+from gridpilot.service.state import MapCache, ServiceState
+from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
+from gridpilot.service.worker import load_planners, warm_up
 
 __all__ = ["create_app"]
 

@@ -8,10 +8,10 @@ from typing import Annotated
 from fastapi import Depends, Request
 from sqlalchemy.orm import Session
 
-from plugins.registry import Registry
-from service.problems import ServiceUnavailableError
-from service.settings import Settings
-from service.state import ServiceState
+from gridpilot.plugins.registry import Registry
+from gridpilot.service.problems import ServiceUnavailableError
+from gridpilot.service.settings import Settings
+from gridpilot.service.state import ServiceState
 
 __all__ = ["RegistryDep", "SessionDep", "SettingsDep", "StateDep"]
 

@@ -3,7 +3,7 @@
 Prints p50/p95/p99 latency and throughput for three workloads: 100x100 inline A*
 plans, 100x100 priority plans through the selector, and 1000x1000 plans by map_id.
 Without ``--url`` it starts its own ``gridpilot serve`` on a free loopback port in a
-temporary directory. ``python -m service.loadbench --help``.
+temporary directory. ``python -m gridpilot.service.loadbench --help``.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from typing import Any
 import httpx
 import numpy as np
 
-from plugins.grid import Grid
+from gridpilot.plugins.grid import Grid
 
 __all__ = ["Workload", "WorkloadResult", "main", "run_workloads"]
 
@@ -202,7 +202,7 @@ def _start_server(workers: int, workdir: Path) -> tuple[subprocess.Popen[bytes],
         [
             sys.executable,
             "-m",
-            "service.cli",
+            "gridpilot.service.cli",
             "serve",
             "--port",
             str(port),
@@ -230,7 +230,9 @@ def _start_server(workers: int, workdir: Path) -> tuple[subprocess.Popen[bytes],
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m service.loadbench", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m gridpilot.service.loadbench", description=__doc__
+    )
     parser.add_argument("--url", help="a running service (default: start one)")
     parser.add_argument("--workers", type=int, default=2, help="workers of the started server")
     parser.add_argument("--requests", type=int, default=2000, help="requests per 100x100 workload")

@@ -8,15 +8,16 @@ from typing import Any
 import numpy as np
 from starlette.concurrency import run_in_threadpool
 
-from benchmarks.db.grids import get_grid, to_grid
-from plugins.contract import Problem
-from plugins.formats import grid_from_rows
-from plugins.grid import Grid
-from selector import Decision
-from service.problems import MapNotFoundError, TimeLimitError
-from service.schemas import BitsGrid, MapRef, PlanRequest, RowsGrid, Selection
-from service.state import ServiceState
-from service.worker import PlanJob, pack_grid
+from gridpilot.benchmarks.db.grids import get_grid, to_grid
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.formats import grid_from_rows
+from gridpilot.plugins.grid import Grid
+from gridpilot.selector import Decision
+from gridpilot.selector.planning import PlanReport
+from gridpilot.service.problems import MapNotFoundError, TimeLimitError
+from gridpilot.service.schemas import BitsGrid, MapRef, PlanRequest, RowsGrid
+from gridpilot.service.state import ServiceState
+from gridpilot.service.worker import PlanJob, pack_grid
 
 __all__ = ["decode_grid", "load_map", "plan", "resolve_problem", "select"]
 
@@ -109,27 +110,15 @@ async def resolve_problem(
     return problem, packed, ref
 
 
-def _selection(decision: Decision | None) -> Selection:
-    if decision is None:
-        return Selection(method="explicit")
-    return Selection(
-        method="selector",
-        selector=decision.selector,
-        priority=decision.priority,
-        rule=decision.rule,
-        features=dict(decision.features),
-        thresholds=dict(decision.thresholds),
-        alternatives=list(decision.alternatives),
-    )
-
-
-def select(state: ServiceState, request: PlanRequest, problem: Problem) -> tuple[str, Selection]:
-    """The planner to run and how it was chosen."""
+def select(
+    state: ServiceState, request: PlanRequest, problem: Problem
+) -> tuple[str, Decision | None]:
+    """The planner to run and the selector's decision (``None``: named in the request)."""
     if request.planner is not None:
-        return request.planner, _selection(None)
+        return request.planner, None
     assert request.priority is not None
     decision = state.selector.select(problem, request.priority)
-    return decision.planner, _selection(decision)
+    return decision.planner, decision
 
 
 def _time_limit(state: ServiceState, request: PlanRequest) -> float:
@@ -145,7 +134,7 @@ async def plan(state: ServiceState, request: PlanRequest) -> dict[str, Any]:
     """Run the request; returns the JSON-ready reply (see ``PlanResponse``)."""
     limit_ms = _time_limit(state, request)
     problem, packed, ref = await resolve_problem(state, request)
-    name, selection = select(state, request, problem)
+    name, decision = select(state, request, problem)
     planner = state.registry.get(name)  # UnknownPlannerError lists the installed ones
     params = planner.parse_params(request.params)  # BadParametersError before any search
     grid = problem.grid
@@ -170,12 +159,6 @@ async def plan(state: ServiceState, request: PlanRequest) -> dict[str, Any]:
         queue_timeout_s=settings.queue_timeout_ms / 1000.0,
     )
     state.telemetry.plans.labels(name, outcome.status).inc()
-    path: np.ndarray = outcome.path
-    return {
-        "status": outcome.status,
-        "planner": name,
-        "path": path.tolist(),
-        "metrics": outcome.metrics,
-        "selection": selection.model_dump(mode="json"),
-        "map": ref.model_dump() if ref is not None else None,
-    }
+    reply = PlanReport.of(name, outcome, decision).to_json()
+    reply["map"] = ref.model_dump() if ref is not None else None
+    return reply

@@ -1,6 +1,6 @@
 """A pool of planning worker processes with a hard backstop.
 
-Each worker has the registry loaded and the kernels warm (:mod:`service.worker`).
+Each worker has the registry loaded and the kernels warm (:mod:`gridpilot.service.worker`).
 A request borrows an idle worker, sends it the job and waits at most
 ``time limit + grace``; a worker still busy after that is killed and replaced in
 the background, and the request ends as :class:`BudgetExceededError` (504). The
@@ -25,9 +25,9 @@ from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
 from typing import Any
 
-from plugins.errors import BudgetExceededError, GridpilotError, PlannerFault
-from service.problems import ServiceUnavailableError, WorkerLostError
-from service.worker import PlanJob, PlanOutcome, worker_main
+from gridpilot.plugins.errors import BudgetExceededError, GridpilotError, PlannerFault
+from gridpilot.service.problems import ServiceUnavailableError, WorkerLostError
+from gridpilot.service.worker import PlanJob, PlanOutcome, worker_main
 
 __all__ = ["WorkerPool"]
 

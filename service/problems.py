@@ -16,7 +16,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from plugins.errors import (
+from gridpilot.plugins.errors import (
     BadParametersError,
     BlockedEndpointError,
     BudgetExceededError,

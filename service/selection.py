@@ -1,4 +1,4 @@
-"""The selector a running service uses: the active calibration, else the paper's rule.
+"""The selector a running service uses: the active calibration, else the default one.
 
 The active calibration lives in the database, so a ``gridpilot calibrate --activate``
 run by another process, an activation over HTTP, and a restart all take effect: the
@@ -14,15 +14,16 @@ import time
 
 from sqlalchemy.orm import Session, sessionmaker
 
-from benchmarks.calibration_store import get_active_calibration, selector_for
-from plugins.contract import Problem
-from selector import Decision, PaperSelector, Priority, Selector
+from gridpilot.benchmarks.calibration_store import get_active_calibration, selector_for
+from gridpilot.plugins.contract import Problem
+from gridpilot.selector import Decision, Priority, Selector
+from gridpilot.selector.planning import default_selector
 
 __all__ = ["ActiveSelector"]
 
 
 class ActiveSelector:
-    """A :class:`selector.Selector` that follows the active calibration."""
+    """A :class:`gridpilot.selector.Selector` that follows the active calibration."""
 
     def __init__(self, sessions: sessionmaker[Session], *, ttl_s: float = 1.0) -> None:
         self._sessions = sessions
@@ -30,7 +31,7 @@ class ActiveSelector:
         self._lock = threading.Lock()
         self._checked = -float("inf")
         self._active_id: int | None = None
-        self._current: Selector = PaperSelector()
+        self._current: Selector = default_selector()
 
     @property
     def name(self) -> str:
@@ -38,7 +39,7 @@ class ActiveSelector:
 
     @property
     def active_id(self) -> int | None:
-        """Id of the calibration in use (``None``: the paper's rule)."""
+        """Id of the calibration in use (``None``: the default selector)."""
         self.current()
         return self._active_id
 
@@ -57,7 +58,7 @@ class ActiveSelector:
                 record = get_active_calibration(session)
                 active_id = None if record is None else record.id
                 if active_id != self._active_id or self._checked == -float("inf"):
-                    self._current = PaperSelector() if record is None else selector_for(record)
+                    self._current = default_selector() if record is None else selector_for(record)
                     self._active_id = active_id
             self._checked = now
             return self._current

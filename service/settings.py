@@ -7,7 +7,7 @@ import os
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from benchmarks.db.base import default_database_url
+from gridpilot.benchmarks.db.base import default_database_url
 
 __all__ = ["Settings"]
 

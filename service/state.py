@@ -9,12 +9,12 @@ from dataclasses import dataclass, field
 from sqlalchemy.engine import Engine
 from sqlalchemy.orm import Session, sessionmaker
 
-from plugins.grid import Grid
-from plugins.registry import Registry
-from selector import PaperSelector, Selector
-from service.pool import WorkerPool
-from service.settings import Settings
-from service.telemetry import Telemetry
+from gridpilot.plugins.grid import Grid
+from gridpilot.plugins.registry import Registry
+from gridpilot.selector import PaperSelector, Selector
+from gridpilot.service.pool import WorkerPool
+from gridpilot.service.settings import Settings
+from gridpilot.service.telemetry import Telemetry
 
 __all__ = ["MapCache", "ServiceState"]
 

@@ -9,7 +9,7 @@ from typing import Any
 from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from service.problems import BodyTooLargeError, error_response
+from gridpilot.service.problems import BodyTooLargeError, error_response
 
 __all__ = ["BodyLimitAndMetricsMiddleware", "Telemetry"]
 

@@ -9,25 +9,21 @@ paths come back as int32 arrays: no per-cell Python objects cross the pipe.
 from __future__ import annotations
 
 import importlib
-import math
 import os
 import signal
-import time
 import traceback
-import tracemalloc
 from collections.abc import Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from plugins.contract import Budget, Planner, Problem, Status
-from plugins.errors import GridpilotError, InputError
-from plugins.grid import Grid, Heuristic, Movement
-from plugins.harness import measure
-from plugins.registry import BrokenPlugin, PlannerInfo, Registry, load_registry
+from gridpilot.plugins.contract import Budget, Planner, Problem
+from gridpilot.plugins.errors import GridpilotError, InputError
+from gridpilot.plugins.grid import Grid, Heuristic, Movement
+from gridpilot.plugins.harness import PlanOutcome, measure, plan_once
+from gridpilot.plugins.registry import BrokenPlugin, PlannerInfo, Registry, load_registry
 
 __all__ = [
     "PlanJob",
@@ -59,15 +55,6 @@ class PlanJob:
     measure_memory: bool
 
 
-@dataclass(frozen=True, slots=True)
-class PlanOutcome:
-    """What the worker sends back."""
-
-    status: str
-    path: NDArray[np.int32]
-    metrics: dict[str, Any]
-
-
 def pack_grid(grid: Grid) -> bytes:
     return np.packbits(grid.blocked, axis=None).tobytes()
 
@@ -93,7 +80,7 @@ def load_planners(extra: Sequence[str] = ()) -> Registry:
         try:
             cls = getattr(importlib.import_module(module_name), attr)
             if not (isinstance(cls, type) and issubclass(cls, Planner)):
-                raise TypeError(f"{spec} is not a plugins.contract.Planner subclass")
+                raise TypeError(f"{spec} is not a gridpilot.plugins.contract.Planner subclass")
             cls.Params()
             planners[cls.name] = PlannerInfo(cls.name, cls(), "(extra)", "0", spec)
         except Exception as exc:
@@ -137,54 +124,14 @@ def warm_up(registry: Registry) -> dict[str, str]:
     return report
 
 
-def _memory_kb(planner: Planner, problem: Problem, params: Any, budget: Budget) -> float | None:
-    # Measured in a call of its own (tracemalloc slows the call it watches); a run
-    # that ends differently from the timed one measured something else: no figure.
-    tracemalloc.start()
-    try:
-        before = tracemalloc.get_traced_memory()[0]
-        result = planner.plan(problem, params, budget)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-    if result.status is Status.BUDGET_EXHAUSTED:
-        return None
-    return max(peak - before, 0) / 1024.0
-
-
-_DROPPED = {
-    "solving_time_ms_mean",
-    "solving_time_ms_std",
-    "solving_time_ms_min",
-    "solving_time_ms_max",
-    "repeats",
-    "optimal_cost",
-    "suboptimality",
-    "status",
-}
-
-
 def run_job(registry: Registry, job: PlanJob) -> PlanOutcome:
-    """Plan ``job`` within its time limit and measure it."""
-    started = time.perf_counter_ns()
+    """Plan ``job`` within its time limit and measure it (one run, see :func:`plan_once`)."""
     planner = registry.get(job.planner)
     params = planner.parse_params(job.params)
     grid = unpack_grid(job.width, job.height, job.packed)
     problem = Problem(grid, job.start, job.goal, Movement(job.movement), Heuristic(job.heuristic))
     budget = Budget(time_limit_ms=job.time_limit_ms, max_expansions=job.max_expansions)
-    measured = measure(planner, problem, params, budget, warmup=False, memory=False)
-    metrics = {k: v for k, v in measured.metrics.as_dict().items() if k not in _DROPPED}
-    status = measured.metrics.status
-    if job.measure_memory and status is not Status.BUDGET_EXHAUSTED:
-        remaining = job.time_limit_ms - (time.perf_counter_ns() - started) / 1e6
-        if remaining > 0:
-            memory_budget = Budget(time_limit_ms=remaining, max_expansions=job.max_expansions)
-            metrics["memory_kb"] = _memory_kb(planner, problem, params, memory_budget)
-    for key, value in list(metrics.items()):
-        if isinstance(value, float) and not math.isfinite(value):
-            metrics[key] = None
-    path = np.ascontiguousarray(measured.result.path, dtype=np.int32)
-    return PlanOutcome(str(status), path, metrics)
+    return plan_once(planner, problem, params, budget, memory=job.measure_memory)
 
 
 def worker_main(conn: Connection, extra_planners: Sequence[str], warm: bool) -> None:

@@ -9,22 +9,7 @@ import os
 from pathlib import Path
 
 import pytest
-
-REPO = Path(__file__).resolve().parent.parent
-
-
-def movingai_dir() -> Path:
-    return Path(
-        os.environ.get("GRIDPILOT_MOVINGAI_DIR", REPO.parent / "shared" / "data" / "movingai")
-    )
-
-
-def movingai_maps() -> list[Path]:
-    """Every ``.map`` that has a ``.map.scen`` beside it, sorted."""
-    root = movingai_dir()
-    if not root.is_dir():
-        return []
-    return sorted(p for p in root.rglob("*.map") if p.with_name(p.name + ".scen").exists())
+from testkit.movingai import movingai_dir, movingai_maps
 
 
 @pytest.fixture(scope="session")

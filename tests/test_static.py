@@ -25,8 +25,9 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 #: What the static tools check: the source packages, the migrations and the tests.
-SOURCE = [p for p in ("plugins", "selector", "benchmarks", "service", "migrations", "tests")
-          if (REPO / p).is_dir()]  # fmt: skip
+SOURCE = [p for p in ("plugins", "selector", "benchmarks", "service", "migrations", "tests",
+                        "src/gridpilot/__init__.py")
+          if (REPO / p).exists()]  # fmt: skip
 
 
 def _tool(module: str) -> None:
@@ -103,12 +104,12 @@ def imported_modules(source: str, module: str) -> set[str]:
     return names
 
 
-def _modules(package: str) -> list[tuple[str, set[str]]]:
+def _modules(folder: str) -> list[tuple[str, set[str]]]:
     out = []
-    for path in sorted((REPO / package).rglob("*.py")):
-        # "pkg/__init__.py" is named "pkg.__init__": relative imports then resolve
-        # against "pkg", as they do at run time.
-        name = ".".join(path.relative_to(REPO).with_suffix("").parts)
+    for path in sorted((REPO / folder).rglob("*.py")):
+        # "plugins/grid.py" installs as "gridpilot.plugins.grid"; "pkg/__init__.py" is
+        # named "pkg.__init__" so that relative imports resolve against "pkg".
+        name = ".".join(["gridpilot", *path.relative_to(REPO).with_suffix("").parts])
         out.append((name, imported_modules(path.read_text(encoding="utf-8"), name)))
     return out
 
@@ -117,28 +118,62 @@ def _hits(names: set[str], banned: tuple[str, ...]) -> list[str]:
     return sorted(n for n in names if any(n == b or n.startswith(b + ".") for b in banned))
 
 
+def _ours(*packages: str) -> tuple[str, ...]:
+    return tuple(f"gridpilot.{p}" for p in packages)
+
+
+#: What each layer must not import (DESIGN.md section 1). The migrations read the
+#: models of gridpilot.benchmarks.db; nothing imports the migrations (they are found
+#: as files, so there is no benchmarks <-> migrations cycle).
 LAYERS = {
-    "plugins": ("selector", "benchmarks", "service", "fastapi", "sqlalchemy", "alembic"),
-    "selector": ("benchmarks", "service", "fastapi", "sqlalchemy"),
-    "benchmarks": ("service",),
-}
+    "plugins": (*_ours("selector", "benchmarks", "service", "migrations"), "fastapi",
+                "sqlalchemy", "alembic"),
+    "selector": (*_ours("benchmarks", "service", "migrations"), "fastapi", "sqlalchemy"),
+    "benchmarks": _ours("service", "migrations"),
+    "migrations": _ours("service", "selector"),
+    "service": _ours("migrations"),
+}  # fmt: skip
+#: The folders' names before they moved under gridpilot: importing one is a bug
+#: (the same file would load twice, under two names, with two sets of classes).
+BARE = ("plugins", "selector", "benchmarks", "service", "migrations")
+
+
+def layer_violations(package: str, modules: list[tuple[str, set[str]]]) -> dict[str, list[str]]:
+    """Module -> the names it imports that ``package``'s layer may not."""
+    banned = (*LAYERS.get(package, ()), *BARE)
+    return {module: hits for module, names in modules if (hits := _hits(names, banned))}
 
 
 @pytest.mark.parametrize("package", sorted(LAYERS))
 def test_imports_point_one_way(package: str) -> None:
-    if not (REPO / package).is_dir():
-        pytest.skip(f"no {package}/ package yet")
-    wrong = {
-        module: hits
-        for module, names in _modules(package)
-        if (hits := _hits(names, LAYERS[package]))
-    }
-    assert not wrong, f"{package}/ must not import {LAYERS[package]}: {wrong}"
+    wrong = layer_violations(package, _modules(package))
+    assert not wrong, f"{package}/ must not import {LAYERS[package] + BARE}: {wrong}"
+
+
+def test_tests_import_only_installed_names() -> None:
+    wrong = layer_violations("tests", _modules("tests"))
+    assert not wrong, f"tests import the folders by their bare names: {wrong}"
+
+
+@pytest.mark.parametrize(
+    ("package", "planted"),
+    [
+        ("plugins", "from gridpilot.service.app import create_app"),
+        ("plugins", "import gridpilot.selector"),
+        ("selector", "from gridpilot.benchmarks import runner"),
+        ("benchmarks", "import gridpilot.migrations"),
+        ("plugins", "from plugins.grid import Grid"),
+        ("service", "import service.app"),
+    ],
+)
+def test_a_planted_import_fails_the_layering(package: str, planted: str) -> None:
+    module = f"gridpilot.{package}.planted"
+    assert layer_violations(package, [(module, imported_modules(planted, module))])
 
 
 def test_no_planner_module_imports_another() -> None:
     planners = {
-        f"plugins.builtin.{p.stem}"
+        f"gridpilot.plugins.builtin.{p.stem}"
         for p in (REPO / "plugins" / "builtin").glob("*.py")
         if p.stem != "__init__"
     }
@@ -149,6 +184,14 @@ def test_no_planner_module_imports_another() -> None:
         if module in planners and (hits := _hits(names, tuple(planners - {module})))
     }
     assert not wrong, f"planner modules import other planner modules: {wrong}"
+
+
+def test_every_package_folder_installs() -> None:
+    # src/gridpilot links each top-level folder in; setuptools finds the packages there.
+    linked = {p.name for p in (REPO / "src" / "gridpilot").iterdir() if p.is_symlink()}
+    assert linked == set(BARE)
+    for name in BARE:
+        assert (REPO / "src" / "gridpilot" / name).resolve() == (REPO / name).resolve()
 
 
 @pytest.mark.parametrize(

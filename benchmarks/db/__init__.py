@@ -4,14 +4,14 @@ Import the models through this package so that every table is registered on
 :data:`Base.metadata` (the migrations compare against it).
 """
 
-from benchmarks.db.base import (
+from gridpilot.benchmarks.db.base import (
     DATABASE_URL_ENV,
     Base,
     default_database_url,
     make_engine,
     make_session_factory,
 )
-from benchmarks.db.grids import (
+from gridpilot.benchmarks.db.grids import (
     GridRecord,
     count_grids,
     delete_grid,
@@ -38,4 +38,4 @@ __all__ = [
 
 # The benchmark tables register on Base.metadata when this package is imported, so
 # the migrations (and their models-match test) see them.
-from benchmarks.db import results as results
+from gridpilot.benchmarks.db import results as results

@@ -3,7 +3,7 @@
 SQLite (a file in the working directory) is the default; PostgreSQL works through
 the same URL setting with psycopg v3 (``postgresql+psycopg://user@host/db``). The
 schema is owned by the Alembic migrations in ``migrations/`` (see
-:mod:`benchmarks.db.migrate`); the models here are what those migrations must match.
+:mod:`gridpilot.benchmarks.db.migrate`); the models here are what those migrations must match.
 """
 
 from __future__ import annotations

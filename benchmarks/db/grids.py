@@ -1,9 +1,9 @@
 """The content-addressed ``grids`` table and its store functions.
 
-A row's id is the grid's SHA-256 :attr:`plugins.grid.Grid.content_hash`, so the same
+A row's id is the grid's SHA-256 :attr:`gridpilot.plugins.grid.Grid.content_hash`, so the same
 cells always get the same id and storing a grid twice is a no-op. The cells are kept
 bit-packed (row-major, most significant bit first, 1 = blocked), exactly as
-:meth:`plugins.grid.Grid.to_bits` encodes them. The service's stored maps and the
+:meth:`gridpilot.plugins.grid.Grid.to_bits` encodes them. The service's stored maps and the
 benchmark instances' grids are rows of this one table.
 
 Store functions take the session and keyword arguments only; they flush but never
@@ -19,8 +19,8 @@ from sqlalchemy import DateTime, Float, Integer, LargeBinary, String, func, sele
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Mapped, Session, defer, mapped_column
 
-from benchmarks.db.base import Base, utcnow
-from plugins.grid import Grid
+from gridpilot.benchmarks.db.base import Base, utcnow
+from gridpilot.plugins.grid import Grid
 
 __all__ = [
     "SOURCES",

@@ -1,12 +1,13 @@
 """Apply and inspect the Alembic migrations programmatically.
 
-The script location is the installed :mod:`migrations` package, so this works from
-any working directory and from a wheel, with no ``alembic.ini``.
+The script location is the installed ``gridpilot.migrations`` package, found as a
+folder (never imported here: the migrations import the models of this package), so
+this works from any working directory and from a wheel, with no ``alembic.ini``.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+import importlib.util
 
 from alembic import command
 from alembic.config import Config
@@ -14,16 +15,22 @@ from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
 from sqlalchemy.engine import URL, Engine
 
-import migrations
-from benchmarks.db.base import make_engine
+from gridpilot.benchmarks.db.base import make_engine
 
 __all__ = ["alembic_config", "current_revision", "head_revision", "is_at_head", "upgrade"]
+
+
+def _script_location() -> str:
+    spec = importlib.util.find_spec("gridpilot.migrations")
+    if spec is None or not spec.submodule_search_locations:
+        raise RuntimeError("gridpilot.migrations is not installed")
+    return str(next(iter(spec.submodule_search_locations)))
 
 
 def alembic_config(url: str | None = None) -> Config:
     """An Alembic config pointing at the installed migrations (and ``url``, if given)."""
     config = Config()
-    config.set_main_option("script_location", str(Path(migrations.__file__).resolve().parent))
+    config.set_main_option("script_location", _script_location())
     if url is not None:
         # ConfigParser interpolates '%', which URL-encoded passwords contain.
         config.set_main_option("sqlalchemy.url", url.replace("%", "%%"))

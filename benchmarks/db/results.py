@@ -1,7 +1,8 @@
 """Benchmark tables: instances, sweeps, results and calibrations, with store functions.
 
-* ``instances``: one benchmark problem, keyed by :attr:`benchmarks.generators.Instance.key`
-  (a content address), its grid a row of the content-addressed ``grids`` table.
+* ``instances``: one benchmark problem, keyed by
+  :attr:`gridpilot.benchmarks.generators.Instance.key` (a content address), its grid
+  a row of the content-addressed ``grids`` table.
 * ``sweeps``: one run of a preset with its configuration and provenance.
 * ``results``: one planner on one instance in one sweep, unique on
   ``(sweep_id, instance_id, planner, params_hash)`` so a resumed sweep can never
@@ -33,9 +34,9 @@ from sqlalchemy import inspect as sa_inspect
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
-from benchmarks.db.base import Base, utcnow
-from benchmarks.db.grids import put_grid
-from benchmarks.generators import Instance
+from gridpilot.benchmarks.db.base import Base, utcnow
+from gridpilot.benchmarks.db.grids import put_grid
+from gridpilot.benchmarks.generators import Instance
 
 __all__ = [
     "RESULT_METRICS",

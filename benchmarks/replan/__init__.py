@@ -1,4 +1,4 @@
-"""Replanning benchmark for the incremental planners: ``python -m benchmarks.replan``.
+"""Replanning benchmark for the incremental planners: ``python -m gridpilot.benchmarks.replan``.
 
 The claim under test (issue 3, item 5): after a local change (a few cells near the
 path) a replan costs at least 10x fewer expansions than planning from scratch, on
@@ -17,7 +17,7 @@ several problems per grid and several seeded change *sites* per placement:
    the optimum is unchanged, but the planner must prove that);
 3. replan in the session, then plan from scratch with the same planner (and A*, for
    reference) on the changed grid; both costs are checked against each other and
-   against an independent oracle (:mod:`benchmarks.oracle`, scipy csgraph).
+   against an independent oracle (:mod:`gridpilot.benchmarks.oracle`, scipy csgraph).
 
 Placements are named by what they are for each planner. The search *root* is the
 goal for D* and D* Lite (backward searches) and the start for LPA*; the search
@@ -44,16 +44,16 @@ inf``, then ``d_new``) when its new key stays below ``C_new``: the *2-pass* floo
 adds those. D* keeps the same distances as ``h`` but need not correct every one
 (the table shows how often it stays above the floor).
 
-Modules: :mod:`~benchmarks.replan.cases` (grids, problems, sites, the changed
-cells), :mod:`~benchmarks.replan.floor` (distance maps and the floor),
-:mod:`~benchmarks.replan.sites` (one measured site),
-:mod:`~benchmarks.replan.summary` (medians, targets, the verdict) and
-:mod:`~benchmarks.replan.cli` (the command).
+Modules: :mod:`~gridpilot.benchmarks.replan.cases` (grids, problems, sites, the changed
+cells), :mod:`~gridpilot.benchmarks.replan.floor` (distance maps and the floor),
+:mod:`~gridpilot.benchmarks.replan.sites` (one measured site),
+:mod:`~gridpilot.benchmarks.replan.summary` (medians, targets, the verdict) and
+:mod:`~gridpilot.benchmarks.replan.cli` (the command).
 """
 
 from __future__ import annotations
 
-from benchmarks.replan.cases import (
+from gridpilot.benchmarks.replan.cases import (
     ACROSS,
     BESIDE,
     DEFAULT_MAPS,
@@ -71,8 +71,8 @@ from benchmarks.replan.cases import (
     placement_label,
     sample_sites,
 )
-from benchmarks.replan.cli import main
-from benchmarks.replan.floor import (
+from gridpilot.benchmarks.replan.cli import main
+from gridpilot.benchmarks.replan.floor import (
     DistanceMaps,
     band_cells,
     heuristic_map,
@@ -80,8 +80,8 @@ from benchmarks.replan.floor import (
     relevant_cells,
     settled_cells,
 )
-from benchmarks.replan.sites import CUT_OFF, NO_CELLS, SiteResult, Skip, run_site
-from benchmarks.replan.summary import (
+from gridpilot.benchmarks.replan.sites import CUT_OFF, NO_CELLS, SiteResult, Skip, run_site
+from gridpilot.benchmarks.replan.summary import (
     TARGET_RATIO,
     Summary,
     TargetLine,

@@ -1,5 +1,5 @@
-"""``python -m benchmarks.replan``."""
+"""``python -m gridpilot.benchmarks.replan``."""
 
-from benchmarks.replan.cli import main
+from gridpilot.benchmarks.replan.cli import main
 
 raise SystemExit(main())

@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from plugins.contract import Planner, Problem
-from plugins.formats import read_movingai_map, read_scenarios
-from plugins.grid import Cell, Grid
-from plugins.kernels.flood import reachable
-from plugins.registry import load_registry
+from gridpilot.plugins.contract import Planner, Problem
+from gridpilot.plugins.formats import read_movingai_map, read_scenarios
+from gridpilot.plugins.grid import Cell, Grid
+from gridpilot.plugins.kernels.flood import reachable
+from gridpilot.plugins.registry import load_registry
 
 __all__ = [
     "ACROSS",

@@ -1,4 +1,4 @@
-"""``python -m benchmarks.replan``: run the sites, print the tables and the targets."""
+"""``python -m gridpilot.benchmarks.replan``: run the sites, print the tables and the targets."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from benchmarks.replan.cases import (
+from gridpilot.benchmarks.replan.cases import (
     ACROSS,
     BESIDE,
     DEFAULT_MAPS,
@@ -26,12 +26,19 @@ from benchmarks.replan.cases import (
     incremental_planners,
     sample_sites,
 )
-from benchmarks.replan.floor import DistanceMaps
-from benchmarks.replan.sites import NO_LIMITS, SiteResult, Skip, cpu_ms, moves_start, run_site
-from benchmarks.replan.summary import TARGET_RATIO, summary_rows, target_lines, verdict
-from plugins.contract import Planner, Problem
-from plugins.grid import Grid
-from plugins.registry import load_registry
+from gridpilot.benchmarks.replan.floor import DistanceMaps
+from gridpilot.benchmarks.replan.sites import (
+    NO_LIMITS,
+    SiteResult,
+    Skip,
+    cpu_ms,
+    moves_start,
+    run_site,
+)
+from gridpilot.benchmarks.replan.summary import TARGET_RATIO, summary_rows, target_lines, verdict
+from gridpilot.plugins.contract import Planner, Problem
+from gridpilot.plugins.grid import Grid
+from gridpilot.plugins.registry import load_registry
 
 __all__ = [
     "main",
@@ -118,7 +125,7 @@ def _print_static(cases: Sequence[GridCase], planners: Sequence[Planner], repeat
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the benchmark; print the replanning table, the targets and the static table."""
     parser = argparse.ArgumentParser(
-        prog="python -m benchmarks.replan",
+        prog="python -m gridpilot.benchmarks.replan",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -1,5 +1,5 @@
 """The floor: the cells an incremental search must expand after a change, counted
-from the oracle's distance maps (see :mod:`benchmarks.replan`)."""
+from the oracle's distance maps (see :mod:`gridpilot.benchmarks.replan`)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from benchmarks.oracle import block_cells, move_graph
-from plugins.grid import SQRT2, Cell, Grid, Heuristic
+from gridpilot.benchmarks.oracle import block_cells, move_graph
+from gridpilot.plugins.grid import SQRT2, Cell, Grid, Heuristic
 
 __all__ = [
     "DistanceMaps",

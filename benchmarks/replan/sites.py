@@ -6,7 +6,7 @@ import math
 import time
 from dataclasses import dataclass
 
-from benchmarks.replan.cases import (
+from gridpilot.benchmarks.replan.cases import (
     BESIDE,
     MOVE_SENSE,
     SENSE_AHEAD,
@@ -16,7 +16,7 @@ from benchmarks.replan.cases import (
     change_cells,
     placement_label,
 )
-from benchmarks.replan.floor import (
+from gridpilot.benchmarks.replan.floor import (
     DistanceMaps,
     band_cells,
     heuristic_map,
@@ -24,10 +24,10 @@ from benchmarks.replan.floor import (
     relevant_cells,
     settled_cells,
 )
-from plugins.contract import Budget, CellChange, Planner, PlanResult, Problem, Status
-from plugins.errors import InputError
-from plugins.grid import Cell
-from plugins.harness import validate_path
+from gridpilot.plugins.contract import Budget, CellChange, Planner, PlanResult, Problem, Status
+from gridpilot.plugins.errors import InputError
+from gridpilot.plugins.grid import Cell
+from gridpilot.plugins.harness import validate_path
 
 __all__ = [
     "CUT_OFF",

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from benchmarks.replan.sites import SiteResult, Skip
+from gridpilot.benchmarks.replan.sites import SiteResult, Skip
 
 __all__ = [
     "TARGET_RATIO",

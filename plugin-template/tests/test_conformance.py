@@ -1,6 +1,6 @@
 """The plugin passes gridpilot's conformance suite: every check is its own test."""
 
-from plugins.conformance import Check, parametrize_with_checks
+from gridpilot.plugins.conformance import Check, parametrize_with_checks
 
 from gridpilot_template.planner import WeightedAStarPlanner
 

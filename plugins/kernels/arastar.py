@@ -14,7 +14,7 @@ All arrays are allocated by the caller (so tracemalloc counts them):
 * ``closed`` (int32): pass number in which the state was expanded (0: never);
 * ``incons_flag`` (uint8), ``incons`` (int32, one slot per cell), ``n_incons``
   (int64[1]): the INCONS list, also used as scratch space while re-keying;
-* the heap arrays of :mod:`plugins.kernels.heap` and ``heap_size`` (int64[1]);
+* the heap arrays of :mod:`gridpilot.plugins.kernels.heap` and ``heap_size`` (int64[1]);
 * ``counters`` (int64[3]): expansions, generated, peak OPEN size.
 """
 
@@ -26,9 +26,9 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.kernels.heap import ABSENT, heap_pop, heap_push
-from plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
-from plugins.kernels.space import heuristic
+from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push
+from gridpilot.plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
+from gridpilot.plugins.kernels.space import heuristic
 
 __all__ = ["improve_path", "lower_bound", "rekey"]
 

@@ -14,11 +14,11 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, PlanResult, Problem, Status
-from plugins.grid import SQRT2
-from plugins.kernels.heap import ABSENT, heap_lower, heap_pop, heap_push
-from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
-from plugins.kernels.space import (
+from gridpilot.plugins.contract import Budget, PlanResult, Problem, Status
+from gridpilot.plugins.grid import SQRT2
+from gridpilot.plugins.kernels.heap import ABSENT, heap_lower, heap_pop, heap_push
+from gridpilot.plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
+from gridpilot.plugins.kernels.space import (
     H_ZERO,
     MODE_FOUR,
     MODE_OCTILE,

@@ -20,15 +20,15 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import CellChange
-from plugins.errors import (
+from gridpilot.plugins.contract import CellChange
+from gridpilot.plugins.errors import (
     BlockedEndpointError,
     EndpointChangeError,
     OutOfBoundsError,
     UnsupportedChangeError,
 )
-from plugins.grid import Cell, Grid
-from plugins.kernels.space import SearchSpace
+from gridpilot.plugins.grid import Cell, Grid
+from gridpilot.plugins.kernels.space import SearchSpace
 
 __all__ = ["affected_vertices", "check_replan", "current_grid", "max_affected_vertices"]
 

@@ -40,7 +40,7 @@ blocked side cell forbids) costs ``inf``. A NEW state offered an infinite value
 stays NEW (it knows nothing useful yet) and a state whose key would be ``inf`` is not
 queued: it would only ever be popped after every finite state, and processing it
 cannot lower anything. Comparisons of path costs use the tolerance ``COST_EPS`` of
-:mod:`plugins.kernels.space`, far below any real difference of two grid path costs
+:mod:`gridpilot.plugins.kernels.space`, far below any real difference of two grid path costs
 (sums of 1 and sqrt(2)) yet far above float rounding, so equal costs reached along
 different sums do not start spurious RAISE waves.
 """
@@ -53,18 +53,18 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, CellChange, PlanResult, Problem, Status
-from plugins.errors import PlannerFault
-from plugins.grid import Cell, Grid
-from plugins.kernels.changes import (
+from gridpilot.plugins.contract import Budget, CellChange, PlanResult, Problem, Status
+from gridpilot.plugins.errors import PlannerFault
+from gridpilot.plugins.grid import Cell, Grid
+from gridpilot.plugins.kernels.changes import (
     affected_vertices,
     check_replan,
     current_grid,
     max_affected_vertices,
 )
-from plugins.kernels.heap import heap_arrays, heap_pop, heap_push
-from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
-from plugins.kernels.space import COST_EPS, SearchSpace, costs_differ, heuristic
+from gridpilot.plugins.kernels.heap import heap_arrays, heap_pop, heap_push
+from gridpilot.plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
+from gridpilot.plugins.kernels.space import COST_EPS, SearchSpace, costs_differ, heuristic
 
 __all__ = [
     "BIAS_EPSILON",

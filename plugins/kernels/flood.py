@@ -6,8 +6,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import Problem
-from plugins.kernels.space import SearchSpace
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.kernels.space import SearchSpace
 
 __all__ = ["component_size", "reachable"]
 

@@ -21,8 +21,8 @@ A popped cell whose key is stale (computed under a smaller ``km``) is re-queued
 with its fresh key and not expanded; while ``km == 0`` no key can be stale (the
 start never moved) and the test is skipped.
 
-Costs are compared within :data:`plugins.kernels.space.COST_EPS`
-(:func:`~plugins.kernels.space.costs_differ`): consistency, the lowering of an
+Costs are compared within :data:`gridpilot.plugins.kernels.space.COST_EPS`
+(:func:`~gridpilot.plugins.kernels.space.costs_differ`): consistency, the lowering of an
 ``rhs``, the test that an ``rhs`` came through a raised cell, and the target's
 consistency at the stop. Equal costs summed along different routes differ by an
 ulp; compared exactly, each such ulp counted as a change and started a wave through
@@ -30,11 +30,11 @@ every cell behind it (on open ground a replan re-expanded up to 8.7 times the ce
 the change required, on MovingAI den520d over 1000 times). Stored values are always
 float sums along real paths, so the tolerance never accumulates.
 
-The expansion loop is written for speed the way :mod:`plugins.kernels.best_first`
+The expansion loop is written for speed the way :mod:`gridpilot.plugins.kernels.best_first`
 is, without changing what it computes: legality by movement model
-(:func:`plugins.kernels.space.movement_mode`; each cell read once, the straight
+(:func:`gridpilot.plugins.kernels.space.movement_mode`; each cell read once, the straight
 neighbours' freeness kept as bits for the diagonals), UpdateVertex of a lowered
-neighbour written out around :func:`plugins.kernels.heap.heap_push` (its g and pos
+neighbour written out around :func:`gridpilot.plugins.kernels.heap.heap_push` (its g and pos
 are known there), a single ``stamp`` read per neighbour serving both the lazy
 initialisation and the ``touched`` count, and the counters kept in locals. The
 rarer paths (under-consistent expansions, cell changes) use the shared helpers.
@@ -43,7 +43,7 @@ rarer paths (under-consistent expansions, cell changes) use the shared helpers.
 Every edge whose legality reads that cell changes: the edges into and out of it
 and, without corner cutting, the diagonals between two of its side neighbours,
 which pass it. The neighbour table says which
-(:func:`plugins.kernels.changes.affected_vertices`): vertex
+(:func:`gridpilot.plugins.kernels.changes.affected_vertices`): vertex
 ``u`` has an out-edge ``k`` that reads cell ``x`` when ``x`` is ``u``,
 ``u + offsets[k]``, ``u + side_a[k]`` or ``u + side_b[k]``. For each such ``u``
 (other than the source) ``rhs(u)`` is recomputed from scratch under the new costs
@@ -52,7 +52,7 @@ per-edge rule without its shortcut; it costs at most 9 x 8 neighbour reads per
 toggled cell and cannot miss an edge whose old cost it would have had to know.
 
 All working arrays come from numpy on the Python side; the kernels resume where
-they paused (see :mod:`plugins.kernels.slicing`). None of them is initialised in
+they paused (see :mod:`gridpilot.plugins.kernels.slicing`). None of them is initialised in
 O(cells): ``g``, ``rhs`` and the heap's ``pos`` are ``np.empty`` and a cell reads as
 ``g = rhs = inf``, off the queue, until ``stamp`` (``np.zeros``) says it was
 initialised (``_init``, or written out in the expansion loop, on the first write or
@@ -70,18 +70,18 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import EMPTY_PATH, Budget, CellChange, PlanResult, Problem, Status
-from plugins.errors import PlannerFault
-from plugins.grid import Cell, Grid
-from plugins.kernels.changes import (
+from gridpilot.plugins.contract import EMPTY_PATH, Budget, CellChange, PlanResult, Problem, Status
+from gridpilot.plugins.errors import PlannerFault
+from gridpilot.plugins.grid import Cell, Grid
+from gridpilot.plugins.kernels.changes import (
     affected_vertices,
     check_replan,
     current_grid,
     max_affected_vertices,
 )
-from plugins.kernels.heap import ABSENT, heap_pop, heap_push, heap_remove
-from plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
-from plugins.kernels.space import (
+from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push, heap_remove
+from gridpilot.plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
+from gridpilot.plugins.kernels.space import (
     COST_EPS,
     MODE_FOUR,
     MODE_OCTILE,
@@ -217,7 +217,7 @@ def compute_shortest_path(
 ) -> int:  # fmt: skip
     """ComputeShortestPath; returns FOUND when done (path or not), PAUSED after ``limit``.
 
-    ``mode`` is the table's :func:`plugins.kernels.space.movement_mode`, ``sides``,
+    ``mode`` is the table's :func:`gridpilot.plugins.kernels.space.movement_mode`, ``sides``,
     ``dxs`` and ``dys`` are ``STRAIGHT_SIDES``, ``STEP_DX`` and ``STEP_DY``.
     ``counters[0]`` counts expansions (pops that changed ``g``); a pop that only
     refreshes a stale key is not one.

@@ -40,9 +40,9 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.kernels.heap import ABSENT, heap_pop, heap_push
-from plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
-from plugins.kernels.space import SQRT2, heuristic
+from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push
+from gridpilot.plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
+from gridpilot.plugins.kernels.space import SQRT2, heuristic
 
 __all__ = ["count_jump_path", "fill_jump_path", "jps_search"]
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from plugins.contract import Budget
+from gridpilot.plugins.contract import Budget
 
 __all__ = ["BUDGET", "EXHAUSTED", "FOUND", "PAUSED", "SLICE_EXPANSIONS", "run_in_slices"]
 

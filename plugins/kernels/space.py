@@ -26,8 +26,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import Problem
-from plugins.grid import Cell, Heuristic, Movement
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.grid import Cell, Heuristic, Movement
 
 __all__ = [
     "COST_EPS",

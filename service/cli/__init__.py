@@ -13,7 +13,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from plugins.errors import GridpilotError
+from gridpilot.plugins.errors import GridpilotError
 
 __all__ = ["main"]
 
@@ -28,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMAND_MODULES:
-        importlib.import_module(f"service.cli.{name}").register(subparsers)
+        importlib.import_module(f"gridpilot.service.cli.{name}").register(subparsers)
     return parser
 
 

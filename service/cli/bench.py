@@ -117,7 +117,7 @@ def register(subparsers: Any) -> None:
 
 
 def _presets(args: argparse.Namespace) -> int:
-    from benchmarks.presets import PAPER_PRESETS, estimate_seconds, presets
+    from gridpilot.benchmarks.presets import PAPER_PRESETS, estimate_seconds, presets
 
     items = presets()
     if args.json:
@@ -156,7 +156,7 @@ def _presets(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     import logging
 
-    from benchmarks.runner import make_executor, run_preset, run_sweep
+    from gridpilot.benchmarks.runner import make_executor, run_preset, run_sweep
 
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
     logging.getLogger("alembic").setLevel(logging.WARNING)
@@ -167,7 +167,7 @@ def _run(args: argparse.Namespace) -> int:
         return 2
     executor = make_executor(args.executor, workers=args.workers, scheduler=args.scheduler)
     common: dict[str, Any] = {"db_url": args.db, "executor": executor}
-    from benchmarks.presets import presets
+    from gridpilot.benchmarks.presets import presets
 
     if args.preset:
         unknown = [n for n in args.preset.split(",") if n.strip() not in {*presets(), "paper"}]
@@ -206,8 +206,8 @@ def _run(args: argparse.Namespace) -> int:
         total = sum(s.seconds for s in summaries)
         print(f"{len(summaries)} sweeps in {total:.0f} s ({total / 60:.1f} min)")
     if args.report is not None:
-        from benchmarks.db.base import make_engine, make_session_factory
-        from benchmarks.report import write_report
+        from gridpilot.benchmarks.db.base import make_engine, make_session_factory
+        from gridpilot.benchmarks.report import write_report
 
         engine = make_engine(args.db)
         try:
@@ -253,8 +253,8 @@ def _emit(rows: list[dict[str, Any]], fmt: str) -> None:
 def _with_session(url: str | None) -> Any:
     from contextlib import contextmanager
 
-    from benchmarks.db.base import make_engine, make_session_factory
-    from benchmarks.db.migrate import upgrade
+    from gridpilot.benchmarks.db.base import make_engine, make_session_factory
+    from gridpilot.benchmarks.db.migrate import upgrade
 
     @contextmanager
     def cm() -> Any:
@@ -270,7 +270,7 @@ def _with_session(url: str | None) -> Any:
 
 
 def _sweeps(args: argparse.Namespace) -> int:
-    from benchmarks.queries import list_sweeps
+    from gridpilot.benchmarks.queries import list_sweeps
 
     with _with_session(args.db) as session:
         rows = list_sweeps(session)
@@ -281,7 +281,7 @@ def _sweeps(args: argparse.Namespace) -> int:
 
 
 def _results(args: argparse.Namespace) -> int:
-    from benchmarks.queries import QueryError, grouped_results, parse_filter, result_rows
+    from gridpilot.benchmarks.queries import QueryError, grouped_results, parse_filter, result_rows
 
     try:
         filters = [parse_filter(w) for w in args.where]
@@ -312,8 +312,8 @@ def _results(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from benchmarks.queries import list_sweeps
-    from benchmarks.report import write_report
+    from gridpilot.benchmarks.queries import list_sweeps
+    from gridpilot.benchmarks.report import write_report
 
     with _with_session(args.db) as session:
         ids = args.sweep if args.sweep is not None else [s["id"] for s in list_sweeps(session)]

@@ -79,8 +79,8 @@ def register(subparsers: Any) -> None:
 
 @contextmanager
 def _session(url: str | None) -> Any:
-    from benchmarks.db.base import make_engine, make_session_factory
-    from benchmarks.db.migrate import upgrade
+    from gridpilot.benchmarks.db.base import make_engine, make_session_factory
+    from gridpilot.benchmarks.db.migrate import upgrade
 
     engine = make_engine(url)
     try:
@@ -92,22 +92,22 @@ def _session(url: str | None) -> Any:
 
 
 def _installed() -> dict[str, str]:
-    from plugins.registry import default_registry
+    from gridpilot.plugins.registry import default_registry
 
     return {info.name: str(info.planner.version) for info in default_registry()}
 
 
 def _calibrate(args: argparse.Namespace) -> int:
-    from benchmarks.calibration_store import (
+    from gridpilot.benchmarks.calibration_store import (
         calibrate,
         calibration_summary,
         instance_labels,
         load_observations,
     )
-    from selector.calibrated import CalibratedSelector
-    from selector.evaluation import Scores, render_scores
-    from selector.paper import Priority
-    from selector.report import table1_markdown
+    from gridpilot.selector.calibrated import CalibratedSelector
+    from gridpilot.selector.evaluation import Scores, render_scores
+    from gridpilot.selector.paper import Priority
+    from gridpilot.selector.report import table1_markdown
 
     with _session(args.db) as session:
         try:
@@ -167,7 +167,7 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _describe(rule: Any) -> str:
-    from selector.calibrated import Leaf, Split, ThresholdRule
+    from gridpilot.selector.calibrated import Leaf, Split, ThresholdRule
 
     if isinstance(rule, ThresholdRule):
         if not rule.thresholds:
@@ -184,7 +184,7 @@ def _describe(rule: Any) -> str:
 
 
 def _calibrations(args: argparse.Namespace) -> int:
-    from benchmarks.calibration_store import calibration_summary, list_calibrations
+    from gridpilot.benchmarks.calibration_store import calibration_summary, list_calibrations
 
     installed = _installed()
     with _session(args.db) as session:

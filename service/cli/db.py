@@ -26,8 +26,8 @@ def register(subparsers: Any) -> None:
 
 
 def _upgrade(args: argparse.Namespace) -> int:
-    from benchmarks.db.base import make_engine
-    from benchmarks.db.migrate import current_revision, upgrade
+    from gridpilot.benchmarks.db.base import make_engine
+    from gridpilot.benchmarks.db.migrate import current_revision, upgrade
 
     engine = make_engine(args.db)
     try:
@@ -44,8 +44,8 @@ def _upgrade(args: argparse.Namespace) -> int:
 
 
 def _current(args: argparse.Namespace) -> int:
-    from benchmarks.db.base import make_engine
-    from benchmarks.db.migrate import current_revision, head_revision
+    from gridpilot.benchmarks.db.base import make_engine
+    from gridpilot.benchmarks.db.migrate import current_revision, head_revision
 
     engine = make_engine(args.db)
     try:

@@ -6,7 +6,7 @@
   exits non-zero on any disagreement; rows whose start or goal is not passable (the
   legacy Warcraft III rows for other kinds of unit) are reported as skipped.
 
-Bad input raises a typed :class:`~plugins.errors.GridpilotError`, which the console
+Bad input raises a typed :class:`~gridpilot.plugins.errors.GridpilotError`, which the console
 script turns into one line on stderr and exit code 2; malformed arguments are
 rejected by argparse with a message naming the argument (also exit code 2).
 """
@@ -21,12 +21,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from plugins.grid import DEFAULT_MAX_CELLS, Heuristic, Movement
+from gridpilot.plugins.grid import DEFAULT_MAX_CELLS, Heuristic, Movement
 
 if TYPE_CHECKING:
-    from plugins.contract import Planner
-    from plugins.formats import Scenario
-    from plugins.grid import Grid
+    from gridpilot.plugins.contract import Planner
+    from gridpilot.plugins.formats import Scenario
+    from gridpilot.plugins.grid import Grid
 
 __all__ = ["parse_cell", "parse_param", "register"]
 
@@ -86,8 +86,8 @@ def _positive_float(text: str) -> float:
 
 
 def _planner(name: str) -> Planner:
-    from plugins.errors import PluginLoadError
-    from plugins.registry import default_registry
+    from gridpilot.plugins.errors import PluginLoadError
+    from gridpilot.plugins.registry import default_registry
 
     registry = default_registry()
     for broken in registry.broken:
@@ -105,7 +105,7 @@ def _params(planner: Planner, pairs: Sequence[tuple[str, Any]] | None) -> Any:
 
 
 def _budget(args: argparse.Namespace) -> Any:
-    from plugins.contract import Budget
+    from gridpilot.plugins.contract import Budget
 
     return Budget(time_limit_ms=args.time_limit_ms, max_expansions=args.max_expansions)
 
@@ -147,7 +147,7 @@ def _add_planner_options(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_planners(args: argparse.Namespace) -> int:
-    from plugins.registry import load_registry
+    from gridpilot.plugins.registry import load_registry
 
     registry = load_registry()
     planners = [info.describe() for info in registry]
@@ -182,11 +182,12 @@ def _cmd_planners(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from plugins.contract import Problem
-    from plugins.formats import load_grid_file
-    from plugins.harness import measure
+    from gridpilot.plugins.contract import Problem
+    from gridpilot.plugins.formats import load_grid_file
+    from gridpilot.plugins.harness import measure
+    from gridpilot.selector.planning import selection_json
 
-    grid = _load_map(args.map, load_grid_file, args.max_cells)
+    grid = load_grid_file(args.map, max_cells=args.max_cells)
     problem = Problem(
         grid, args.start, args.goal, Movement(args.movement), Heuristic(args.heuristic)
     )
@@ -210,7 +211,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "heuristic": args.heuristic,
                 "path": path,
                 "metrics": metrics,
-                "selection": _selection_json(decision),
+                "selection": selection_json(decision),
             }
         )
         return 0
@@ -240,39 +241,10 @@ def _decide(args: argparse.Namespace, problem: Any) -> Any:
     the active calibration in ``--db``, else the paper's rule, as the service does."""
     if args.priority is None:
         return None
-    from benchmarks.calibration_store import active_selector
-    from selector import Priority
+    from gridpilot.benchmarks.calibration_store import active_selector
+    from gridpilot.selector import Priority
 
     return active_selector(url=args.db).select(problem, Priority(args.priority))
-
-
-def _selection_json(decision: Any) -> dict[str, Any]:
-    if decision is None:
-        return {"method": "explicit"}
-    return {
-        "method": "selector",
-        "selector": decision.selector,
-        "priority": str(decision.priority),
-        "planner": decision.planner,
-        "rule": decision.rule,
-        "features": dict(decision.features),
-        "thresholds": dict(decision.thresholds),
-        "alternatives": list(decision.alternatives),
-    }
-
-
-def _load_map(path: str, loader: Any, max_cells: int) -> Grid:
-    from plugins.errors import GridFormatError
-
-    try:
-        grid: Grid = loader(path, max_cells=max_cells)
-    except FileNotFoundError:
-        raise GridFormatError(f"map file {path!r} does not exist") from None
-    except IsADirectoryError:
-        raise GridFormatError(f"map file {path!r} is a directory") from None
-    except UnicodeDecodeError as exc:
-        raise GridFormatError(f"map file {path!r} is not ASCII text (byte {exc.start})") from None
-    return grid
 
 
 # --- gridpilot scen ---
@@ -281,9 +253,9 @@ def _load_map(path: str, loader: Any, max_cells: int) -> Grid:
 def _scen_row(
     planner: Planner, params: Any, budget: Any, grid: Grid, sc: Scenario, memory: bool
 ) -> dict[str, Any]:
-    from plugins.contract import Problem, Status
-    from plugins.errors import PlannerFault
-    from plugins.harness import measure
+    from gridpilot.plugins.contract import Problem, Status
+    from gridpilot.plugins.errors import PlannerFault
+    from gridpilot.plugins.harness import measure
 
     row: dict[str, Any] = {
         "line": sc.line,
@@ -326,14 +298,14 @@ def _scen_row(
 
 
 def _cmd_scen(args: argparse.Namespace) -> int:
-    from plugins.contract import Problem
-    from plugins.errors import GridFormatError
-    from plugins.formats import load_grid_file, read_scenarios, spread_over_buckets
+    from gridpilot.plugins.contract import Problem
+    from gridpilot.plugins.errors import GridFormatError
+    from gridpilot.plugins.formats import load_grid_file, read_scenarios, spread_over_buckets
 
     planner = _planner(args.planner)
     params = _params(planner, args.param)
     budget = _budget(args)
-    grid = _load_map(args.map, load_grid_file, args.max_cells)
+    grid = load_grid_file(args.map, max_cells=args.max_cells)
     try:
         scenarios = read_scenarios(args.scen, grid)
     except FileNotFoundError:

@@ -29,8 +29,8 @@ def register(subparsers: Any) -> None:
 def serve(args: argparse.Namespace) -> int:
     import uvicorn
 
-    from service.app import create_app
-    from service.settings import Settings
+    from gridpilot.service.app import create_app
+    from gridpilot.service.settings import Settings
 
     overrides: dict[str, Any] = {}
     for key, value in (("host", args.host), ("port", args.port), ("workers", args.workers)):

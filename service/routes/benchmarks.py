@@ -1,5 +1,5 @@
 """Benchmark results over HTTP: sweeps, one sweep, and result rows (filtered,
-grouped, paged), answered by :mod:`benchmarks.queries` like ``gridpilot bench``."""
+grouped, paged), answered by :mod:`gridpilot.benchmarks.queries` like ``gridpilot bench``."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, HTTPException, Path, Query
 from pydantic import BaseModel, Field
 
-from benchmarks.queries import (
+from gridpilot.benchmarks.queries import (
     QueryError,
     count_results,
     get_sweep,
@@ -17,8 +17,8 @@ from benchmarks.queries import (
     parse_filter,
     result_rows,
 )
-from service.deps import SessionDep
-from service.routes.responses import problems
+from gridpilot.service.deps import SessionDep
+from gridpilot.service.routes.responses import problems
 
 __all__ = ["ResultPage", "SweepOut", "router"]
 

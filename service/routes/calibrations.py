@@ -14,7 +14,7 @@ from pydantic import BaseModel, Field
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
-from benchmarks.calibration_store import (
+from gridpilot.benchmarks.calibration_store import (
     CalibrationNotFoundError,
     activate_calibration,
     calibrate,
@@ -22,10 +22,10 @@ from benchmarks.calibration_store import (
     get_calibration,
     list_calibrations,
 )
-from service.deps import StateDep
-from service.routes.responses import problems
-from service.selection import ActiveSelector
-from service.state import ServiceState
+from gridpilot.service.deps import StateDep
+from gridpilot.service.routes.responses import problems
+from gridpilot.service.selection import ActiveSelector
+from gridpilot.service.state import ServiceState
 
 __all__ = ["CalibrationOut", "CalibrationRequest", "router"]
 

@@ -8,11 +8,11 @@ from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 from sqlalchemy import text
 from starlette.concurrency import run_in_threadpool
 
-from benchmarks.db.migrate import current_revision, head_revision
-from service.problems import problem_response
-from service.routes.responses import problems
-from service.schemas import Health, Readiness
-from service.state import ServiceState
+from gridpilot.benchmarks.db.migrate import current_revision, head_revision
+from gridpilot.service.problems import problem_response
+from gridpilot.service.routes.responses import problems
+from gridpilot.service.schemas import Health, Readiness
+from gridpilot.service.state import ServiceState
 
 __all__ = ["router"]
 

@@ -13,7 +13,7 @@ from pydantic import TypeAdapter, ValidationError
 from starlette.concurrency import run_in_threadpool
 from starlette.datastructures import UploadFile
 
-from benchmarks.db.grids import (
+from gridpilot.benchmarks.db.grids import (
     GridRecord,
     count_grids,
     delete_grid,
@@ -22,15 +22,15 @@ from benchmarks.db.grids import (
     put_grid,
     to_grid,
 )
-from plugins.errors import GridFormatError
-from plugins.formats import grid_from_rows, parse_movingai_map
-from plugins.grid import Grid
-from service.deps import SessionDep, StateDep
-from service.planning import decode_grid
-from service.problems import MapNotFoundError, UnsupportedMediaTypeError
-from service.routes.responses import problems
-from service.schemas import MapCreateBits, MapCreateRows, MapOut, MapPage
-from service.state import ServiceState
+from gridpilot.plugins.errors import GridFormatError
+from gridpilot.plugins.formats import grid_from_rows, parse_movingai_map
+from gridpilot.plugins.grid import Grid
+from gridpilot.service.deps import SessionDep, StateDep
+from gridpilot.service.planning import decode_grid
+from gridpilot.service.problems import MapNotFoundError, UnsupportedMediaTypeError
+from gridpilot.service.routes.responses import problems
+from gridpilot.service.schemas import MapCreateBits, MapCreateRows, MapOut, MapPage
+from gridpilot.service.state import ServiceState
 
 __all__ = ["router"]
 

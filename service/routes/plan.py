@@ -7,10 +7,11 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.responses import JSONResponse
 
-from service import planning
-from service.deps import StateDep
-from service.routes.responses import problems
-from service.schemas import PlanRequest, PlanResponse, SelectResponse
+from gridpilot.selector.planning import selection_json
+from gridpilot.service import planning
+from gridpilot.service.deps import StateDep
+from gridpilot.service.routes.responses import problems
+from gridpilot.service.schemas import PlanRequest, PlanResponse, SelectResponse
 
 __all__ = ["router"]
 
@@ -40,9 +41,9 @@ async def plan(body: PlanRequest, state: StateDep) -> JSONResponse:
 async def select(body: PlanRequest, state: StateDep) -> dict[str, Any]:
     """A dry run of the selection: the pick, the rule that fired, the features read."""
     problem, _, _ = await planning.resolve_problem(state, body)
-    name, selection = planning.select(state, body, problem)
+    name, decision = planning.select(state, body, problem)
     return {
         "planner": name,
         "installed": name in state.registry.planners,
-        "selection": selection.model_dump(mode="json"),
+        "selection": selection_json(decision),
     }

@@ -6,12 +6,12 @@ from typing import Any
 
 from fastapi import APIRouter
 
-from plugins.errors import UnknownPlannerError
-from plugins.registry import PlannerInfo
-from service.deps import StateDep
-from service.problems import PlannerNotFoundError
-from service.routes.responses import problems
-from service.schemas import PlannerOut, PlannersOut
+from gridpilot.plugins.errors import UnknownPlannerError
+from gridpilot.plugins.registry import PlannerInfo
+from gridpilot.service.deps import StateDep
+from gridpilot.service.problems import PlannerNotFoundError
+from gridpilot.service.routes.responses import problems
+from gridpilot.service.schemas import PlannerOut, PlannersOut
 
 __all__ = ["router"]
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from service.problems import PROBLEM_MEDIA_TYPE
-from service.schemas import Problem
+from gridpilot.service.problems import PROBLEM_MEDIA_TYPE
+from gridpilot.service.schemas import Problem
 
 __all__ = ["problems"]
 

@@ -16,7 +16,7 @@ import pytest
 from sqlalchemy import text
 from sqlalchemy.engine import make_url
 
-from benchmarks.db import make_engine
+from gridpilot.benchmarks.db import make_engine
 
 POSTGRES_ENV = "GRIDPILOT_TEST_POSTGRES_URL"
 

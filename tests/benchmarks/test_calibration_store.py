@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 from sqlalchemy.orm import Session
+from testkit.calibration_data import add_sweep
 
-from benchmarks.calibration_store import (
+from gridpilot.benchmarks.calibration_store import (
     CalibrationNotFoundError,
     activate_calibration,
     active_selector,
@@ -21,11 +22,10 @@ from benchmarks.calibration_store import (
     selector_for,
     stale_planners,
 )
-from benchmarks.db import make_engine, make_session_factory
-from benchmarks.db.migrate import upgrade
-from selector import CalibrationModel, Priority
-from selector.features import BASE_FEATURES
-from tests.benchmarks.calibration_data import add_sweep
+from gridpilot.benchmarks.db import make_engine, make_session_factory
+from gridpilot.benchmarks.db.migrate import upgrade
+from gridpilot.selector import CalibrationModel, Priority
+from gridpilot.selector.features import BASE_FEATURES
 
 pytest_plugins = ["db_fixtures"]
 

@@ -12,7 +12,7 @@ from alembic.runtime.migration import MigrationContext
 from sqlalchemy import inspect, text
 from sqlalchemy.engine import Engine
 
-from benchmarks.db import (
+from gridpilot.benchmarks.db import (
     Base,
     count_grids,
     default_database_url,
@@ -24,8 +24,8 @@ from benchmarks.db import (
     put_grid,
     to_grid,
 )
-from benchmarks.db.migrate import current_revision, head_revision, is_at_head, upgrade
-from plugins.grid import Grid
+from gridpilot.benchmarks.db.migrate import current_revision, head_revision, is_at_head, upgrade
+from gridpilot.plugins.grid import Grid
 
 # Fixtures live in a named module, not a conftest.py: a second module called
 # ``conftest`` would shadow the root one that other tests import from.

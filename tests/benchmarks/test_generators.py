@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from benchmarks.generators import (
+from gridpilot.benchmarks.generators import (
     GenerationFailure,
     Instance,
     components,
@@ -17,8 +17,8 @@ from benchmarks.generators import (
     personalised_instance,
     random_instance,
 )
-from plugins.contract import Problem
-from plugins.kernels.flood import reachable
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.kernels.flood import reachable
 
 sizes = st.integers(min_value=8, max_value=40)
 densities = st.sampled_from([0.0, 0.05, 0.1, 0.2, 0.25, 0.3, 0.35])
@@ -94,8 +94,8 @@ def test_impossible_requests_are_reported() -> None:
 
 
 def test_optimal_cost_is_the_dijkstra_optimum() -> None:
-    from plugins.builtin.dijkstra import DijkstraPlanner
-    from plugins.harness import measure
+    from gridpilot.plugins.builtin.dijkstra import DijkstraPlanner
+    from gridpilot.plugins.harness import measure
 
     inst = random_instance(40, 0.25, 20.0, 7)
     assert isinstance(inst, Instance) and inst.optimal_cost is not None
@@ -160,7 +160,7 @@ def test_movingai_instances_carry_optimal_lengths(movingai: object) -> None:
     assert buckets == sorted(buckets) and buckets[-1] > buckets[0]  # spread over buckets
     assert all(i.params["map"] == "dao/arena.map" for i in items)
     assert all(i.group == "movingai:arena" for i in items)
-    from benchmarks.generators import optimal_cost
+    from gridpilot.benchmarks.generators import optimal_cost
 
     for inst in items[::4]:
         assert inst.optimal_cost is not None

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
-from benchmarks.oracle import block_cells, move_graph
-from plugins.grid import Movement
+from gridpilot.benchmarks.oracle import block_cells, move_graph
+from gridpilot.plugins.grid import Movement
 
 
 @settings(max_examples=40, deadline=None)

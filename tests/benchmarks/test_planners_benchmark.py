@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.planners import (
+from gridpilot.benchmarks.planners import (
     SG_TOLERANCE,
     check_targets,
     main,
@@ -15,9 +15,9 @@ from benchmarks.planners import (
     random_instances,
     run_setting,
 )
-from plugins.grid import Heuristic
-from plugins.kernels.flood import reachable
-from plugins.registry import load_registry
+from gridpilot.plugins.grid import Heuristic
+from gridpilot.plugins.kernels.flood import reachable
+from gridpilot.plugins.registry import load_registry
 
 
 def test_random_instances_meet_the_setting() -> None:

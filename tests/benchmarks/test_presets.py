@@ -6,9 +6,15 @@ import json
 
 import pytest
 
-from benchmarks.presets import PAPER_PLANNERS, PAPER_PRESETS, estimate_seconds, get_preset, presets
-from plugins.grid import Heuristic
-from service.cli import main
+from gridpilot.benchmarks.presets import (
+    PAPER_PLANNERS,
+    PAPER_PRESETS,
+    estimate_seconds,
+    get_preset,
+    presets,
+)
+from gridpilot.plugins.grid import Heuristic
+from gridpilot.service.cli import main
 
 
 @pytest.mark.parametrize("name", PAPER_PRESETS)
@@ -76,7 +82,7 @@ def test_db_upgrade_command(tmp_path: object, capsys: pytest.CaptureFixture[str]
 
     url = f"sqlite:///{Path(str(tmp_path)) / 'u.sqlite3'}"
     assert main(["db", "upgrade", "--db", url]) == 0
-    from benchmarks.db.migrate import head_revision
+    from gridpilot.benchmarks.db.migrate import head_revision
 
     assert f"database at revision {head_revision()} (was None)" in capsys.readouterr().out
     assert main(["db", "upgrade", "--db", url]) == 0

@@ -1,4 +1,7 @@
-"""The replanning benchmark's building blocks (the full run is ``python -m benchmarks.replan``)."""
+"""The replanning benchmark's building blocks.
+
+The full run is ``python -m gridpilot.benchmarks.replan``.
+"""
 
 from __future__ import annotations
 
@@ -8,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.oracle import distances
-from benchmarks.replan import (
+from gridpilot.benchmarks.oracle import distances
+from gridpilot.benchmarks.replan import (
     ACROSS,
     BESIDE,
     CUT_OFF,
@@ -40,11 +43,11 @@ from benchmarks.replan import (
     target_lines,
     verdict,
 )
-from plugins.contract import Budget, CellChange, Planner, Problem
-from plugins.formats import grid_from_rows, read_movingai_map, read_scenarios
-from plugins.grid import SQRT2, Grid, Heuristic
-from plugins.harness import path_cost
-from plugins.registry import load_registry
+from gridpilot.plugins.contract import Budget, CellChange, Planner, Problem
+from gridpilot.plugins.formats import grid_from_rows, read_movingai_map, read_scenarios
+from gridpilot.plugins.grid import SQRT2, Grid, Heuristic
+from gridpilot.plugins.harness import path_cost
+from gridpilot.plugins.registry import load_registry
 
 ROOT_IS_GOAL = {"dstar": True, "dstar_lite": True, "lpastar": False}
 

@@ -8,10 +8,10 @@ from typing import Any
 
 import pytest
 
-from benchmarks.db import make_engine, make_session_factory
-from benchmarks.executors import LocalExecutor
-from benchmarks.report import CLAIMS, Aggregates, check_claims, paper_pick, write_report
-from benchmarks.runner import run_sweep
+from gridpilot.benchmarks.db import make_engine, make_session_factory
+from gridpilot.benchmarks.executors import LocalExecutor
+from gridpilot.benchmarks.report import CLAIMS, Aggregates, check_claims, paper_pick, write_report
+from gridpilot.benchmarks.runner import run_sweep
 
 PAPER = ["dstar", "dstar_lite", "lpastar", "lrtastar", "rtaastar", "arastar"]
 
@@ -69,7 +69,7 @@ def test_paper_rule() -> None:
 
 
 def test_every_claim_names_a_paper_preset() -> None:
-    from benchmarks.presets import PAPER_PRESETS
+    from gridpilot.benchmarks.presets import PAPER_PRESETS
 
     assert len(CLAIMS) >= 20
     assert {c.preset for c in CLAIMS} == set(PAPER_PRESETS)

@@ -10,9 +10,9 @@ from sqlalchemy import inspect, select
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import IntegrityError
 
-from benchmarks.db import make_engine, make_session_factory
-from benchmarks.db.migrate import upgrade
-from benchmarks.db.results import (
+from gridpilot.benchmarks.db import make_engine, make_session_factory
+from gridpilot.benchmarks.db.migrate import upgrade
+from gridpilot.benchmarks.db.results import (
     CalibrationRecord,
     InstanceRecord,
     SweepRecord,
@@ -24,7 +24,7 @@ from benchmarks.db.results import (
     put_calibration,
     put_instance,
 )
-from benchmarks.generators import personalised_instance
+from gridpilot.benchmarks.generators import personalised_instance
 
 pytest_plugins = ["db_fixtures"]
 
@@ -42,7 +42,7 @@ def test_migration_creates_the_benchmark_tables_and_downgrades(migrated: Engine)
     assert {"grids", "instances", "sweeps", "results", "calibrations"} <= names
     from alembic import command
 
-    from benchmarks.db.migrate import alembic_config
+    from gridpilot.benchmarks.db.migrate import alembic_config
 
     with migrated.begin() as conn:
         config = alembic_config()
@@ -87,7 +87,7 @@ def test_instances_and_results_are_idempotent(migrated: Engine) -> None:
             (inst.key, "dijkstra", "h"),
         }
     # The unique key holds in the schema itself, not only in insert_result.
-    from benchmarks.db.results import ResultRecord
+    from gridpilot.benchmarks.db.results import ResultRecord
 
     with pytest.raises(IntegrityError), factory.begin() as s:
         s.add(ResultRecord(**_row(sid, inst.key, "astar")))

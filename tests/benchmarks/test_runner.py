@@ -16,13 +16,13 @@ import numpy as np
 import pytest
 from sqlalchemy import func, select
 
-from benchmarks.db import make_engine, make_session_factory
-from benchmarks.db.results import ResultRecord, SweepRecord
-from benchmarks.executors import LocalExecutor, Task, run_task
-from benchmarks.generators import personalised_instance
-from benchmarks.runner import run_sweep
-from plugins.grid import Grid
-from service.cli import main
+from gridpilot.benchmarks.db import make_engine, make_session_factory
+from gridpilot.benchmarks.db.results import ResultRecord, SweepRecord
+from gridpilot.benchmarks.executors import LocalExecutor, Task, run_task
+from gridpilot.benchmarks.generators import personalised_instance
+from gridpilot.benchmarks.runner import run_sweep
+from gridpilot.plugins.grid import Grid
+from gridpilot.service.cli import main
 
 SMOKE_ROWS = 4 * 2  # two settings x two instances, astar and dijkstra
 
@@ -161,7 +161,11 @@ def test_resume_skips_what_is_done(tmp_path: Path) -> None:
 
 def _gridpilot(*args: str) -> list[str]:
     exe = Path(sys.executable).with_name("gridpilot")
-    return [str(exe), *args] if exe.exists() else [sys.executable, "-m", "service.cli", *args]
+    return (
+        [str(exe), *args]
+        if exe.exists()
+        else [sys.executable, "-m", "gridpilot.service.cli", *args]
+    )
 
 
 def _count(url: str) -> int:

@@ -12,11 +12,11 @@ import numpy as np
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
-from benchmarks.oracle import cost as oracle_cost
-from plugins.contract import Budget, CellChange, Planner, Problem, Status
-from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
-from plugins.grid import Cell, Grid, Heuristic, Movement
-from plugins.harness import validate_path
+from gridpilot.benchmarks.oracle import cost as oracle_cost
+from gridpilot.plugins.contract import Budget, CellChange, Planner, Problem, Status
+from gridpilot.plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
+from gridpilot.plugins.grid import Cell, Grid, Heuristic, Movement
+from gridpilot.plugins.harness import validate_path
 
 __all__ = [
     "MOVES",
@@ -51,7 +51,7 @@ def movingai_map_paths() -> list[str]:
 
 def assert_matches_oracle(problem: Problem, result: object, name: str) -> None:
     """The result's status and recomputed path cost agree with the oracle."""
-    from plugins.contract import PlanResult
+    from gridpilot.plugins.contract import PlanResult
 
     assert isinstance(result, PlanResult)
     best = oracle_cost(problem.grid.blocked, problem.start, problem.goal, problem.movement)

@@ -19,16 +19,16 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 from scipy.sparse.csgraph import connected_components
 
-from benchmarks.oracle import distances, move_graph
-from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
-from plugins.errors import BadParametersError
-from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
-from plugins.grid import Grid, Heuristic, Movement
-from plugins.harness import validate_path
-from plugins.kernels.flood import reachable
-from plugins.kernels.realtime import IterationView, effective_h, realtime_search
-from plugins.kernels.space import SearchSpace
-from plugins.registry import load_registry
+from gridpilot.benchmarks.oracle import distances, move_graph
+from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
+from gridpilot.plugins.errors import BadParametersError
+from gridpilot.plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
+from gridpilot.plugins.grid import Grid, Heuristic, Movement
+from gridpilot.plugins.harness import validate_path
+from gridpilot.plugins.kernels.flood import reachable
+from gridpilot.plugins.kernels.realtime import IterationView, effective_h, realtime_search
+from gridpilot.plugins.kernels.space import SearchSpace
+from gridpilot.plugins.registry import load_registry
 
 __all__ = ["realtime_checks", "true_distances"]
 

@@ -12,17 +12,17 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.typing import NDArray
+from testkit.movingai import movingai_maps
 
-from benchmarks.oracle import cost as oracle_cost
-from plugins.builtin.arastar import ARAStarPlanner
-from plugins.contract import Budget, Family, PlanResult, Problem, Status
-from plugins.errors import BadParametersError
-from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
-from plugins.grid import Grid, Heuristic
-from plugins.harness import measure, validate_path
-from plugins.kernels.slicing import SLICE_EXPANSIONS
-from plugins.registry import load_registry
-from tests.conftest import movingai_maps
+from gridpilot.benchmarks.oracle import cost as oracle_cost
+from gridpilot.plugins.builtin.arastar import ARAStarPlanner
+from gridpilot.plugins.contract import Budget, Family, PlanResult, Problem, Status
+from gridpilot.plugins.errors import BadParametersError
+from gridpilot.plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
+from gridpilot.plugins.grid import Grid, Heuristic
+from gridpilot.plugins.harness import measure, validate_path
+from gridpilot.plugins.kernels.slicing import SLICE_EXPANSIONS
+from gridpilot.plugins.registry import load_registry
 
 TOL = 1e-9
 UNLIMITED = Budget()

@@ -10,16 +10,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from benchmarks.oracle import distances
-from plugins.builtin.astar import AStarPlanner
-from plugins.builtin.dijkstra import DijkstraPlanner
-from plugins.contract import Budget, Planner, Problem, Status
-from plugins.errors import BadParametersError, BlockedEndpointError, OutOfBoundsError
-from plugins.formats import grid_from_rows
-from plugins.grid import Grid, Heuristic, Movement
-from plugins.harness import measure, validate_path
-from plugins.kernels.best_first import CLOSED, best_first_search
-from plugins.kernels.space import SearchSpace
+from gridpilot.benchmarks.oracle import distances
+from gridpilot.plugins.builtin.astar import AStarPlanner
+from gridpilot.plugins.builtin.dijkstra import DijkstraPlanner
+from gridpilot.plugins.contract import Budget, Planner, Problem, Status
+from gridpilot.plugins.errors import BadParametersError, BlockedEndpointError, OutOfBoundsError
+from gridpilot.plugins.formats import grid_from_rows
+from gridpilot.plugins.grid import Grid, Heuristic, Movement
+from gridpilot.plugins.harness import measure, validate_path
+from gridpilot.plugins.kernels.best_first import CLOSED, best_first_search
+from gridpilot.plugins.kernels.space import SearchSpace
 
 PLANNERS = [AStarPlanner(), DijkstraPlanner()]
 IDS = [p.name for p in PLANNERS]

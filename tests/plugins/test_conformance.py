@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from plugins.conformance import Check, parametrize_with_checks
-from plugins.contract import Planner
-from plugins.registry import load_registry
+from gridpilot.plugins.conformance import Check, parametrize_with_checks
+from gridpilot.plugins.contract import Planner
+from gridpilot.plugins.registry import load_registry
 
 
 @parametrize_with_checks([info.planner for info in load_registry()])

@@ -15,8 +15,8 @@ import numpy as np
 import pydantic
 import pytest
 
-from plugins.builtin.astar import AStarPlanner
-from plugins.conformance import (
+from gridpilot.plugins.builtin.astar import AStarPlanner
+from gridpilot.plugins.conformance import (
     Check,
     capabilities_for,
     check_names,
@@ -24,7 +24,7 @@ from plugins.conformance import (
     parametrize_with_checks,
     reference_cost,
 )
-from plugins.contract import (
+from gridpilot.plugins.contract import (
     Budget,
     CellChange,
     Family,
@@ -34,10 +34,10 @@ from plugins.contract import (
     Solution,
     Status,
 )
-from plugins.grid import Cell, Grid, Movement
-from plugins.harness import path_cost
-from plugins.kernels.best_first import best_first_search, plan_result
-from plugins.kernels.space import SearchSpace
+from gridpilot.plugins.grid import Cell, Grid, Movement
+from gridpilot.plugins.harness import path_cost
+from gridpilot.plugins.kernels.best_first import best_first_search, plan_result
+from gridpilot.plugins.kernels.space import SearchSpace
 
 UNLIMITED = Budget()
 COMMON = [
@@ -450,9 +450,10 @@ class TestSuiteOnATestClass:
 
 def test_pytest_is_no_runtime_dependency() -> None:
     code = (
-        "import sys, plugins, plugins.registry, plugins.harness, plugins.builtin.astar\n"
-        "plugins.registry.load_registry(strict=True)\n"
+        "import sys, gridpilot.plugins.registry, gridpilot.plugins.harness\n"
+        "import gridpilot.plugins.builtin.astar\n"
+        "gridpilot.plugins.registry.load_registry(strict=True)\n"
         "assert 'pytest' not in sys.modules, 'pytest was imported'\n"
-        "assert 'plugins.conformance' not in sys.modules, 'the suite was imported'\n"
+        "assert 'gridpilot.plugins.conformance' not in sys.modules, 'the suite was imported'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -2,6 +2,6 @@
 
 from incremental_cases import make_tests
 
-from plugins.builtin.dstar_lite import DStarLitePlanner
+from gridpilot.plugins.builtin.dstar_lite import DStarLitePlanner
 
 globals().update(make_tests(DStarLitePlanner, moves=True))

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from plugins.errors import GridFormatError, GridTooLargeError, InputError
-from plugins.formats import (
+from gridpilot.plugins.errors import GridFormatError, GridTooLargeError, InputError
+from gridpilot.plugins.formats import (
     Scenario,
     grid_from_rows,
     grid_to_movingai,
@@ -19,7 +19,7 @@ from plugins.formats import (
     read_scenarios,
     spread_over_buckets,
 )
-from plugins.grid import Grid
+from gridpilot.plugins.grid import Grid
 
 MAP = "type octile\nheight 3\nwidth 4\nmap\n....\n.@T.\nGSWO\n"
 

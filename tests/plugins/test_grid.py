@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from plugins.errors import GridFormatError, GridTooLargeError, InputError
-from plugins.grid import SQRT2, Grid, Heuristic, Movement
+from gridpilot.plugins.errors import GridFormatError, GridTooLargeError, InputError
+from gridpilot.plugins.grid import SQRT2, Grid, Heuristic, Movement
 
 
 @pytest.fixture

@@ -8,12 +8,12 @@ from typing import Any, ClassVar
 import numpy as np
 import pytest
 
-from plugins.builtin.astar import AStarPlanner
-from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
-from plugins.errors import BlockedEndpointError, OutOfBoundsError, PlannerFault
-from plugins.formats import grid_from_rows
-from plugins.grid import SQRT2, Movement
-from plugins.harness import measure, path_cost, validate_path
+from gridpilot.plugins.builtin.astar import AStarPlanner
+from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
+from gridpilot.plugins.errors import BlockedEndpointError, OutOfBoundsError, PlannerFault
+from gridpilot.plugins.formats import grid_from_rows
+from gridpilot.plugins.grid import SQRT2, Movement
+from gridpilot.plugins.harness import measure, path_cost, validate_path
 
 # x: 0123
 GRID = grid_from_rows([

@@ -6,7 +6,14 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from plugins.kernels.heap import ABSENT, heap_arrays, heap_lower, heap_pop, heap_push, heap_remove
+from gridpilot.plugins.kernels.heap import (
+    ABSENT,
+    heap_arrays,
+    heap_lower,
+    heap_pop,
+    heap_push,
+    heap_remove,
+)
 
 OPS = st.lists(
     st.tuples(st.sampled_from(["push", "push", "lower", "pop", "remove"]), st.integers(0, 29),

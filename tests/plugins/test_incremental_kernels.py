@@ -13,11 +13,11 @@ from hypothesis import strategies as st
 from incremental_support import MOVES, assert_matches_oracle, run_session_case, session_cases
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, CellChange, Planner, PlanResult, Problem, Status
-from plugins.grid import Cell, Grid, Movement
-from plugins.kernels.changes import affected_vertices, max_affected_vertices
-from plugins.kernels.incremental import IncrementalSession
-from plugins.kernels.space import COST_EPS, SearchSpace, heuristic
+from gridpilot.plugins.contract import Budget, CellChange, Planner, PlanResult, Problem, Status
+from gridpilot.plugins.grid import Cell, Grid, Movement
+from gridpilot.plugins.kernels.changes import affected_vertices, max_affected_vertices
+from gridpilot.plugins.kernels.incremental import IncrementalSession
+from gridpilot.plugins.kernels.space import COST_EPS, SearchSpace, heuristic
 
 
 def out_edges(blocked: NDArray[np.bool_], movement: Movement) -> dict[Cell, set[Cell]]:

@@ -2,6 +2,6 @@
 
 from incremental_cases import make_tests
 
-from plugins.builtin.lpastar import LPAStarPlanner
+from gridpilot.plugins.builtin.lpastar import LPAStarPlanner
 
 globals().update(make_tests(LPAStarPlanner, moves=False))

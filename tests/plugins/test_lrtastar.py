@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 from realtime_cases import realtime_checks
+from testkit.movingai import movingai_maps
 
-from plugins.builtin.lrtastar import LRTAStarPlanner
-from plugins.kernels.realtime import LEARN_DIJKSTRA
-from tests.conftest import movingai_maps
+from gridpilot.plugins.builtin.lrtastar import LRTAStarPlanner
+from gridpilot.plugins.kernels.realtime import LEARN_DIJKSTRA
 
 
 class TestLRTAStarPlanner(realtime_checks(LRTAStarPlanner, LEARN_DIJKSTRA)):  # type: ignore[misc]

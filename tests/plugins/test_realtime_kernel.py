@@ -6,17 +6,17 @@ import numpy as np
 from hypothesis import given
 from realtime_cases import PROPERTY_SETTINGS, random_problems, true_distances
 
-from plugins.contract import Budget, Problem, Status
-from plugins.grid import Grid
-from plugins.harness import validate_path
-from plugins.kernels.realtime import (
+from gridpilot.plugins.contract import Budget, Problem, Status
+from gridpilot.plugins.grid import Grid
+from gridpilot.plugins.harness import validate_path
+from gridpilot.plugins.kernels.realtime import (
     LEARN_DIJKSTRA,
     LEARN_RTAA,
     IterationView,
     effective_h,
     realtime_search,
 )
-from plugins.kernels.space import SearchSpace
+from gridpilot.plugins.kernels.space import SearchSpace
 
 
 def first_iteration_h(problem: Problem, rule: int, lookahead: int) -> np.ndarray:

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import pytest
 
-from plugins.contract import Budget, Problem, Status
-from plugins.errors import PluginLoadError, UnknownPlannerError
-from plugins.grid import Grid, Movement
-from plugins.registry import BrokenPlugin, Registry, load_registry
+from gridpilot.plugins.contract import Budget, Problem, Status
+from gridpilot.plugins.errors import PluginLoadError, UnknownPlannerError
+from gridpilot.plugins.grid import Grid, Movement
+from gridpilot.plugins.registry import BrokenPlugin, Registry, load_registry
 
 FIXTURE = Path(__file__).resolve().parent.parent / "fixtures" / "broken_dist"
 PACKAGE = "gridpilot_fixture_plugins"
@@ -30,9 +30,9 @@ DIST = "gridpilot-fixture-plugins"
 EXPECTED_ERRORS = {
     "fixture_import_fails": ["import failed", "ModuleNotFoundError", "gridpilot_fixture_missing"],
     "fixture_raises_init": ["RuntimeError", "licence server unreachable"],
-    "fixture_not_planner": ["not a subclass of plugins.contract.Planner", "NotAPlanner"],
+    "fixture_not_planner": ["not a subclass of gridpilot.plugins.contract.Planner", "NotAPlanner"],
     "fixture_wrong_name": ["'fixture_renamed'", "'fixture_wrong_name'"],
-    "astar": ["name clash", "plugins.builtin.astar:AStarPlanner", "gridpilot"],
+    "astar": ["name clash", "gridpilot.plugins.builtin.astar:AStarPlanner", "gridpilot"],
 }
 
 
@@ -86,7 +86,7 @@ def test_good_plugin_and_builtins_load(fixture_dist: Path) -> None:
     astar = registry.planners["astar"]
     assert (astar.distribution, astar.entry_point) == (
         "gridpilot",
-        "plugins.builtin.astar:AStarPlanner",
+        "gridpilot.plugins.builtin.astar:AStarPlanner",
     )
     # The good plugin works through the registry.
     planner = registry.get("fixture_good")

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 from realtime_cases import realtime_checks
+from testkit.movingai import movingai_maps
 
-from plugins.builtin.rtaastar import RTAAStarPlanner
-from plugins.kernels.realtime import LEARN_RTAA
-from tests.conftest import movingai_maps
+from gridpilot.plugins.builtin.rtaastar import RTAAStarPlanner
+from gridpilot.plugins.kernels.realtime import LEARN_RTAA
 
 
 class TestRTAAStarPlanner(realtime_checks(RTAAStarPlanner, LEARN_RTAA)):  # type: ignore[misc]

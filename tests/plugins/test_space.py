@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from plugins.contract import Problem
-from plugins.grid import Grid, Movement
-from plugins.kernels.space import (
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.grid import Grid, Movement
+from gridpilot.plugins.kernels.space import (
     COST_EPS,
     MODE_CUTTING,
     MODE_FOUR,

@@ -1,17 +1,23 @@
 """The template plugin package installs into a fresh environment, is listed by the
-registry there and passes its own conformance test; the plugin docs quote it exactly."""
+registry there, passes its own conformance test and ``mypy --strict`` against the
+installed gridpilot; the plugin docs quote it exactly.
+
+The fresh environment sees exactly the packages of the environment running these
+tests (gridpilot and its dependencies) and nothing of the base interpreter's
+site-packages: a venv made with ``--system-site-packages`` would see the base
+interpreter's packages instead, and pass only where those happen to be installed.
+"""
 
 from __future__ import annotations
 
+import importlib.util
 import json
-import os
 import re
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from testkit.venvs import run, venv_beside_this_one
 
 REPO = Path(__file__).resolve().parents[2]
 TEMPLATE = REPO / "plugin-template"
@@ -19,8 +25,8 @@ DOCS = [REPO / "docs" / "plugins.md", TEMPLATE / "README.md"]
 
 LIST_PLANNERS = """
 import json, sys
-from plugins.conformance import check_names
-from plugins.registry import load_registry
+from gridpilot.plugins.conformance import check_names
+from gridpilot.plugins.registry import load_registry
 registry = load_registry(strict=True)
 info = registry.planners["template_wastar"]
 json.dump({
@@ -33,32 +39,27 @@ json.dump({
 """
 
 
-def _run(args: list[str | Path], cwd: Path) -> subprocess.CompletedProcess[str]:
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
-    proc = subprocess.run(
-        [str(a) for a in args], cwd=cwd, env=env, capture_output=True, text=True, timeout=600
-    )
-    assert proc.returncode == 0, f"{args} failed:\n{proc.stdout}\n{proc.stderr}"
-    return proc
-
-
-@pytest.mark.slow
-def test_template_installs_lists_and_passes_conformance(tmp_path: Path) -> None:
-    venv = tmp_path / "venv"
-    _run([sys.executable, "-m", "venv", "--system-site-packages", venv], tmp_path)
-    python = venv / "bin" / "python"
+@pytest.fixture(scope="module")
+def template_env(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """(python, template copy): the template installed into a fresh venv."""
+    tmp = tmp_path_factory.mktemp("template")
+    python = venv_beside_this_one(tmp / "venv")
     # Install from a copy so no build/ or egg-info lands in the repository's template.
-    template = tmp_path / "plugin-template"
+    template = tmp / "plugin-template"
     shutil.copytree(
         TEMPLATE,
         template,
         ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__", ".*_cache"),
     )
-    pip: list[str | Path] = [python, "-m", "pip", "install", "-q", "--no-deps"]
-    _run([*pip, "-e", REPO], tmp_path)
-    _run([*pip, template], tmp_path)
+    run([python, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", template], tmp)
+    return python, template
 
-    listed = json.loads(_run([python, "-c", LIST_PLANNERS], tmp_path).stdout)
+
+@pytest.mark.slow
+def test_template_installs_lists_and_passes_conformance(template_env: tuple[Path, Path]) -> None:
+    python, template = template_env
+    venv = python.parent.parent
+    listed = json.loads(run([python, "-c", LIST_PLANNERS], template.parent).stdout)
     assert {"astar", "dijkstra", "template_wastar"} <= set(listed["names"])
     assert listed["broken"] == []
     described = listed["template"]
@@ -68,11 +69,23 @@ def test_template_installs_lists_and_passes_conformance(tmp_path: Path) -> None:
     # The planner came from the installed wheel, not from the source folder.
     assert Path(listed["module_file"]).is_relative_to(venv)
 
-    tests = _run([python, "-m", "pytest", "-q", "-p", "no:cacheprovider", "tests"], template)
+    tests = run([python, "-m", "pytest", "-q", "-p", "no:cacheprovider", "tests"], template)
     passed = re.search(r"(\d+) passed", tests.stdout)
     assert passed is not None, tests.stdout
     assert int(passed.group(1)) == len(listed["checks"]), tests.stdout
     assert "failed" not in tests.stdout and "error" not in tests.stdout.lower()
+
+
+@pytest.mark.slow
+def test_template_passes_mypy_strict_against_installed_gridpilot(
+    template_env: tuple[Path, Path],
+) -> None:
+    if importlib.util.find_spec("mypy") is None:
+        pytest.skip("mypy is not installed (it comes with the 'dev' extra)")
+    python, template = template_env
+    # gridpilot ships py.typed: without it mypy would not read its types at all and
+    # report every gridpilot import as missing.
+    run([python, "-m", "mypy", "--strict", "--no-incremental", "src", "tests"], template)
 
 
 SNIPPET = re.compile(r"<!-- from: (?P<path>\S+) -->\n```(?P<lang>\w+)\n(?P<code>.*?)\n```", re.S)

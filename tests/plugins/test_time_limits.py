@@ -8,13 +8,15 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from plugins.contract import Budget, Planner, Problem, Status
-from plugins.grid import Grid
-from plugins.harness import validate_path
-from plugins.registry import load_registry
+from gridpilot.plugins.contract import Budget, Planner, Problem, Status
+from gridpilot.plugins.grid import Grid
+from gridpilot.plugins.harness import validate_path
+from gridpilot.plugins.registry import load_registry
 
 BUILTINS = [
-    info.planner for info in load_registry() if info.planner.__module__.startswith("plugins.")
+    info.planner
+    for info in load_registry()
+    if info.planner.__module__.startswith("gridpilot.plugins.")
 ]
 
 

@@ -6,7 +6,7 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from selector.rows import Observation
+from gridpilot.selector.rows import Observation
 
 Metrics = Callable[[Mapping[str, float]], Mapping[str, tuple[float, float, float] | None]]
 

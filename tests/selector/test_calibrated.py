@@ -7,13 +7,20 @@ from collections.abc import Mapping
 
 import numpy as np
 import pytest
+from synthetic import distance_world, observations
 
-from plugins.contract import Problem
-from plugins.grid import Grid
-from selector import CalibratedSelector, CalibrationModel, Priority, fit, fit_threshold, fit_tree
-from selector.calibrated import Leaf, Split, TreeRule
-from selector.rows import FAILURE_PENALTY, performance_table
-from tests.selector.synthetic import distance_world, observations
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.grid import Grid
+from gridpilot.selector import (
+    CalibratedSelector,
+    CalibrationModel,
+    Priority,
+    fit,
+    fit_threshold,
+    fit_tree,
+)
+from gridpilot.selector.calibrated import Leaf, Split, TreeRule
+from gridpilot.selector.rows import FAILURE_PENALTY, performance_table
 
 
 def test_threshold_refits_the_distance_and_chooses_the_planners() -> None:

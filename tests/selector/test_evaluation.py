@@ -8,17 +8,17 @@ from collections.abc import Mapping, Sequence
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from synthetic import distance_world
 
-from selector import Observation, Priority
-from selector.evaluation import (
+from gridpilot.selector import Observation, Priority
+from gridpilot.selector.evaluation import (
     DEFAULT_FITTERS,
     cross_validate,
     gap_closed,
     group_folds,
     render_scores,
 )
-from selector.paper import Decision, FeatureSelector, PaperSelector
-from tests.selector.synthetic import distance_world
+from gridpilot.selector.paper import Decision, FeatureSelector, PaperSelector
 
 
 def obs(instance: str, group: str, d: float, planner: str, time: float | None) -> Observation:

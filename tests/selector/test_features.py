@@ -11,9 +11,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from plugins.contract import Problem
-from plugins.grid import Grid, Movement
-from selector.features import BASE_FEATURES, FEATURE_NAMES, compute_features, segment_profile
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.grid import Grid, Movement
+from gridpilot.selector.features import (
+    BASE_FEATURES,
+    FEATURE_NAMES,
+    compute_features,
+    segment_profile,
+)
 
 
 def oracle_profile(

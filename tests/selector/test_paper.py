@@ -3,68 +3,12 @@
 from __future__ import annotations
 
 import pytest
+from testkit.paper_table import TABLE_1
 
-from plugins.contract import Problem
-from plugins.grid import Grid
-from selector import PaperSelector, Priority, decide_paper
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.grid import Grid
+from gridpilot.selector import PaperSelector, Priority, decide_paper
 
-# Table 1 of the paper: (label, s/g distance, {planner: (path cost, memory KB, time ms)}).
-TABLE_1 = [
-    (
-        "random-0.35-100-43",
-        43.174,
-        {
-            "rtaastar": (81.012, 1145.648, 86.106),
-            "arastar": (86.041, 437.012, 63.376),
-            "dstar_lite": (73.698, 109.248, 252.110),
-        },
-    ),
-    (
-        "random-0.35-250-56",
-        56.080,
-        {
-            "rtaastar": (78.769, 7520.803, 165.108),
-            "arastar": (83.798, 173.603, 33.001),
-            "dstar_lite": (73.698, 94.861, 196.605),
-        },
-    ),
-    (
-        "random-0.25-100-38",
-        38.118,
-        {
-            "rtaastar": (77.012, 1159.855, 111.278),
-            "arastar": (75.455, 382.359, 55.283),
-            "dstar_lite": (72.870, 111.344, 285.450),
-        },
-    ),
-    (
-        "random-0.35-100-36",
-        36.069,
-        {
-            "rtaastar": (70.497, 1119.316, 55.832),
-            "arastar": (97.426, 825.953, 136.500),
-            "dstar_lite": (69.083, 91.369, 218.514),
-        },
-    ),
-    (
-        "walls-6-25",
-        73.539,
-        {
-            "rtaastar": (177.480, 368.113, 131.508),
-            "arastar": (117.195, 531.484, 88.499),
-            "dstar_lite": (113.095, 243.723, 708.3793),
-        },
-    ),
-    (
-        "walls-6-16",
-        73.539,
-        {
-            "rtaastar": (83.698, 334.370, 64.666),
-            "arastar": (83.113, 449.302, 46.540),
-            "dstar_lite": (82.527, 244.100, 686.459),
-        },
-    ),
-]
 COLUMN = {Priority.PATH_COST: 0, Priority.MEMORY: 1, Priority.SOLVING_TIME: 2}
 # The paper's highlighted pick for each row and priority (yellow, green, blue/red).
 HIGHLIGHTED = {

@@ -1,4 +1,4 @@
-"""The paper's Algorithm 1 as :func:`selector.select_paper`."""
+"""The paper's Algorithm 1 as :func:`gridpilot.selector.select_paper`."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import dataclasses
 
 import pytest
 
-from plugins.contract import Problem
-from plugins.grid import Grid
-from selector import PAPER_THRESHOLD, PaperSelector, Priority, select_paper
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.grid import Grid
+from gridpilot.selector import PAPER_THRESHOLD, PaperSelector, Priority, select_paper
 
 
 def problem_at(distance_x: int, distance_y: int = 0) -> Problem:

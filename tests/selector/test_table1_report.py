@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from selector import Observation, PaperSelector
-from selector.report import table1_markdown
-from tests.selector.test_paper import TABLE_1
+from testkit.paper_table import TABLE_1
+
+from gridpilot.selector import Observation, PaperSelector
+from gridpilot.selector.report import table1_markdown
 
 
 def paper_observations() -> list[Observation]:

@@ -18,7 +18,7 @@ import httpx
 import pytest
 from service_helpers import MAX_BODY_BYTES, MAX_CELLS, InProcess, make_settings
 
-from service.app import create_app
+from gridpilot.service.app import create_app
 
 
 @pytest.fixture(scope="session")
@@ -52,7 +52,7 @@ def start_server(
     full_env.update(env or {})
     log = (workdir / "serve.log").open("wb")
     process = subprocess.Popen(
-        [sys.executable, "-m", "service.cli", "serve", "--port", str(port),
+        [sys.executable, "-m", "gridpilot.service.cli", "serve", "--port", str(port),
          "--workers", str(workers), "--log-level", "warning"],
         cwd=workdir,
         env=full_env,

@@ -13,8 +13,13 @@ import httpx
 import pytest
 from fastapi import FastAPI
 
-from plugins.formats import Scenario, read_movingai_map, read_scenarios, spread_over_buckets
-from service.settings import Settings
+from gridpilot.plugins.formats import (
+    Scenario,
+    read_movingai_map,
+    read_scenarios,
+    spread_over_buckets,
+)
+from gridpilot.service.settings import Settings
 
 PROBLEM = "application/problem+json"
 HERE = Path(__file__).resolve().parent

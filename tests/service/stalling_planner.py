@@ -7,7 +7,7 @@ from __future__ import annotations
 import time
 from typing import ClassVar
 
-from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
+from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
 
 
 class StallingPlanner(Planner):

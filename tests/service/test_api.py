@@ -19,8 +19,8 @@ from service_helpers import (
     movingai_map_params,
 )
 
-from plugins.grid import Grid
-from service.app import create_app
+from gridpilot.plugins.grid import Grid
+from gridpilot.service.app import create_app
 
 # Named fixture module, not a conftest.py (see service_fixtures).
 pytest_plugins = ["service_fixtures"]

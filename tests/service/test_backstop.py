@@ -13,8 +13,8 @@ import httpx
 import pytest
 from service_helpers import InProcess, assert_problem, make_settings
 
-from plugins.grid import Grid
-from service.app import create_app
+from gridpilot.plugins.grid import Grid
+from gridpilot.service.app import create_app
 
 # Named fixture module, not a conftest.py (see service_fixtures).
 pytest_plugins = ["service_fixtures"]

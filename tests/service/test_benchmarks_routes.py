@@ -16,10 +16,10 @@ import httpx
 import pytest
 from fastapi import FastAPI
 
-from benchmarks.db import make_engine, make_session_factory
-from benchmarks.executors import LocalExecutor
-from benchmarks.runner import run_sweep
-from service.routes import benchmarks
+from gridpilot.benchmarks.db import make_engine, make_session_factory
+from gridpilot.benchmarks.executors import LocalExecutor
+from gridpilot.benchmarks.runner import run_sweep
+from gridpilot.service.routes import benchmarks
 
 
 class BenchClient:
@@ -117,7 +117,7 @@ def test_the_service_app_serves_benchmarks(tmp_path: Path) -> None:
     """Through ``create_app``: its lifespan's database, problem+json for a missing sweep."""
     from service_helpers import InProcess, make_settings
 
-    from service.app import create_app
+    from gridpilot.service.app import create_app
 
     settings = make_settings(tmp_path)
     run_sweep("smoke", db_url=settings.database_url, executor=LocalExecutor(1), planners=["astar"])

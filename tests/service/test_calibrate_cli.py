@@ -6,11 +6,11 @@ import json
 from pathlib import Path
 
 import pytest
+from testkit.calibration_data import add_sweep
 
-from benchmarks.db import make_engine, make_session_factory
-from benchmarks.db.migrate import upgrade
-from service.cli import main
-from tests.benchmarks.calibration_data import add_sweep
+from gridpilot.benchmarks.db import make_engine, make_session_factory
+from gridpilot.benchmarks.db.migrate import upgrade
+from gridpilot.service.cli import main
 
 
 @pytest.fixture
@@ -83,6 +83,6 @@ def test_plan_by_priority_uses_the_active_calibration(
     assert "selected    dijkstra for solving_time by calibration:1" in out
     # A named planner is not second-guessed, and cannot be combined with a priority.
     assert main([*plan, "--planner", "astar", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["selection"] == {"method": "explicit"}
+    assert json.loads(capsys.readouterr().out)["selection"]["method"] == "explicit"
     with pytest.raises(SystemExit):
         main([*by_priority, "--planner", "astar"])

@@ -8,11 +8,11 @@ from typing import Any
 
 import pytest
 from service_helpers import InProcess, make_settings
+from testkit.calibration_data import add_sweep
 
-from benchmarks.db import make_engine, make_session_factory
-from benchmarks.db.migrate import upgrade
-from service.app import create_app
-from tests.benchmarks.calibration_data import add_sweep
+from gridpilot.benchmarks.db import make_engine, make_session_factory
+from gridpilot.benchmarks.db.migrate import upgrade
+from gridpilot.service.app import create_app
 
 PLAN = {
     "grid": {"rows": ["........", "..##....", "........", "........"]},

@@ -9,11 +9,11 @@ from typing import Any, ClassVar
 import pydantic
 import pytest
 
-import plugins.registry
-from plugins.builtin.astar import AStarPlanner
-from plugins.contract import Budget, Family, Planner, PlanResult, Problem
-from plugins.registry import BrokenPlugin, PlannerInfo, Registry
-from service.cli import main
+import gridpilot.plugins.registry as registry_module
+from gridpilot.plugins.builtin.astar import AStarPlanner
+from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.registry import BrokenPlugin, PlannerInfo, Registry
+from gridpilot.service.cli import main
 
 SQRT2 = 2**0.5
 
@@ -37,13 +37,13 @@ class TunedPlanner(Planner):
 
 @pytest.fixture
 def tuned_registry(monkeypatch: pytest.MonkeyPatch) -> Registry:
-    real = plugins.registry.load_registry()
+    real = registry_module.load_registry()
     infos = dict(real.planners)
     infos["tuned"] = PlannerInfo("tuned", TunedPlanner(), "tests", "0", "tests:TunedPlanner")
     broken = BrokenPlugin("wreck", "wreck-dist", "9.9", "wreck:Nope", "import failed: boom")
     registry = Registry(infos, (broken,))
-    monkeypatch.setattr(plugins.registry, "default_registry", lambda: registry)
-    monkeypatch.setattr(plugins.registry, "load_registry", lambda **kw: registry)
+    monkeypatch.setattr(registry_module, "default_registry", lambda: registry)
+    monkeypatch.setattr(registry_module, "load_registry", lambda **kw: registry)
     TunedPlanner.calls = 0
     return registry
 
@@ -340,7 +340,7 @@ SCENARIOS_PER_MAP = 30
 
 
 def _maps() -> list[Path]:
-    from tests.conftest import movingai_maps
+    from testkit.movingai import movingai_maps
 
     return movingai_maps()
 

@@ -12,9 +12,9 @@ from hypothesis import HealthCheck, settings
 from openapi_spec_validator import validate
 from service_helpers import InProcess, make_settings
 
-from plugins import errors as plugin_errors
-from service.app import create_app
-from service.problems import PROBLEMS
+from gridpilot.plugins import errors as plugin_errors
+from gridpilot.service.app import create_app
+from gridpilot.service.problems import PROBLEMS
 
 # Named fixture module, not a conftest.py (see service_fixtures).
 pytest_plugins = ["service_fixtures"]

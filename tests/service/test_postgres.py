@@ -14,11 +14,11 @@ from service_helpers import InProcess, assert_problem, make_settings
 from sqlalchemy import text
 from sqlalchemy.engine import make_url
 
-from benchmarks.db import make_engine
-from plugins.contract import Problem
-from plugins.grid import Grid
-from plugins.kernels.flood import reachable
-from service.app import create_app
+from gridpilot.benchmarks.db import make_engine
+from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.grid import Grid
+from gridpilot.plugins.kernels.flood import reachable
+from gridpilot.service.app import create_app
 
 # Named fixture module, not a conftest.py (see service_fixtures).
 pytest_plugins = ["service_fixtures"]

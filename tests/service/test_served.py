@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from service_helpers import assert_problem, check_movingai_by_map_id, movingai_map_params
 
-from plugins.grid import Grid
+from gridpilot.plugins.grid import Grid
 
 # Named fixture module, not a conftest.py (see service_fixtures).
 pytest_plugins = ["service_fixtures"]

@@ -14,8 +14,8 @@ from typing import ClassVar
 
 import numpy as np
 import pydantic
-from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
-from plugins.grid import Cell, Movement
+from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
+from gridpilot.plugins.grid import Cell, Movement
 
 __all__ = ["WeightedAStarPlanner"]
 

@@ -11,8 +11,8 @@ from collections.abc import Mapping
 
 from sqlalchemy.orm import Session
 
-from benchmarks.db.results import SweepRecord, insert_result, put_instance
-from benchmarks.generators import Instance, random_instance
+from gridpilot.benchmarks.db.results import SweepRecord, insert_result, put_instance
+from gridpilot.benchmarks.generators import Instance, random_instance
 
 
 def instances(count: int = 8) -> list[Instance]:
