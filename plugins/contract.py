@@ -16,12 +16,14 @@ import numpy as np
 import pydantic
 from numpy.typing import NDArray
 
-from plugins.errors import BadParametersError, BlockedEndpointError, OutOfBoundsError
-from plugins.grid import Cell, Grid, Heuristic, Movement
+from gridpilot.plugins.capabilities import Capabilities
+from gridpilot.plugins.errors import BadParametersError, BlockedEndpointError, OutOfBoundsError
+from gridpilot.plugins.grid import Cell, Grid, Heuristic, Movement
 
 __all__ = [
     "ENTRY_POINT_GROUP",
     "Budget",
+    "Capabilities",
     "CellChange",
     "Family",
     "PlanResult",
@@ -162,6 +164,10 @@ class Planner:
     version: ClassVar[str] = "0"
     family: ClassVar[Family]
     description: ClassVar[str] = ""
+    #: What it can do (movements, heuristics, sessions, execution), see
+    #: :mod:`gridpilot.plugins.capabilities`; the default claims no sessions and asks
+    #: for a worker process.
+    capabilities: ClassVar[Capabilities] = Capabilities()
 
     class Params(pydantic.BaseModel):
         """Planner parameters; subclasses extend it with the paper's defaults."""

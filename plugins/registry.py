@@ -18,8 +18,9 @@ from typing import Any
 
 import pydantic
 
-from plugins.contract import ENTRY_POINT_GROUP, Family, Planner
-from plugins.errors import PluginLoadError, UnknownPlannerError
+from gridpilot.plugins.capabilities import param_roles
+from gridpilot.plugins.contract import ENTRY_POINT_GROUP, Family, Planner
+from gridpilot.plugins.errors import PluginLoadError, UnknownPlannerError
 
 __all__ = ["BrokenPlugin", "PlannerInfo", "Registry", "default_registry", "load_registry"]
 
@@ -47,7 +48,8 @@ class PlannerInfo:
             "entry_point": self.entry_point,
             "params_schema": planner.Params.model_json_schema(),
             "params_defaults": planner.Params().model_dump(mode="json"),
-            "incremental": type(planner).open_session is not Planner.open_session,
+            "capabilities": planner.capabilities.to_json(),
+            "param_roles": {str(r): f for r, f in param_roles(planner.Params).items()},
         }
 
 
@@ -94,7 +96,7 @@ class Registry:
 
 def _check_contract(name: str, obj: object) -> Planner:
     if not (isinstance(obj, type) and issubclass(obj, Planner)):
-        raise TypeError(f"{obj!r} is not a subclass of plugins.contract.Planner")
+        raise TypeError(f"{obj!r} is not a subclass of gridpilot.plugins.contract.Planner")
     cls = obj
     declared = getattr(cls, "name", None)
     if declared != name:

@@ -7,12 +7,13 @@ from typing import Any, Literal, Self
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from plugins.grid import Heuristic, Movement
-from selector import Priority
+from gridpilot.plugins.grid import Heuristic, Movement
+from gridpilot.selector import Priority
 
 __all__ = [
     "BitsGrid",
     "BrokenPluginOut",
+    "CapabilitiesOut",
     "Health",
     "MapCreateBits",
     "MapCreateRows",
@@ -213,6 +214,19 @@ class SelectResponse(_Model):
     selection: Selection = Field(description="How it was chosen.")
 
 
+class CapabilitiesOut(_Model):
+    """A planner's declared capabilities."""
+
+    movements: list[str] = Field(description="Movement models it handles.")
+    heuristics: list[str] = Field(description="Heuristics it handles.")
+    session: Literal["none", "fixed-start", "moving-start"] = Field(
+        description="Sessions: none, cells may change (fixed-start), or the start may move too."
+    )
+    execution: Literal["thread", "process"] = Field(
+        description="Where the service runs it: a thread (releases the GIL) or a worker process."
+    )
+
+
 class PlannerOut(_Model):
     """An installed planner."""
 
@@ -225,7 +239,10 @@ class PlannerOut(_Model):
     entry_point: str = Field(description="module:Class.")
     params_schema: dict[str, Any] = Field(description="JSON schema of its params.")
     params_defaults: dict[str, Any] = Field(description="Its default params.")
-    incremental: bool = Field(description="Whether it keeps state between replans.")
+    capabilities: CapabilitiesOut = Field(description="What it declares it can do.")
+    param_roles: dict[str, str] = Field(
+        description="Role (lookahead, initial_epsilon, ...) -> the params field that plays it."
+    )
     warm: str | None = Field(None, description="Warm-up outcome at start: ok, or the error.")
 
 

@@ -10,12 +10,21 @@ import numpy as np
 import pydantic
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Solution, Status
-from plugins.grid import SQRT2
-from plugins.kernels.arastar import improve_path, lower_bound, rekey
-from plugins.kernels.heap import heap_arrays, heap_push
-from plugins.kernels.slicing import BUDGET, EXHAUSTED, run_in_slices
-from plugins.kernels.space import SearchSpace, heuristic
+from gridpilot.plugins.capabilities import ParamRole, role
+from gridpilot.plugins.contract import (
+    Budget,
+    Family,
+    Planner,
+    PlanResult,
+    Problem,
+    Solution,
+    Status,
+)
+from gridpilot.plugins.grid import SQRT2
+from gridpilot.plugins.kernels.arastar import improve_path, lower_bound, rekey
+from gridpilot.plugins.kernels.heap import heap_arrays, heap_push
+from gridpilot.plugins.kernels.slicing import BUDGET, EXHAUSTED, run_in_slices
+from gridpilot.plugins.kernels.space import SearchSpace, heuristic
 
 __all__ = ["ARAStarPlanner"]
 
@@ -31,7 +40,7 @@ class ARAStarPlanner(Planner):
 
     Each pass (ImprovePath) expands a state at most once; states whose g improves
     after their expansion wait in INCONS for the next pass. Every pass's path is
-    reported as a :class:`~plugins.contract.Solution`; the search stops after the
+    reported as a :class:`~gridpilot.plugins.contract.Solution`; the search stops after the
     pass at ``final_epsilon``, when the proven bound reaches ``final_epsilon``, or
     when the budget ends (then the best path so far is returned, status ``found``;
     ``budget_exhausted`` only if no pass completed).
@@ -60,13 +69,21 @@ class ARAStarPlanner(Planner):
 
     class Params(Planner.Params):
         initial_epsilon: float = pydantic.Field(
-            2.5, ge=1.0, le=1000.0, description="weight of the first pass (the paper's 2.5)"
+            2.5,
+            ge=1.0,
+            le=1000.0,
+            description="weight of the first pass (the paper's 2.5)",
+            json_schema_extra=role(ParamRole.INITIAL_EPSILON),
         )
         epsilon_decrement: float = pydantic.Field(
             0.5, gt=0.0, le=1000.0, description="epsilon falls by this much between passes"
         )
         final_epsilon: float = pydantic.Field(
-            1.0, ge=1.0, le=1000.0, description="weight of the last pass; 1.0 ends optimal"
+            1.0,
+            ge=1.0,
+            le=1000.0,
+            description="weight of the last pass; 1.0 ends optimal",
+            json_schema_extra=role(ParamRole.FINAL_EPSILON),
         )
 
         @pydantic.model_validator(mode="after")

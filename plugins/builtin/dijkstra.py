@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from plugins.contract import Budget, Family, Planner, PlanResult, Problem
-from plugins.kernels.best_first import plan_best_first
+from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.kernels.best_first import plan_best_first
 
 __all__ = ["DijkstraPlanner"]
 

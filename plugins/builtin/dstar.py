@@ -6,8 +6,9 @@ from typing import ClassVar
 
 import pydantic
 
-from plugins.contract import Budget, Family, Planner, PlannerSession, PlanResult, Problem
-from plugins.kernels.dstar import DStarSession
+from gridpilot.plugins.capabilities import Capabilities, SessionKind
+from gridpilot.plugins.contract import Budget, Family, Planner, PlannerSession, PlanResult, Problem
+from gridpilot.plugins.kernels.dstar import DStarSession
 
 __all__ = ["DStarPlanner"]
 
@@ -37,6 +38,7 @@ class DStarPlanner(Planner):
     description: ClassVar[str] = (
         "Focussed D*: incremental backward search, replans after cell changes and robot moves"
     )
+    capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.MOVING_START)
 
     class Params(Planner.Params):
         focussed: bool = pydantic.Field(

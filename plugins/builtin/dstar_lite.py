@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from plugins.contract import Budget, Family, Planner, PlanResult, Problem
-from plugins.kernels.incremental import IncrementalSession
+from gridpilot.plugins.capabilities import Capabilities, SessionKind
+from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.kernels.incremental import IncrementalSession
 
 __all__ = ["DStarLitePlanner"]
 
@@ -30,6 +31,7 @@ class DStarLitePlanner(Planner):
     description: ClassVar[str] = (
         "D* Lite: incremental backward search, replans after cell changes and start moves"
     )
+    capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.MOVING_START)
 
     class Params(Planner.Params):
         pass

@@ -6,13 +6,14 @@ from typing import ClassVar
 
 import numpy as np
 
-from plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
-from plugins.errors import UnsupportedMovementError
-from plugins.grid import Movement
-from plugins.kernels.heap import ABSENT, heap_push
-from plugins.kernels.jps import count_jump_path, fill_jump_path, jps_search
-from plugins.kernels.slicing import BUDGET, FOUND, run_in_slices
-from plugins.kernels.space import SearchSpace, heuristic
+from gridpilot.plugins.capabilities import Capabilities
+from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
+from gridpilot.plugins.errors import UnsupportedMovementError
+from gridpilot.plugins.grid import Movement
+from gridpilot.plugins.kernels.heap import ABSENT, heap_push
+from gridpilot.plugins.kernels.jps import count_jump_path, fill_jump_path, jps_search
+from gridpilot.plugins.kernels.slicing import BUDGET, FOUND, run_in_slices
+from gridpilot.plugins.kernels.space import SearchSpace, heuristic
 
 __all__ = ["JPSPlanner"]
 
@@ -21,9 +22,9 @@ class JPSPlanner(Planner):
     """Jump Point Search: A* over jump points, optimal, with a cell-by-cell path.
 
     Symmetric paths are pruned by the canonical (diagonal-first) ordering; the rules
-    used are those for the no-corner-cutting model (see :mod:`plugins.kernels.jps`).
-    Only the default movement model is supported, as :attr:`supported_movements`
-    says; any other raises :class:`~plugins.errors.UnsupportedMovementError` before
+    used are those for the no-corner-cutting model (see :mod:`gridpilot.plugins.kernels.jps`).
+    Only the default movement model is supported, as :attr:`capabilities`
+    says; any other raises :class:`~gridpilot.plugins.errors.UnsupportedMovementError` before
     any search.
 
     ``expansions`` counts expanded jump points; ``extras['scanned']`` the cells the
@@ -38,17 +39,19 @@ class JPSPlanner(Planner):
     version: ClassVar[str] = "1.0.0"
     family: ClassVar[Family] = Family.OPTIMAL
     description: ClassVar[str] = "JPS: jump point search, optimal A* without symmetric paths"
-    #: Movement models this planner handles (no corner cutting, 8-connected).
-    supported_movements: ClassVar[frozenset[Movement]] = frozenset({Movement.OCTILE})
+    #: The no-corner-cutting, 8-connected model only: the jump rules are its rules.
+    capabilities: ClassVar[Capabilities] = Capabilities(movements=frozenset({Movement.OCTILE}))
 
     class Params(Planner.Params):
         pass
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
         deadline = budget.deadline_ns()  # the limit counts from the call, setup included
-        if problem.movement not in self.supported_movements:
+        if problem.movement not in self.capabilities.movements:
             raise UnsupportedMovementError(
-                self.name, str(problem.movement), sorted(str(m) for m in self.supported_movements)
+                self.name,
+                str(problem.movement),
+                sorted(str(m) for m in self.capabilities.movements),
             )
         problem.check()
         space = SearchSpace.from_problem(problem)

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from plugins.contract import Budget, Family, Planner, PlanResult, Problem
-from plugins.kernels.incremental import IncrementalSession
+from gridpilot.plugins.capabilities import Capabilities, SessionKind
+from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.kernels.incremental import IncrementalSession
 
 __all__ = ["LPAStarPlanner"]
 
@@ -18,7 +19,7 @@ class LPAStarPlanner(Planner):
     from the goal by ``argmin over predecessors s' of g(s') + c(s', s)``. A session
     (:meth:`open_session`) accepts cell changes and replans from the kept state;
     the start is the root of the search and cannot move (a different start raises
-    :class:`plugins.errors.UnsupportedChangeError`).
+    :class:`gridpilot.plugins.errors.UnsupportedChangeError`).
 
     Parameters
     ----------
@@ -29,6 +30,7 @@ class LPAStarPlanner(Planner):
     version: ClassVar[str] = "1.0.0"
     family: ClassVar[Family] = Family.INCREMENTAL
     description: ClassVar[str] = "LPA*: incremental forward A*, replans after cell changes"
+    capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.FIXED_START)
 
     class Params(Planner.Params):
         pass

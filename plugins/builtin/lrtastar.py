@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from plugins.contract import Budget, Family, Planner, PlanResult, Problem
-from plugins.kernels.realtime import LEARN_DIJKSTRA, LookaheadParams, plan_realtime
+from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.kernels.realtime import LEARN_DIJKSTRA, LookaheadParams, plan_realtime
 
 __all__ = ["LRTAStarPlanner"]
 

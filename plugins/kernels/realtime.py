@@ -46,9 +46,10 @@ import pydantic
 from numba import njit
 from numpy.typing import NDArray
 
-from plugins.contract import Budget, Planner, PlanResult, Problem, Status
-from plugins.kernels.heap import ABSENT, heap_pop, heap_push
-from plugins.kernels.space import SQRT2, SearchSpace, heuristic
+from gridpilot.plugins.capabilities import ParamRole, role
+from gridpilot.plugins.contract import Budget, Planner, PlanResult, Problem, Status
+from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push
+from gridpilot.plugins.kernels.space import SQRT2, SearchSpace, heuristic
 
 __all__ = [
     "LEARN_DIJKSTRA",
@@ -473,7 +474,11 @@ class LookaheadParams(Planner.Params):
     """The parameters LRTA* and RTAA* share: the lookahead, 250 as in the paper."""
 
     lookahead: int = pydantic.Field(
-        250, ge=1, le=1_000_000, description="most A* expansions per lookahead iteration"
+        250,
+        ge=1,
+        le=1_000_000,
+        description="most A* expansions per lookahead iteration",
+        json_schema_extra=role(ParamRole.LOOKAHEAD),
     )
 
 

@@ -24,17 +24,17 @@ from incremental_support import (
     session_cases,
 )
 
-from plugins.contract import Budget, CellChange, Family, Planner, Problem, Status
-from plugins.errors import (
+from gridpilot.plugins.contract import Budget, CellChange, Family, Planner, Problem, Status
+from gridpilot.plugins.errors import (
     BlockedEndpointError,
     EndpointChangeError,
     OutOfBoundsError,
     UnsupportedChangeError,
 )
-from plugins.grid import Grid, Heuristic, Movement
-from plugins.harness import validate_path
-from plugins.kernels.slicing import SLICE_EXPANSIONS
-from plugins.registry import load_registry
+from gridpilot.plugins.grid import Grid, Heuristic, Movement
+from gridpilot.plugins.harness import validate_path
+from gridpilot.plugins.kernels.slicing import SLICE_EXPANSIONS
+from gridpilot.plugins.registry import load_registry
 
 __all__ = ["make_tests"]
 
@@ -62,7 +62,7 @@ def make_tests(planner_cls: type[Planner], *, moves: bool) -> dict[str, Any]:
         info = load_registry().planners[planner.name]
         assert isinstance(info.planner, planner_cls)
         assert planner.family is Family.INCREMENTAL
-        assert info.describe()["incremental"] is True
+        assert info.describe()["capabilities"]["session"] != "none"
 
     @HYPOTHESIS
     @given(problems())

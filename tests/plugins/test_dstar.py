@@ -16,24 +16,24 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
+from testkit.movingai import movingai_maps
 
-from benchmarks.oracle import distances
-from plugins.builtin.dstar import DStarPlanner
-from plugins.contract import Budget, CellChange, Family, Problem, Status
-from plugins.errors import (
+from gridpilot.benchmarks.oracle import distances
+from gridpilot.plugins.builtin.dstar import DStarPlanner
+from gridpilot.plugins.contract import Budget, CellChange, Family, Problem, Status
+from gridpilot.plugins.errors import (
     BlockedEndpointError,
     EndpointChangeError,
     EndpointError,
     OutOfBoundsError,
 )
-from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
-from plugins.grid import Cell, Grid, Heuristic, Movement
-from plugins.harness import validate_path
-from plugins.kernels.changes import affected_vertices, max_affected_vertices
-from plugins.kernels.slicing import SLICE_EXPANSIONS
-from plugins.kernels.space import SearchSpace
-from plugins.registry import load_registry
-from tests.conftest import movingai_maps
+from gridpilot.plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
+from gridpilot.plugins.grid import Cell, Grid, Heuristic, Movement
+from gridpilot.plugins.harness import validate_path
+from gridpilot.plugins.kernels.changes import affected_vertices, max_affected_vertices
+from gridpilot.plugins.kernels.slicing import SLICE_EXPANSIONS
+from gridpilot.plugins.kernels.space import SearchSpace
+from gridpilot.plugins.registry import load_registry
 
 PLANNER = DStarPlanner()
 MOVEMENTS = list(Movement)
@@ -45,7 +45,7 @@ SCEN_PER_MAP = int(os.environ.get("GRIDPILOT_SCEN_PER_MAP", "4"))
 
 
 def check_against_oracle(problem: Problem, status: Status, path: NDArray[np.int64]) -> None:
-    from plugins.contract import PlanResult
+    from gridpilot.plugins.contract import PlanResult
 
     truth = distances(problem.grid.blocked, problem.goal, problem.movement, to_cell=True)
     optimum = truth[problem.start[1], problem.start[0]]
@@ -86,7 +86,7 @@ def test_registered_as_incremental_entry_point() -> None:
     assert isinstance(planner, DStarPlanner)
     assert planner.family is Family.INCREMENTAL
     info = next(i for i in registry if i.name == "dstar")
-    assert info.describe()["incremental"] is True
+    assert info.describe()["capabilities"]["session"] != "none"
 
 
 def test_start_equals_goal() -> None:

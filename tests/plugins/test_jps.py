@@ -12,16 +12,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.typing import NDArray
+from testkit.movingai import movingai_maps
 
-from benchmarks.oracle import distances as oracle_costs
-from plugins.builtin.jps import JPSPlanner
-from plugins.contract import Budget, Family, PlanResult, Problem, Status
-from plugins.errors import BlockedEndpointError, UnsupportedMovementError
-from plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
-from plugins.grid import Grid, Heuristic, Movement
-from plugins.harness import measure, validate_path
-from plugins.registry import load_registry
-from tests.conftest import movingai_maps
+from gridpilot.benchmarks.oracle import distances as oracle_costs
+from gridpilot.plugins.builtin.jps import JPSPlanner
+from gridpilot.plugins.contract import Budget, Family, PlanResult, Problem, Status
+from gridpilot.plugins.errors import BlockedEndpointError, UnsupportedMovementError
+from gridpilot.plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
+from gridpilot.plugins.grid import Grid, Heuristic, Movement
+from gridpilot.plugins.harness import measure, validate_path
+from gridpilot.plugins.registry import load_registry
 
 UNLIMITED = Budget()
 
@@ -122,7 +122,7 @@ def test_start_equals_goal(planner: JPSPlanner) -> None:
     "movement", [Movement.FOUR, Movement.OCTILE_CORNER_CUTTING], ids=lambda m: str(m)
 )
 def test_other_movement_models_are_refused(planner: JPSPlanner, movement: Movement) -> None:
-    assert movement not in JPSPlanner.supported_movements
+    assert movement not in JPSPlanner.capabilities.movements
     problem = Problem(Grid.empty(5, 5), (0, 0), (4, 4), movement=movement)
     with pytest.raises(UnsupportedMovementError, match="8-connected"):
         run(planner, problem)
