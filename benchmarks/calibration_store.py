@@ -25,9 +25,11 @@ from gridpilot.benchmarks.db import results
 from gridpilot.benchmarks.db.base import default_database_url, make_engine, make_session_factory
 from gridpilot.benchmarks.db.grids import get_grid, to_grid
 from gridpilot.benchmarks.db.results import CalibrationRecord, InstanceRecord, ResultRecord
+from gridpilot.benchmarks.errors import CalibrationNotFoundError
 from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.grid import Grid, Movement
 from gridpilot.selector.calibrated import CalibratedSelector, CalibrationModel, fit
+from gridpilot.selector.errors import CalibrationInputError
 from gridpilot.selector.evaluation import cross_validate
 from gridpilot.selector.features import compute_features
 from gridpilot.selector.paper import Selector
@@ -50,14 +52,6 @@ __all__ = [
     "selector_for",
     "stale_planners",
 ]
-
-
-class CalibrationNotFoundError(LookupError):
-    """No calibration has the given id."""
-
-    def __init__(self, calibration_id: int) -> None:
-        super().__init__(f"no calibration with id {calibration_id}")
-        self.calibration_id = calibration_id
 
 
 def load_observations(
@@ -257,7 +251,7 @@ def calibrate(
     observations = load_observations(session, sweep_ids=sweep_ids)
     if not observations:
         which = "any sweep" if sweep_ids is None else f"sweeps {list(sweep_ids)}"
-        raise ValueError(f"no benchmark results in {which} to calibrate from")
+        raise CalibrationInputError(f"no benchmark results in {which} to calibrate from")
     model = fit(observations, method)
     scores = [s.as_dict() for s in cross_validate(observations, folds=folds)] if evaluate else []
     used = sorted({int(s) for (s,) in session.execute(_sweeps_of(sweep_ids))})

@@ -27,6 +27,7 @@ from gridpilot.benchmarks.db.results import (
     ResultRecord,
     SweepRecord,
 )
+from gridpilot.benchmarks.errors import QueryError
 
 __all__ = [
     "COLUMNS",
@@ -39,10 +40,6 @@ __all__ = [
     "parse_filter",
     "result_rows",
 ]
-
-
-class QueryError(ValueError):
-    """A filter, grouping or metric the query cannot use (message names the choices)."""
 
 
 COLUMNS: dict[str, Any] = {

@@ -21,6 +21,7 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
+from gridpilot.benchmarks.errors import SweepNotFoundError
 from gridpilot.benchmarks.presets import PAPER_PLANNERS, get_preset
 from gridpilot.benchmarks.queries import get_sweep, result_rows
 
@@ -76,7 +77,7 @@ def aggregate(session: Session, sweep_id: int) -> Aggregates:
     """Aggregate one sweep's rows by setting and planner."""
     sweep = get_sweep(session, sweep_id=sweep_id)
     if sweep is None:
-        raise LookupError(f"no sweep {sweep_id}")
+        raise SweepNotFoundError(sweep_id)
     preset_name = sweep["preset"]
     varied = sweep["config"].get("varied", "setting")
     value_of: dict[str, Any] = dict(sweep["config"].get("settings") or {})

@@ -36,6 +36,7 @@ from gridpilot.benchmarks.db.results import (
     insert_result,
     put_instance,
 )
+from gridpilot.benchmarks.errors import SweepNotFoundError
 from gridpilot.benchmarks.executors import DaskExecutor, Executor, LocalExecutor, Outcome, Task
 from gridpilot.benchmarks.generators import GenerationFailure, Instance
 from gridpilot.benchmarks.presets import PAPER_PRESETS, Preset, get_preset
@@ -383,7 +384,7 @@ def _open_sweep(
     if resume is not None:
         found = session.get(SweepRecord, resume)
         if found is None:
-            raise LookupError(f"no sweep {resume} in this database")
+            raise SweepNotFoundError(resume)
         return found
     if preset_name is None:
         raise ValueError("name a preset or a sweep to resume")

@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gridpilot.plugins.contract import Problem
+from gridpilot.selector.errors import CalibrationFormatError, CalibrationInputError
 from gridpilot.selector.features import COMPONENT_FEATURES, compute_features
 from gridpilot.selector.paper import Decision, Priority, decide_paper
 from gridpilot.selector.rows import Observation, PerformanceTable, performance_table
@@ -235,7 +236,7 @@ def _rule_from_json(data: Mapping[str, Any]) -> Rule:
         return ThresholdRule.from_json(data)
     if data["kind"] == "tree":
         return TreeRule.from_json(data)
-    raise ValueError(f"unknown rule kind {data['kind']!r}")
+    raise CalibrationFormatError(f"unknown rule kind {data['kind']!r}")
 
 
 # -- the model and the selector ------------------------------------------------------
@@ -306,7 +307,7 @@ class CalibrationModel:
             data = json.loads(data)
             assert isinstance(data, Mapping)
         if int(data.get("schema", 0)) != SCHEMA_VERSION:
-            raise ValueError(
+            raise CalibrationFormatError(
                 f"calibration schema {data.get('schema')!r} is not {SCHEMA_VERSION}; refit it"
             )
         return cls(
@@ -564,4 +565,6 @@ def fit(observations: Iterable[Observation], method: Method | str) -> Calibratio
         return fit_threshold(observations)
     if method == "tree":
         return fit_tree(observations)
-    raise ValueError(f"unknown calibration method {method!r}; choose from {', '.join(METHODS)}")
+    raise CalibrationInputError(
+        f"unknown calibration method {method!r}; choose from {', '.join(METHODS)}"
+    )

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gridpilot.selector.calibrated import CalibratedSelector, fit_threshold, fit_tree
+from gridpilot.selector.errors import CalibrationInputError
 from gridpilot.selector.paper import FeatureSelector, PaperSelector, Priority
 from gridpilot.selector.rows import (
     FAILURE_PENALTY,
@@ -125,7 +126,9 @@ def group_folds(groups: Iterable[str], folds: int) -> list[frozenset[str]]:
         sizes[g] = sizes.get(g, 0) + 1
     k = min(folds, len(sizes))
     if k < 2:
-        raise ValueError(f"cross-validation by group needs at least 2 groups, got {len(sizes)}")
+        raise CalibrationInputError(
+            f"cross-validation by group needs at least 2 groups, got {len(sizes)}"
+        )
     parts: list[set[str]] = [set() for _ in range(k)]
     load = [0] * k
 
@@ -198,7 +201,7 @@ def cross_validate(
         if not table.instances:
             continue
         if len(set(table.groups)) < 2:
-            raise ValueError(
+            raise CalibrationInputError(
                 f"cross-validation by group needs at least 2 groups with a solved instance "
                 f"for {priority}, got {len(set(table.groups))}"
             )

@@ -21,6 +21,7 @@ from gridpilot.benchmarks.db.migrate import head_revision, is_at_head, upgrade
 from gridpilot.service import routes
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.problems import install_problem_handlers
+from gridpilot.service.routes.responses import install_problem_schema
 from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.settings import Settings
 from gridpilot.service.state import MapCache, ServiceState
@@ -106,6 +107,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.gridpilot = None
     install_problem_handlers(app)
+    install_problem_schema(app)
     app.add_middleware(
         BodyLimitAndMetricsMiddleware,
         max_body_bytes=settings.max_body_bytes,

@@ -210,7 +210,13 @@ class WorkerPool:
             return outcome
         if kind == "error":
             raise _rebuild_error(*reply[1:])
-        raise PlannerFault(job.planner, f"raised an unexpected exception:\n{reply[1]}")
+        _kind, exc_type, trace = reply
+        log.error(
+            "planner %r raised %s in worker %d:\n%s", job.planner, exc_type, worker.pid, trace
+        )
+        raise PlannerFault(
+            job.planner, f"raised an unexpected {exc_type}; the server's log has the traceback"
+        )
 
     async def submit(
         self, job: PlanJob, *, timeout_s: float, queue_timeout_s: float

@@ -16,6 +16,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from gridpilot.benchmarks.errors import CalibrationNotFoundError, QueryError, SweepNotFoundError
 from gridpilot.plugins.errors import (
     BadParametersError,
     BlockedEndpointError,
@@ -33,10 +34,12 @@ from gridpilot.plugins.errors import (
     UnsupportedChangeError,
     UnsupportedMovementError,
 )
+from gridpilot.selector.errors import CalibrationFormatError, CalibrationInputError
 
 __all__ = [
     "PROBLEMS",
     "PROBLEM_MEDIA_TYPE",
+    "ROUTING_CODES",
     "BodyTooLargeError",
     "MapNotFoundError",
     "PlannerNotFoundError",
@@ -123,7 +126,14 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     ServiceUnavailableError: (503, "unavailable"),
     WorkerLostError: (503, "worker_lost"),
     RequestValidationError: (422, "validation_error"),
+    QueryError: (422, "bad_query"),
+    SweepNotFoundError: (404, "sweep_not_found"),
+    CalibrationNotFoundError: (404, "calibration_not_found"),
+    CalibrationInputError: (422, "calibration_input"),
+    CalibrationFormatError: (500, "calibration_unreadable"),
 }
+#: Codes answered without an exception class: routing (no such path or method).
+ROUTING_CODES = {404: "not_found", 405: "method_not_allowed"}
 
 _TITLES = {
     400: "Bad request",
@@ -221,7 +231,8 @@ async def _validation_handler(_request: Request, exc: Exception) -> JSONResponse
 
 async def _http_handler(_request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, StarletteHTTPException)
-    code = {404: "not_found", 405: "method_not_allowed"}.get(exc.status_code, "http_error")
+    # Only routing raises these (routes raise typed errors): no such path or method.
+    code = ROUTING_CODES.get(exc.status_code, "http_error")
     return problem_response(
         exc.status_code, code, str(exc.detail), headers=dict(exc.headers or {}) or None
     )

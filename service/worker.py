@@ -156,6 +156,8 @@ def worker_main(conn: Connection, extra_planners: Sequence[str], warm: bool) -> 
             # message and the attributes, and rebuild the error on the other side.
             attrs = {k: v for k, v in vars(exc).items() if not k.startswith("_")}
             reply = ("error", type(exc).__module__, type(exc).__qualname__, str(exc), attrs)
-        except Exception:
-            reply = ("crash", traceback.format_exc(limit=8))
+        except Exception as exc:
+            # The traceback is for the server's log; the client is told the type only
+            # (messages of arbitrary exceptions may hold paths of this machine).
+            reply = ("crash", type(exc).__name__, traceback.format_exc(limit=8))
         conn.send(reply)

@@ -36,6 +36,7 @@ from sqlalchemy.orm import Mapped, Session, mapped_column
 
 from gridpilot.benchmarks.db.base import Base, utcnow
 from gridpilot.benchmarks.db.grids import put_grid
+from gridpilot.benchmarks.errors import CalibrationNotFoundError
 from gridpilot.benchmarks.generators import Instance
 
 __all__ = [
@@ -279,7 +280,7 @@ def activate_calibration(session: Session, *, calibration_id: int) -> Calibratio
     """Make this calibration the active one (every other one inactive)."""
     record = session.get(CalibrationRecord, calibration_id)
     if record is None:
-        raise LookupError(f"no calibration {calibration_id}")
+        raise CalibrationNotFoundError(calibration_id)
     for other in session.scalars(select(CalibrationRecord).where(CalibrationRecord.active)):
         other.active = False
     # Flush the deactivations first so at most one row is ever active.

@@ -179,11 +179,7 @@ def _run(args: argparse.Namespace) -> int:
             )
             return 2
     if args.resume is not None:
-        try:
-            summaries = [run_sweep(resume=args.resume, **common)]
-        except LookupError as exc:
-            print(f"gridpilot: error: {exc}", file=sys.stderr)
-            return 2
+        summaries = [run_sweep(resume=args.resume, **common)]  # SweepNotFoundError: main()
     else:
         summaries = run_preset(
             args.preset,
@@ -320,11 +316,7 @@ def _report(args: argparse.Namespace) -> int:
         if not ids:
             print("gridpilot: error: no sweeps in this database", file=sys.stderr)
             return 2
-        try:
-            out = write_report(session, ids, args.out)
-        except LookupError as exc:
-            print(f"gridpilot: error: {exc}", file=sys.stderr)
-            return 2
+        out = write_report(session, ids, args.out)  # SweepNotFoundError: reported by main()
     held = sum(1 for c in out["claims"] if c["holds"] is True)
     failed = sum(1 for c in out["claims"] if c["holds"] is False)
     print(f"{len(out['figures'])} figure files, table.md, claims.md and README.md in {out['out']}")

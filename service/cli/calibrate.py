@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -110,19 +109,16 @@ def _calibrate(args: argparse.Namespace) -> int:
     from gridpilot.selector.report import table1_markdown
 
     with _session(args.db) as session:
-        try:
-            fitted = calibrate(
-                session,
-                sweep_ids=args.sweeps,
-                method=args.method,
-                evaluate=args.evaluate or args.report is not None,
-                activate=args.activate,
-                folds=args.folds,
-                note=args.note,
-            )
-        except ValueError as exc:
-            print(f"gridpilot: error: {exc}", file=sys.stderr)
-            return 2
+        # No results or too few groups: a CalibrationInputError, reported by main().
+        fitted = calibrate(
+            session,
+            sweep_ids=args.sweeps,
+            method=args.method,
+            evaluate=args.evaluate or args.report is not None,
+            activate=args.activate,
+            folds=args.folds,
+            note=args.note,
+        )
         summary = calibration_summary(fitted.record, installed=_installed())
         table1 = None
         if args.report is not None:

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, HTTPException, Path, Query
+from fastapi import APIRouter, Path, Query
 from pydantic import BaseModel, Field
 
+from gridpilot.benchmarks.errors import QueryError, SweepNotFoundError
 from gridpilot.benchmarks.queries import (
-    QueryError,
     count_results,
     get_sweep,
     grouped_results,
@@ -94,7 +94,7 @@ def sweep(
 ) -> dict[str, Any]:
     found = get_sweep(session, sweep_id=sweep_id)
     if found is None:
-        raise HTTPException(404, f"no sweep {sweep_id}; GET /v1/benchmarks/sweeps lists them")
+        raise SweepNotFoundError(sweep_id)
     return found
 
 
@@ -130,23 +130,21 @@ def results(
     # Checked here: FastAPI does not apply item bounds to a repeated query parameter.
     bad = [s for s in sweep or [] if not 0 <= s <= _MAX_ID]
     if bad:
-        raise HTTPException(422, f"sweep ids must be 0..{_MAX_ID}, got {bad[0]}")
-    try:
-        filters = [parse_filter(w) for w in where or []]
-        if group_by:
-            cols = [c.strip() for c in group_by.split(",") if c.strip()]
-            groups = grouped_results(
-                session, group_by=cols, metric=metric, sweeps=sweep, filters=filters
-            )
-            return ResultPage(
-                total=len(groups),
-                offset=offset,
-                limit=limit,
-                grouped=True,
-                items=groups[offset : offset + limit],
-            )
-        total = count_results(session, sweeps=sweep, filters=filters)
-        rows = result_rows(session, sweeps=sweep, filters=filters, offset=offset, limit=limit)
-    except QueryError as exc:
-        raise HTTPException(422, str(exc)) from None
+        raise QueryError(f"sweep ids must be 0..{_MAX_ID}, got {bad[0]}")
+    # A QueryError (unknown column, bad filter, non-numeric metric) -> 422 bad_query.
+    filters = [parse_filter(w) for w in where or []]
+    if group_by:
+        cols = [c.strip() for c in group_by.split(",") if c.strip()]
+        groups = grouped_results(
+            session, group_by=cols, metric=metric, sweeps=sweep, filters=filters
+        )
+        return ResultPage(
+            total=len(groups),
+            offset=offset,
+            limit=limit,
+            grouped=True,
+            items=groups[offset : offset + limit],
+        )
+    total = count_results(session, sweeps=sweep, filters=filters)
+    rows = result_rows(session, sweeps=sweep, filters=filters, offset=offset, limit=limit)
     return ResultPage(total=total, offset=offset, limit=limit, grouped=False, items=rows)

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, HTTPException, Path, status
+from fastapi import APIRouter, Path, status
 from pydantic import BaseModel, Field
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from gridpilot.benchmarks.calibration_store import (
-    CalibrationNotFoundError,
     activate_calibration,
     calibrate,
     calibration_summary,
@@ -89,10 +88,6 @@ def _refresh(state: ServiceState) -> None:
         state.selector.invalidate()
 
 
-def _not_found(exc: CalibrationNotFoundError) -> HTTPException:
-    return HTTPException(status.HTTP_404_NOT_FOUND, str(exc))
-
-
 @router.get(
     "",
     response_model=list[CalibrationOut],
@@ -114,10 +109,8 @@ def calibrations(state: StateDep) -> list[dict[str, Any]]:
 def calibration(calibration_id: CalibrationId, state: StateDep) -> dict[str, Any]:
     """A calibration with its fitted rules."""
     with state.sessions() as session:
-        try:
-            return _out(state, get_calibration(session, calibration_id=calibration_id), model=True)
-        except CalibrationNotFoundError as exc:
-            raise _not_found(exc) from None
+        # CalibrationNotFoundError -> 404 calibration_not_found (service/problems.py)
+        return _out(state, get_calibration(session, calibration_id=calibration_id), model=True)
 
 
 def _fit(state: ServiceState, body: CalibrationRequest) -> dict[str, Any]:
@@ -144,10 +137,8 @@ def _fit(state: ServiceState, body: CalibrationRequest) -> dict[str, Any]:
 async def create(body: CalibrationRequest, state: StateDep) -> dict[str, Any]:
     """Fit ``method`` on the sweeps' results, store it, and activate it if asked.
     Fitting is CPU work: it runs off the event loop."""
-    try:
-        out = await run_in_threadpool(_fit, state, body)
-    except ValueError as exc:  # no results in those sweeps, too few groups to evaluate
-        raise HTTPException(422, str(exc)) from None
+    # No results in those sweeps or too few groups: CalibrationInputError -> 422.
+    out = await run_in_threadpool(_fit, state, body)
     _refresh(state)
     return out
 
@@ -161,10 +152,7 @@ async def create(body: CalibrationRequest, state: StateDep) -> dict[str, Any]:
 def activate(calibration_id: CalibrationId, state: StateDep) -> dict[str, Any]:
     """From now on priority requests use this calibration (one is active at a time)."""
     with state.sessions.begin() as session:
-        try:
-            record = activate_calibration(session, calibration_id=calibration_id)
-        except CalibrationNotFoundError as exc:
-            raise _not_found(exc) from None
+        record = activate_calibration(session, calibration_id=calibration_id)
         out = _out(state, record, model=False)
     _refresh(state)
     return out

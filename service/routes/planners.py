@@ -29,7 +29,11 @@ def list_planners(state: StateDep) -> dict[str, Any]:
     """Every installed planner with its params schema and defaults; broken plugins with errors."""
     return {
         "planners": [_describe(info, state.warm_report) for info in state.registry],
-        "broken": [b.describe() for b in state.registry.broken],
+        # The first line says what is wrong; the traceback lines after it (with paths
+        # of this machine) stay in `gridpilot planners`, for the server's operator.
+        "broken": [
+            {**b.describe(), "error": b.error.splitlines()[0]} for b in state.registry.broken
+        ],
     }
 
 

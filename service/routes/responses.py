@@ -1,36 +1,82 @@
-"""OpenAPI descriptions of the problem responses a route can give."""
+"""OpenAPI descriptions of the problem responses a route can give.
+
+Every error a route declares is ``application/problem+json`` with the ``Problem``
+schema, and its description names the codes of :data:`gridpilot.service.problems.PROBLEMS`
+that can come with that status. FastAPI's own default 422 (``HTTPValidationError``) is
+replaced the same way, since the validation handler answers with a problem too.
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
+from fastapi import FastAPI
+from fastapi.openapi.utils import get_openapi
+
 from gridpilot.service.problems import PROBLEM_MEDIA_TYPE
 from gridpilot.service.schemas import Problem
 
-__all__ = ["problems"]
+__all__ = ["install_problem_schema", "problems"]
 
 _DESCRIPTIONS = {
-    404: "Not found (map_not_found, planner_not_found).",
+    404: (
+        "Not found (not_found, map_not_found, planner_not_found, sweep_not_found, "
+        "calibration_not_found)."
+    ),
+    405: "Method not allowed (method_not_allowed).",
     413: "Body over the size limit (body_too_large).",
     415: "Unsupported content type (unsupported_media_type).",
     422: (
         "Bad input: validation_error, malformed_grid (line, column), grid_too_large, "
         "out_of_bounds, blocked_endpoint, unknown_planner (installed), bad_params (errors), "
-        "time_limit_too_large, unsupported_movement (supported)."
+        "time_limit_too_large, unsupported_movement (supported), endpoint_change, "
+        "unsupported_change, bad_endpoint, bad_input, bad_query, calibration_input."
     ),
-    500: "A planner or plugin is faulty (planner_fault, plugin_load_failed).",
+    500: (
+        "A planner, plugin or stored record is faulty (planner_fault, plugin_load_failed, "
+        "calibration_unreadable, internal_error)."
+    ),
     503: "Not ready, stopping, all workers busy, or a worker died (unavailable, worker_lost).",
     504: "The planner overran its time limit and was stopped (budget_exceeded).",
 }
 
+_REF = "#/components/schemas/Problem"
+
+
+def _response(status: int) -> dict[str, Any]:
+    return {
+        "description": _DESCRIPTIONS[status],
+        "content": {PROBLEM_MEDIA_TYPE: {"schema": {"$ref": _REF}}},
+    }
+
 
 def problems(*statuses: int) -> dict[int | str, dict[str, Any]]:
     """``responses=`` entries for these statuses, as problem+json."""
-    return {
-        status: {
-            "model": Problem,
-            "description": _DESCRIPTIONS[status],
-            "content": {PROBLEM_MEDIA_TYPE: {"schema": {"$ref": "#/components/schemas/Problem"}}},
-        }
-        for status in statuses
-    }
+    return {status: _response(status) for status in statuses}
+
+
+def install_problem_schema(app: FastAPI) -> None:
+    """Make ``app.openapi()`` declare every error as problem+json (see the module doc)."""
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema:
+            return app.openapi_schema
+        document = get_openapi(
+            title=app.title, version=app.version, description=app.description, routes=app.routes
+        )
+        schemas = document.setdefault("components", {}).setdefault("schemas", {})
+        schemas["Problem"] = Problem.model_json_schema(ref_template="#/components/schemas/{model}")
+        schemas.update(schemas["Problem"].pop("$defs", {}))
+        for ops in document.get("paths", {}).values():
+            for op in ops.values():
+                responses = op.get("responses", {})
+                if "422" in responses and PROBLEM_MEDIA_TYPE not in responses["422"].get(
+                    "content", {}
+                ):
+                    responses["422"] = _response(422)
+        for unused in ("HTTPValidationError", "ValidationError"):
+            schemas.pop(unused, None)
+        app.openapi_schema = document
+        return document
+
+    app.openapi = openapi  # type: ignore[method-assign]

@@ -25,6 +25,7 @@ from gridpilot.benchmarks.calibration_store import (
 from gridpilot.benchmarks.db import make_engine, make_session_factory
 from gridpilot.benchmarks.db.migrate import upgrade
 from gridpilot.selector import CalibrationModel, Priority
+from gridpilot.selector.errors import CalibrationInputError
 from gridpilot.selector.features import BASE_FEATURES
 
 pytest_plugins = ["db_fixtures"]
@@ -95,7 +96,7 @@ def test_stale_planner_versions_are_flagged(session: Session) -> None:
 
 
 def test_calibrate_without_results_says_so(session: Session) -> None:
-    with pytest.raises(ValueError, match="no benchmark results"):
+    with pytest.raises(CalibrationInputError, match="no benchmark results"):
         calibrate(session, sweep_ids=[42])
 
 

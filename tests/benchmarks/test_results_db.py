@@ -24,6 +24,7 @@ from gridpilot.benchmarks.db.results import (
     put_calibration,
     put_instance,
 )
+from gridpilot.benchmarks.errors import CalibrationNotFoundError
 from gridpilot.benchmarks.generators import personalised_instance
 
 pytest_plugins = ["db_fixtures"]
@@ -111,5 +112,5 @@ def test_one_active_calibration(migrated: Engine) -> None:
         assert active is not None and active.method == "tree" and active.model == {"nodes": []}
         assert [c.method for c in list_calibrations(s)] == ["threshold", "tree"]
         assert len(list(s.scalars(select(CalibrationRecord).where(CalibrationRecord.active)))) == 1
-        with pytest.raises(LookupError):
+        with pytest.raises(CalibrationNotFoundError):
             activate_calibration(s, calibration_id=999)

@@ -20,6 +20,7 @@ from gridpilot.selector import (
     fit_tree,
 )
 from gridpilot.selector.calibrated import Leaf, Split, TreeRule
+from gridpilot.selector.errors import CalibrationFormatError
 from gridpilot.selector.rows import FAILURE_PENALTY, performance_table
 
 
@@ -152,7 +153,7 @@ def test_model_round_trips_through_json(method: str) -> None:
 def test_from_json_rejects_another_schema() -> None:
     data = fit_threshold(distance_world()).to_json()
     data["schema"] = 99
-    with pytest.raises(ValueError, match="schema"):
+    with pytest.raises(CalibrationFormatError, match="schema"):
         CalibrationModel.from_json(data)
 
 

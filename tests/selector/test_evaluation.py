@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from synthetic import distance_world
 
 from gridpilot.selector import Observation, Priority
+from gridpilot.selector.errors import CalibrationInputError
 from gridpilot.selector.evaluation import (
     DEFAULT_FITTERS,
     cross_validate,
@@ -96,7 +97,7 @@ def test_group_folds_never_split_a_group() -> None:
     parts = group_folds(groups, 5)
     assert len(parts) == 5
     assert sorted(g for p in parts for g in p) == sorted(set(groups))
-    with pytest.raises(ValueError, match="2 groups"):
+    with pytest.raises(CalibrationInputError, match="2 groups"):
         group_folds(["only"] * 5, 5)
 
 
@@ -137,7 +138,7 @@ def test_vbs_and_sbs_properties(
     solved_groups = {o.group for o in rows if o.status == "found"}
     if len(solved_groups) < 2:  # nothing to hold out: refused, not scored
         if solved_groups:
-            with pytest.raises(ValueError, match="at least 2 groups"):
+            with pytest.raises(CalibrationInputError, match="at least 2 groups"):
                 cross_validate(rows, priorities=[Priority.SOLVING_TIME])
         else:
             assert cross_validate(rows, priorities=[Priority.SOLVING_TIME]) == []

@@ -19,6 +19,7 @@ from fastapi import FastAPI
 from gridpilot.benchmarks.db import make_engine, make_session_factory
 from gridpilot.benchmarks.executors import LocalExecutor
 from gridpilot.benchmarks.runner import run_sweep
+from gridpilot.service.problems import install_problem_handlers
 from gridpilot.service.routes import benchmarks
 
 
@@ -44,6 +45,7 @@ def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[BenchClient]:
     run_sweep("smoke", db_url=url, executor=LocalExecutor(2))
     engine = make_engine(url)
     app = FastAPI()
+    install_problem_handlers(app)  # routes raise typed errors; the table answers them
     app.include_router(benchmarks.router)
     app.state.gridpilot = SimpleNamespace(sessions=make_session_factory(engine))
     yield BenchClient(app)
