@@ -9,15 +9,25 @@ planner without a table of other modules' names.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
 import pydantic
 
+from gridpilot.plugins.errors import UnsupportedHeuristicError, UnsupportedMovementError
 from gridpilot.plugins.grid import Heuristic, Movement
 
-__all__ = ["Capabilities", "Execution", "ParamRole", "SessionKind", "param_roles", "role"]
+__all__ = [
+    "Capabilities",
+    "Execution",
+    "ParamRole",
+    "SessionKind",
+    "by_field",
+    "param_roles",
+    "role",
+]
 
 
 class SessionKind(StrEnum):
@@ -42,10 +52,13 @@ class Execution(StrEnum):
 class ParamRole(StrEnum):
     """What a parameter means to the host, whatever the planner calls it."""
 
-    LOOKAHEAD = "lookahead"  #: expansions per lookahead (real-time search)
-    INITIAL_EPSILON = "initial_epsilon"  #: weight of an anytime planner's first pass
-    FINAL_EPSILON = "final_epsilon"  #: weight at which an anytime planner stops
-    WEIGHT = "weight"  #: heuristic inflation of a bounded-suboptimal planner (its bound)
+    #: Most expansions of one lookahead; required of real-time planners.
+    LOOKAHEAD = "lookahead"
+    #: Heuristic inflation: a bounded-suboptimal planner's bound (required of it),
+    #: or an anytime planner's first-pass weight (ARA*'s initial epsilon).
+    WEIGHT = "weight"
+    #: Weight at which an anytime planner stops (1.0: its last solution is optimal).
+    FINAL_EPSILON = "final_epsilon"
 
 
 _ROLE_KEY = "gridpilot_role"
@@ -57,13 +70,37 @@ def role(kind: ParamRole) -> dict[str, Any]:
 
 
 def param_roles(params: type[pydantic.BaseModel]) -> dict[ParamRole, str]:
-    """Role -> field name, as declared on the ``Params`` model's fields."""
+    """Role -> field name, as declared on the ``Params`` model's fields.
+
+    Raises
+    ------
+    ValueError
+        A field names an unknown role, or two fields claim the same role.
+    """
     roles: dict[ParamRole, str] = {}
     for name, info in params.model_fields.items():
         extra = info.json_schema_extra
-        if isinstance(extra, dict) and _ROLE_KEY in extra:
-            roles[ParamRole(str(extra[_ROLE_KEY]))] = name
+        if not (isinstance(extra, dict) and _ROLE_KEY in extra):
+            continue
+        try:
+            kind = ParamRole(str(extra[_ROLE_KEY]))
+        except ValueError:
+            known = ", ".join(str(r) for r in ParamRole)
+            raise ValueError(
+                f"field {name!r} names unknown role {extra[_ROLE_KEY]!r} ({known})"
+            ) from None
+        if kind in roles:
+            raise ValueError(f"fields {roles[kind]!r} and {name!r} both claim role {str(kind)!r}")
+        roles[kind] = name
     return roles
+
+
+def by_field(params: type[pydantic.BaseModel], raw: Mapping[str, Any]) -> dict[str, Any]:
+    """``raw`` with declared role names (``weight``, ``lookahead``, ...) turned into the
+    names of the fields that play them; a field's own name always wins."""
+    fields = params.model_fields
+    roles = {str(r): f for r, f in param_roles(params).items()}
+    return {k if k in fields else roles.get(k, k): v for k, v in raw.items()}
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,9 +111,11 @@ class Capabilities:
     ----------
     movements
         Movement models ``plan()`` handles; any other raises
-        :class:`~gridpilot.plugins.errors.UnsupportedMovementError` before any search.
+        :class:`~gridpilot.plugins.errors.UnsupportedMovementError` before any search
+        (:meth:`check` does it).
     heuristics
-        Heuristics it handles, likewise.
+        Heuristics it handles; any other raises
+        :class:`~gridpilot.plugins.errors.UnsupportedHeuristicError`, likewise.
     session
         Whether and how it opens sessions (``open_session``).
     execution
@@ -88,7 +127,17 @@ class Capabilities:
     session: SessionKind = SessionKind.NONE
     execution: Execution = Execution.PROCESS
 
+    def check(self, planner: str, movement: Movement, heuristic: Heuristic) -> None:
+        """Raise the typed error for a movement model or heuristic not declared here."""
+        if movement not in self.movements:
+            supported = sorted(str(m) for m in self.movements)
+            raise UnsupportedMovementError(planner, str(movement), supported)
+        if heuristic not in self.heuristics:
+            supported = sorted(str(h) for h in self.heuristics)
+            raise UnsupportedHeuristicError(planner, str(heuristic), supported)
+
     def to_json(self) -> dict[str, Any]:
+        """The declaration as JSON (``gridpilot planners --json``, ``GET /v1/planners``)."""
         return {
             "movements": sorted(str(m) for m in self.movements),
             "heuristics": sorted(str(h) for h in self.heuristics),

@@ -10,14 +10,20 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any, ClassVar, Protocol
+from typing import Any, ClassVar, Generic, Protocol
 
 import numpy as np
 import pydantic
 from numpy.typing import NDArray
+from typing_extensions import TypeVar
 
-from gridpilot.plugins.capabilities import Capabilities
-from gridpilot.plugins.errors import BadParametersError, BlockedEndpointError, OutOfBoundsError
+from gridpilot.plugins.capabilities import Capabilities, by_field
+from gridpilot.plugins.errors import (
+    BadParametersError,
+    BlockedEndpointError,
+    OutOfBoundsError,
+    UnsupportedChangeError,
+)
 from gridpilot.plugins.grid import Cell, Grid, Heuristic, Movement
 
 __all__ = [
@@ -28,6 +34,7 @@ __all__ = [
     "Family",
     "PlanResult",
     "Planner",
+    "PlannerParams",
     "PlannerSession",
     "Problem",
     "Solution",
@@ -44,6 +51,7 @@ class Family(StrEnum):
 
     OPTIMAL = "optimal"  #: cost equals the optimum
     BOUNDED_SUBOPTIMAL = "bounded-suboptimal"  #: cost <= bound * optimum
+    UNBOUNDED = "unbounded"  #: legal paths, no cost guarantee (greedy best-first)
     ANYTIME = "anytime"  #: improving solutions, each within its epsilon
     REAL_TIME = "real-time"  #: bounded lookahead per move; path is the trajectory
     INCREMENTAL = "incremental"  #: optimal, and replans by reusing search state
@@ -153,11 +161,23 @@ class PlannerSession(Protocol):
         ...
 
 
-class Planner:
-    """Base class of every planner.
+class PlannerParams(pydantic.BaseModel):
+    """Base of every ``Params`` model: frozen, unknown keys rejected."""
 
-    Subclasses set the class attributes and implement :meth:`plan`. One instance
-    serves concurrent calls: search state lives in the call (or in a session).
+    model_config = pydantic.ConfigDict(frozen=True, extra="forbid")
+
+
+#: A planner's Params model; unparameterized ``Planner`` means ``Planner[Any]``.
+P = TypeVar("P", bound=PlannerParams, default=Any)
+
+
+class Planner(Generic[P]):
+    """Base of every planner, generic in its Params model: ``Planner[MyParams]``.
+
+    Subclasses set the class attributes (``Params = MyParams`` among them) and
+    implement :meth:`plan`, whose ``params`` then type-checks as ``MyParams``. One
+    instance serves concurrent calls: search state lives in the call (or in a
+    session).
     """
 
     name: ClassVar[str]  #: short lower-case id, equal to the entry-point name
@@ -168,24 +188,36 @@ class Planner:
     #: :mod:`gridpilot.plugins.capabilities`; the default claims no sessions and asks
     #: for a worker process.
     capabilities: ClassVar[Capabilities] = Capabilities()
+    #: The parameter model; a ClassVar cannot hold a type variable, so the default
+    #: (no parameters) is assigned below the class.
+    Params: type[P]
 
-    class Params(pydantic.BaseModel):
-        """Planner parameters; subclasses extend it with the paper's defaults."""
+    def parse_params(self, raw: Mapping[str, Any] | None = None) -> P:
+        """Validate raw parameters, raising :class:`BadParametersError` with field errors.
 
-        model_config = pydantic.ConfigDict(frozen=True, extra="forbid")
-
-    def parse_params(self, raw: Mapping[str, Any] | None = None) -> pydantic.BaseModel:
-        """Validate raw parameters, raising :class:`BadParametersError` with field errors."""
+        A key is a field name or a role the model declares (``weight`` reaches ARA*'s
+        ``initial_epsilon``, see :func:`~gridpilot.plugins.capabilities.by_field`).
+        """
         try:
-            return self.Params.model_validate(dict(raw or {}))
+            return self.Params.model_validate(by_field(self.Params, raw or {}))
         except pydantic.ValidationError as exc:
             errors = exc.errors(include_url=False, include_context=False, include_input=False)
             raise BadParametersError(self.name, [dict(e) for e in errors]) from None
 
-    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
-        """Solve ``problem``; must call ``problem.check()`` before any search."""
+    def check_problem(self, problem: Problem) -> None:
+        """The input checks ``plan()`` owes before any search: declared capabilities, endpoints."""
+        self.capabilities.check(self.name, problem.movement, problem.heuristic)
+        problem.check()
+
+    def plan(self, problem: Problem, params: P, budget: Budget) -> PlanResult:
+        """Solve ``problem``; must call :meth:`check_problem` before any search."""
         raise NotImplementedError
 
-    def open_session(self, problem: Problem, params: Any) -> PlannerSession:
-        """Start an incremental session; only incremental planners implement it."""
-        raise NotImplementedError(f"{self.name} has no incremental sessions")
+    def open_session(self, problem: Problem, params: P) -> PlannerSession:
+        """Start a session; planners whose ``capabilities.session`` is not ``none`` do."""
+        raise UnsupportedChangeError(
+            self.name, "it opens no sessions (capabilities.session is 'none')"
+        )
+
+
+Planner.Params = PlannerParams  # type: ignore[misc]  # the no-parameter default

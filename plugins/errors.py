@@ -13,6 +13,7 @@
     │   ├── UnsupportedChangeError  a session cannot apply this kind of change (LPA*: moved start)
     │   ├── BadParametersError      planner parameters fail their model
     │   ├── UnsupportedMovementError  the planner does not handle this movement model
+    │   ├── UnsupportedHeuristicError  the planner does not handle this heuristic
     │   └── UnknownPlannerError     no installed planner has that name
     ├── PluginLoadError             a plugin failed to import or breaks the contract
     ├── PlannerFault                a planner returned something illegal
@@ -41,6 +42,7 @@ __all__ = [
     "PluginLoadError",
     "UnknownPlannerError",
     "UnsupportedChangeError",
+    "UnsupportedHeuristicError",
     "UnsupportedMovementError",
 ]
 
@@ -154,6 +156,19 @@ class UnsupportedMovementError(InputError):
         )
         self.planner = planner
         self.movement = movement
+        self.supported = list(supported)
+
+
+class UnsupportedHeuristicError(InputError):
+    """The planner does not handle the problem's heuristic; ``supported`` lists its own."""
+
+    def __init__(self, planner: str, heuristic: str, supported: Sequence[str]):
+        super().__init__(
+            f"planner {planner!r} does not support heuristic {heuristic!r}; "
+            f"it supports: {', '.join(supported)}"
+        )
+        self.planner = planner
+        self.heuristic = heuristic
         self.supported = list(supported)
 
 

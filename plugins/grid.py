@@ -25,11 +25,17 @@ __all__ = [
     "Grid",
     "Heuristic",
     "Movement",
+    "moves_cost",
 ]
 
 SQRT2 = math.sqrt(2.0)
 DEFAULT_MAX_CELLS = 16 * 1024 * 1024
 Cell = tuple[int, int]
+
+
+def moves_cost(straight: int, diagonal: int) -> float:
+    """Cost of ``straight`` unit moves and ``diagonal`` sqrt(2) moves: the one formula."""
+    return float(straight) + SQRT2 * diagonal
 
 
 class Movement(StrEnum):

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from gridpilot.plugins.contract import Budget, Planner, PlanResult, Problem, Solution, Status
 from gridpilot.plugins.errors import PlannerFault
-from gridpilot.plugins.grid import SQRT2, Movement
+from gridpilot.plugins.grid import Movement, moves_cost
 from gridpilot.plugins.kernels.flood import reachable
 
 __all__ = ["Metrics", "PlanOutcome", "measure", "path_cost", "plan_once", "validate_path"]
@@ -83,7 +83,7 @@ def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") 
                 f"path cuts a corner from {_cell(path[i])} to {_cell(path[i + 1])}",
             )
     n_diag = int(diagonal.sum())
-    return float(len(d) - n_diag) + SQRT2 * n_diag
+    return moves_cost(len(d) - n_diag, n_diag)
 
 
 def validate_path(problem: Problem, result: PlanResult, *, planner: str = "?") -> float:

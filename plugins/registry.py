@@ -18,7 +18,7 @@ from typing import Any
 
 import pydantic
 
-from gridpilot.plugins.capabilities import param_roles
+from gridpilot.plugins.capabilities import Capabilities, param_roles
 from gridpilot.plugins.contract import ENTRY_POINT_GROUP, Family, Planner
 from gridpilot.plugins.errors import PluginLoadError, UnknownPlannerError
 
@@ -109,6 +109,9 @@ def _check_contract(name: str, obj: object) -> Planner:
         raise TypeError("Planner.Params must be a pydantic model")
     if cls.plan is Planner.plan:
         raise TypeError("the planner does not implement plan()")
+    if not isinstance(cls.capabilities, Capabilities):
+        raise TypeError("Planner.capabilities must be a plugins.capabilities.Capabilities")
+    param_roles(cls.Params)  # ValueError names an unknown or doubly claimed role
     cls.Params()  # defaults must validate
     return cls()
 

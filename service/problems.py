@@ -31,6 +31,7 @@ from gridpilot.plugins.errors import (
     PluginLoadError,
     UnknownPlannerError,
     UnsupportedChangeError,
+    UnsupportedHeuristicError,
     UnsupportedMovementError,
 )
 
@@ -112,6 +113,7 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     BadParametersError: (422, "bad_params"),
     UnknownPlannerError: (422, "unknown_planner"),
     UnsupportedMovementError: (422, "unsupported_movement"),
+    UnsupportedHeuristicError: (422, "unsupported_heuristic"),
     PluginLoadError: (500, "plugin_load_failed"),
     PlannerFault: (500, "planner_fault"),
     BudgetExceededError: (504, "budget_exceeded"),
@@ -181,7 +183,7 @@ def _extras(exc: BaseException) -> dict[str, Any]:
         return {"errors": _jsonable_errors(exc.errors)}
     if isinstance(exc, UnknownPlannerError):
         return {"installed": exc.installed}
-    if isinstance(exc, UnsupportedMovementError):
+    if isinstance(exc, UnsupportedMovementError | UnsupportedHeuristicError):
         return {"supported": exc.supported}
     if isinstance(exc, BodyTooLargeError | TimeLimitError):
         return {"limit": exc.limit}

@@ -4,13 +4,20 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.contract import (
+    Budget,
+    Family,
+    Planner,
+    PlannerParams,
+    PlanResult,
+    Problem,
+)
 from gridpilot.plugins.kernels.best_first import plan_best_first
 
 __all__ = ["AStarPlanner"]
 
 
-class AStarPlanner(Planner):
+class AStarPlanner(Planner[PlannerParams]):
     """A* over the padded grid with an indexed binary heap, ties broken toward low h.
 
     Parameters
@@ -23,8 +30,7 @@ class AStarPlanner(Planner):
     family: ClassVar[Family] = Family.OPTIMAL
     description: ClassVar[str] = "A*: optimal best-first search guided by the heuristic"
 
-    class Params(Planner.Params):
-        pass
+    Params = PlannerParams
 
-    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
-        return plan_best_first(problem, budget, weight=1.0)
+    def plan(self, problem: Problem, params: PlannerParams, budget: Budget) -> PlanResult:
+        return plan_best_first(self, problem, budget, weight=1.0)

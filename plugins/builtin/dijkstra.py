@@ -4,13 +4,20 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.contract import (
+    Budget,
+    Family,
+    Planner,
+    PlannerParams,
+    PlanResult,
+    Problem,
+)
 from gridpilot.plugins.kernels.best_first import plan_best_first
 
 __all__ = ["DijkstraPlanner"]
 
 
-class DijkstraPlanner(Planner):
+class DijkstraPlanner(Planner[PlannerParams]):
     """Uniform-cost search from the start, stopping when the goal is popped.
 
     Parameters
@@ -23,8 +30,7 @@ class DijkstraPlanner(Planner):
     family: ClassVar[Family] = Family.OPTIMAL
     description: ClassVar[str] = "Dijkstra: uniform-cost search, no heuristic"
 
-    class Params(Planner.Params):
-        pass
+    Params = PlannerParams
 
-    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
-        return plan_best_first(problem, budget, weight=1.0, use_heuristic=False)
+    def plan(self, problem: Problem, params: PlannerParams, budget: Budget) -> PlanResult:
+        return plan_best_first(self, problem, budget, weight=1.0, use_heuristic=False)

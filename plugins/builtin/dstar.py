@@ -7,13 +7,22 @@ from typing import ClassVar
 import pydantic
 
 from gridpilot.plugins.capabilities import Capabilities, SessionKind
-from gridpilot.plugins.contract import Budget, Family, Planner, PlannerSession, PlanResult, Problem
+from gridpilot.plugins.contract import Budget, Family, Planner, PlannerParams, PlanResult, Problem
 from gridpilot.plugins.kernels.dstar import DStarSession
 
-__all__ = ["DStarPlanner"]
+__all__ = ["DStarParams", "DStarPlanner"]
 
 
-class DStarPlanner(Planner):
+class DStarParams(PlannerParams):
+    """Whether D* focusses its search on the robot."""
+
+    focussed: bool = pydantic.Field(
+        default=True,
+        description="focus the search on the robot with the heuristic (Focussed D*)",
+    )
+
+
+class DStarPlanner(Planner[DStarParams]):
     """Focussed D*: a backward search from the goal that repairs itself as cells change.
 
     Each state holds ``h`` (cost to the goal along its back-pointer), ``k`` (its
@@ -40,17 +49,13 @@ class DStarPlanner(Planner):
     )
     capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.MOVING_START)
 
-    class Params(Planner.Params):
-        focussed: bool = pydantic.Field(
-            default=True,
-            description="focus the search on the robot with the heuristic (Focussed D*)",
-        )
+    Params = DStarParams
 
-    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+    def plan(self, problem: Problem, params: DStarParams, budget: Budget) -> PlanResult:
         deadline = budget.deadline_ns()  # the limit counts from the call, setup included
-        session = DStarSession(problem, planner=self.name, focussed=params.focussed)
-        return session.replan(budget=budget, deadline_ns=deadline)
+        return self.open_session(problem, params).replan(budget=budget, deadline_ns=deadline)
 
-    def open_session(self, problem: Problem, params: Params) -> PlannerSession:
+    def open_session(self, problem: Problem, params: DStarParams) -> DStarSession:
         """A session whose first ``replan()`` is the initial search (``replans == 0``)."""
+        self.check_problem(problem)
         return DStarSession(problem, planner=self.name, focussed=params.focussed)

@@ -5,13 +5,13 @@ from __future__ import annotations
 from typing import ClassVar
 
 from gridpilot.plugins.capabilities import Capabilities, SessionKind
-from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.contract import Budget, Family, Planner, PlannerParams, PlanResult, Problem
 from gridpilot.plugins.kernels.incremental import IncrementalSession
 
 __all__ = ["DStarLitePlanner"]
 
 
-class DStarLitePlanner(Planner):
+class DStarLitePlanner(Planner[PlannerParams]):
     """D* Lite: a backward incremental search from the goal toward the (moving) start.
 
     Keys are ``[min(g, rhs) + h(s_start, s) + km; min(g, rhs)]``; ComputeShortestPath
@@ -33,13 +33,13 @@ class DStarLitePlanner(Planner):
     )
     capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.MOVING_START)
 
-    class Params(Planner.Params):
-        pass
+    Params = PlannerParams
 
-    def open_session(self, problem: Problem, params: Params) -> IncrementalSession:
+    def open_session(self, problem: Problem, params: PlannerParams) -> IncrementalSession:
         """A session rooted at the goal; its first ``replan()`` is the initial search."""
+        self.check_problem(problem)
         return IncrementalSession(problem, planner=self.name, backward=True)
 
-    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+    def plan(self, problem: Problem, params: PlannerParams, budget: Budget) -> PlanResult:
         deadline = budget.deadline_ns()  # the limit counts from the call, setup included
         return self.open_session(problem, params).replan(budget=budget, deadline_ns=deadline)

@@ -5,13 +5,13 @@ from __future__ import annotations
 from typing import ClassVar
 
 from gridpilot.plugins.capabilities import Capabilities, SessionKind
-from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.contract import Budget, Family, Planner, PlannerParams, PlanResult, Problem
 from gridpilot.plugins.kernels.incremental import IncrementalSession
 
 __all__ = ["LPAStarPlanner"]
 
 
-class LPAStarPlanner(Planner):
+class LPAStarPlanner(Planner[PlannerParams]):
     """LPA*: a forward incremental search from a fixed start to the goal.
 
     Keys are ``[min(g, rhs) + h(s, goal); min(g, rhs)]``; ComputeShortestPath runs
@@ -32,13 +32,13 @@ class LPAStarPlanner(Planner):
     description: ClassVar[str] = "LPA*: incremental forward A*, replans after cell changes"
     capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.FIXED_START)
 
-    class Params(Planner.Params):
-        pass
+    Params = PlannerParams
 
-    def open_session(self, problem: Problem, params: Params) -> IncrementalSession:
+    def open_session(self, problem: Problem, params: PlannerParams) -> IncrementalSession:
         """A session rooted at the start; its first ``replan()`` is the initial search."""
+        self.check_problem(problem)
         return IncrementalSession(problem, planner=self.name, backward=False)
 
-    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
+    def plan(self, problem: Problem, params: PlannerParams, budget: Budget) -> PlanResult:
         deadline = budget.deadline_ns()  # the limit counts from the call, setup included
         return self.open_session(problem, params).replan(budget=budget, deadline_ns=deadline)

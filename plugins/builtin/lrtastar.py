@@ -10,7 +10,7 @@ from gridpilot.plugins.kernels.realtime import LEARN_DIJKSTRA, LookaheadParams, 
 __all__ = ["LRTAStarPlanner"]
 
 
-class LRTAStarPlanner(Planner):
+class LRTAStarPlanner(Planner[LookaheadParams]):
     """Real-time search: A* lookahead, Dijkstra update of h over the closed states.
 
     Each iteration runs A* from the agent's cell for at most ``lookahead``
@@ -32,8 +32,9 @@ class LRTAStarPlanner(Planner):
     family: ClassVar[Family] = Family.REAL_TIME
     description: ClassVar[str] = "LSS-LRTA*: real-time search, A* lookahead, Dijkstra learning"
 
-    class Params(LookaheadParams):
-        pass
+    Params = LookaheadParams
 
-    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
-        return plan_realtime(problem, budget, rule=LEARN_DIJKSTRA, lookahead=params.lookahead)
+    def plan(self, problem: Problem, params: LookaheadParams, budget: Budget) -> PlanResult:
+        return plan_realtime(
+            self, problem, budget, rule=LEARN_DIJKSTRA, lookahead=params.lookahead
+        )

@@ -10,7 +10,7 @@ from gridpilot.plugins.kernels.realtime import LEARN_RTAA, LookaheadParams, plan
 __all__ = ["RTAAStarPlanner"]
 
 
-class RTAAStarPlanner(Planner):
+class RTAAStarPlanner(Planner[LookaheadParams]):
     """Real-time search: A* lookahead, then ``h(s) := f(s_best) - g(s)`` on closed states.
 
     Each iteration runs A* from the agent's cell for at most ``lookahead``
@@ -32,8 +32,7 @@ class RTAAStarPlanner(Planner):
     family: ClassVar[Family] = Family.REAL_TIME
     description: ClassVar[str] = "RTAA*: real-time adaptive A*, A* lookahead, f-based learning"
 
-    class Params(LookaheadParams):
-        pass
+    Params = LookaheadParams
 
-    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
-        return plan_realtime(problem, budget, rule=LEARN_RTAA, lookahead=params.lookahead)
+    def plan(self, problem: Problem, params: LookaheadParams, budget: Budget) -> PlanResult:
+        return plan_realtime(self, problem, budget, rule=LEARN_RTAA, lookahead=params.lookahead)

@@ -15,22 +15,42 @@ All arrays are allocated by the caller (so tracemalloc counts them):
 * ``incons_flag`` (uint8), ``incons`` (int32, one slot per cell), ``n_incons``
   (int64[1]): the INCONS list, also used as scratch space while re-keying;
 * the heap arrays of :mod:`gridpilot.plugins.kernels.heap` and ``heap_size`` (int64[1]);
-* ``counters`` (int64[3]): expansions, generated, peak OPEN size.
+* ``counters``: the shared slots of :func:`~gridpilot.plugins.kernels.slicing.new_counters`.
+
+:func:`plan_arastar` drives the passes: one sliced ImprovePath per epsilon, a
+solution recorded after each, then the re-key for the next epsilon.
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push
-from gridpilot.plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
-from gridpilot.plugins.kernels.space import heuristic
+from gridpilot.plugins.contract import (
+    EMPTY_PATH,
+    Budget,
+    Planner,
+    PlanResult,
+    Problem,
+    Solution,
+)
+from gridpilot.plugins.grid import moves_cost
+from gridpilot.plugins.kernels.heap import ABSENT, heap_arrays, heap_pop, heap_push
+from gridpilot.plugins.kernels.slicing import (
+    EXHAUSTED,
+    FOUND,
+    PAUSED,
+    new_counters,
+    run_in_slices,
+    search_result,
+)
+from gridpilot.plugins.kernels.space import SearchSpace, heuristic
 
-__all__ = ["improve_path", "lower_bound", "rekey"]
+__all__ = ["improve_path", "lower_bound", "plan_arastar", "rekey"]
 
 F64 = NDArray[np.float64]
 I32 = NDArray[np.int32]
@@ -136,3 +156,102 @@ def lower_bound(
         if v < best:
             best = v
     return best
+
+
+def _cost(path: NDArray[np.int64]) -> float:
+    d = np.abs(np.diff(path, axis=0))
+    n_diag = int(np.count_nonzero(d[:, 0] & d[:, 1]))
+    return moves_cost(len(d) - n_diag, n_diag)
+
+
+def plan_arastar(
+    planner: Planner,
+    problem: Problem,
+    budget: Budget,
+    *,
+    initial_epsilon: float,
+    epsilon_decrement: float,
+    final_epsilon: float,
+) -> PlanResult:
+    """The whole ``plan()`` of ARA*: passes of falling epsilon until the schedule ends.
+
+    Stops after the pass at ``final_epsilon``, when the proven bound reaches it, or
+    when the budget ends (then the best path so far, status ``found``; status
+    ``budget_exhausted`` only if no pass completed). ``extras``: ``bound`` (proven
+    suboptimality of the returned path), ``epsilon`` (its pass), ``passes``.
+    """
+    t0 = time.perf_counter_ns()
+    deadline = budget.deadline_ns()  # the limit counts from the call, setup included
+    planner.check_problem(problem)
+    space = SearchSpace.from_problem(problem)
+    n = space.size
+    g = np.full(n, np.inf, dtype=np.float64)
+    parent = np.full(n, -1, dtype=np.int32)
+    closed = np.zeros(n, dtype=np.int32)
+    incons_flag = np.zeros(n, dtype=np.uint8)
+    incons = np.empty(n, dtype=np.int32)
+    n_incons = np.zeros(1, dtype=np.int64)
+    k1, k2, items, pos = heap_arrays(n, n)
+    heap_size = np.zeros(1, dtype=np.int64)
+    counters = new_counters()
+    wp, goal, hkind = space.wp, space.goal, space.hkind
+
+    epsilon = initial_epsilon
+    g[space.start] = 0.0
+    h0 = heuristic(space.start, goal, wp, hkind)
+    heap_size[0] = heap_push(k1, k2, items, pos, 0, space.start, epsilon * h0, h0, ABSENT)
+    counters[1] = counters[2] = 1
+
+    solutions: list[Solution] = []
+    path: NDArray[np.int64] | None = None
+    bound = math.inf
+    pass_id = 0
+    while True:
+        pass_id += 1
+
+        def step(limit: int, eps: float = epsilon, pass_id: int = pass_id) -> int:
+            return int(
+                improve_path(
+                    space.free, space.offsets, space.costs, space.side_a, space.side_b,
+                    wp, goal, hkind, eps, pass_id,
+                    g, parent, closed, incons_flag, incons, n_incons,
+                    k1, k2, items, pos, heap_size, counters, limit,
+                )
+            )  # fmt: skip
+
+        code = run_in_slices(step, counters, budget, deadline)
+        if code != FOUND:  # EXHAUSTED only in the first pass: nothing reaches the goal
+            break
+        path = space.path(parent, goal)
+        floor = float(lower_bound(wp, goal, hkind, g, incons, n_incons, items, heap_size))
+        # g(goal) / min(g + h) below 1 proves g(goal) optimal (see the paper's theorem).
+        bound = max(1.0, min(epsilon, g[goal] / floor)) if floor > 0 else 1.0
+        elapsed_ms = (time.perf_counter_ns() - t0) / 1e6
+        solutions.append(Solution(epsilon, _cost(path), elapsed_ms, int(counters[0])))
+        if epsilon <= final_epsilon or bound <= final_epsilon:
+            break
+        if deadline is not None and time.perf_counter_ns() >= deadline:
+            break
+        if budget.cancelled is not None and budget.cancelled():
+            break
+        epsilon = max(epsilon - epsilon_decrement, final_epsilon)
+        rekey(
+            wp, goal, hkind, epsilon, g, incons_flag, incons, n_incons,
+            k1, k2, items, pos, heap_size,
+        )  # fmt: skip
+
+    if path is not None:
+        code = FOUND  # a pass completed: its path stands, whatever stopped the next
+    extras: dict[str, float] = {"passes": float(len(solutions))}
+    if solutions:
+        extras["bound"] = bound
+        extras["epsilon"] = solutions[-1].epsilon
+    best = EMPTY_PATH if path is None else path
+    return search_result(
+        code,
+        counters,
+        lambda: best,
+        touched=int(np.count_nonzero(np.isfinite(g))),
+        solutions=tuple(solutions),
+        extras=extras,
+    )

@@ -14,10 +14,19 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from gridpilot.plugins.contract import Budget, PlanResult, Problem, Status
+from gridpilot.plugins.contract import Budget, Planner, PlanResult, Problem
 from gridpilot.plugins.grid import SQRT2
-from gridpilot.plugins.kernels.heap import ABSENT, heap_lower, heap_pop, heap_push
-from gridpilot.plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
+from gridpilot.plugins.kernels.heap import ABSENT, heap_arrays, heap_lower, heap_pop, heap_push
+from gridpilot.plugins.kernels.slicing import (
+    EXHAUSTED,
+    EXPANSIONS,
+    FOUND,
+    PAUSED,
+    TOUCHED,
+    new_counters,
+    run_in_slices,
+    search_result,
+)
 from gridpilot.plugins.kernels.space import (
     H_ZERO,
     MODE_FOUR,
@@ -31,7 +40,7 @@ from gridpilot.plugins.kernels.space import (
     movement_mode,
 )
 
-__all__ = ["BestFirstOutcome", "best_first_search", "plan_best_first", "plan_result", "status_of"]
+__all__ = ["BestFirstOutcome", "best_first_search", "plan_best_first", "plan_result"]
 
 #: ``pos[p]`` says what a state is: ``UNSEEN`` (the heap's ``ABSENT``, 0, so
 #: ``np.zeros`` initialises it without touching memory), ``CLOSED``, or the heap's
@@ -133,10 +142,15 @@ class BestFirstOutcome:
     g_raw: NDArray[np.float64]
     parent: NDArray[np.int32]
     pos: NDArray[np.int32]
-    expansions: int
-    generated: int
-    peak_open: int
-    touched: int
+    counters: NDArray[np.int64]
+
+    @property
+    def expansions(self) -> int:
+        return int(self.counters[EXPANSIONS])
+
+    @property
+    def touched(self) -> int:
+        return int(self.counters[TOUCHED])
 
     @property
     def reached(self) -> NDArray[np.bool_]:
@@ -180,11 +194,8 @@ def best_first_search(
     mode = movement_mode(space)
     g = np.empty(n, dtype=np.float64)
     parent = np.empty(n, dtype=np.int32)
-    pos = np.zeros(n, dtype=np.int32)
-    k1 = np.empty(n, dtype=np.float64)
-    k2 = np.empty(n, dtype=np.float64)
-    items = np.empty(n, dtype=np.int32)
-    counters = np.zeros(4, dtype=np.int64)  # expansions, generated, peak open, touched
+    k1, k2, items, pos = heap_arrays(n, n)
+    counters = new_counters()
     hkind = space.hkind if use_heuristic else H_ZERO
     start = space.start
     h0 = heuristic(start, space.goal, space.wp, hkind)
@@ -203,43 +214,24 @@ def best_first_search(
             )
         )  # fmt: skip
 
-    code = run_in_slices(step, lambda: int(counters[0]), budget, deadline_ns)
-    return BestFirstOutcome(
-        code=code,
-        g_raw=g,
-        parent=parent,
-        pos=pos,
-        expansions=int(counters[0]),
-        generated=int(counters[1]),
-        peak_open=int(counters[2]),
-        touched=int(counters[3]),
-    )
-
-
-def status_of(code: int) -> Status:
-    """The contract status for a slicing code."""
-    return {FOUND: Status.FOUND, EXHAUSTED: Status.NO_PATH, BUDGET: Status.BUDGET_EXHAUSTED}[code]
+    code = run_in_slices(step, counters, budget, deadline_ns)
+    return BestFirstOutcome(code=code, g_raw=g, parent=parent, pos=pos, counters=counters)
 
 
 def plan_result(space: SearchSpace, outcome: BestFirstOutcome) -> PlanResult:
     """Shape a best-first outcome as a :class:`PlanResult`."""
-    status = status_of(outcome.code)
-    if status is Status.FOUND:
-        path = space.path(outcome.parent, space.goal)
-    else:
-        path = np.zeros((0, 2), dtype=np.int64)
-    return PlanResult(
-        status=status,
-        path=path,
-        expansions=outcome.expansions,
-        generated=outcome.generated,
-        touched=outcome.touched,
-        peak_open=outcome.peak_open,
+    return search_result(
+        outcome.code, outcome.counters, lambda: space.path(outcome.parent, space.goal)
     )
 
 
 def plan_best_first(
-    problem: Problem, budget: Budget, *, weight: float, use_heuristic: bool = True
+    planner: Planner,
+    problem: Problem,
+    budget: Budget,
+    *,
+    weight: float,
+    use_heuristic: bool = True,
 ) -> PlanResult:
     """The whole ``plan()`` of a best-first planner (A*, Dijkstra).
 
@@ -247,7 +239,7 @@ def plan_best_first(
     working arrays all count against the time limit.
     """
     deadline = budget.deadline_ns()
-    problem.check()
+    planner.check_problem(problem)
     space = SearchSpace.from_problem(problem)
     outcome = best_first_search(
         space, budget, weight=weight, use_heuristic=use_heuristic, deadline_ns=deadline

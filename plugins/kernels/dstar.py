@@ -47,24 +47,19 @@ different sums do not start spurious RAISE waves.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from gridpilot.plugins.contract import Budget, CellChange, PlanResult, Problem, Status
+from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.errors import PlannerFault
-from gridpilot.plugins.grid import Cell, Grid
-from gridpilot.plugins.kernels.changes import (
-    affected_vertices,
-    check_replan,
-    current_grid,
-    max_affected_vertices,
-)
+from gridpilot.plugins.kernels.changes import affected_vertices, max_affected_vertices
 from gridpilot.plugins.kernels.heap import heap_arrays, heap_pop, heap_push
-from gridpilot.plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
-from gridpilot.plugins.kernels.space import COST_EPS, SearchSpace, costs_differ, heuristic
+from gridpilot.plugins.kernels.session import SearchSession
+from gridpilot.plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
+from gridpilot.plugins.kernels.space import COST_EPS, costs_differ, heuristic
 
 __all__ = [
     "BIAS_EPSILON",
@@ -89,9 +84,6 @@ BIAS_EPSILON = 1e-6
 #: ahead of it, by a margin far above float noise (see the module docstring).
 FOCUS_SHRINK = 1.0 / (1.0 + 1e-6)
 INF = np.inf
-_UNLIMITED = Budget()
-
-_COUNTERS = 4  # expansions, generated, peak open, touched (states ever made non-NEW)
 
 
 # -- compiled core ---------------------------------------------------------------------
@@ -339,7 +331,7 @@ def _trace(
 # -- the session -----------------------------------------------------------------------
 
 
-class DStarSession:
+class DStarSession(SearchSession):
     """Focussed D* search state kept between replans (a ``PlannerSession``).
 
     Parameters
@@ -354,25 +346,19 @@ class DStarSession:
 
     Notes
     -----
-    Opening a session only queues the goal (``h = 0``). The first :meth:`replan`
-    runs the initial search and reports ``replans == 0``; each later call moves the
-    robot (new focus, ``d_curr`` bias), applies MODIFY-COST to every edge the cell
-    changes affect, continues PROCESS-STATE from the state left by the previous call
-    (also after one that ran out of budget) and reports its own expansions, with
-    ``replans`` = the number of searches before it.
+    Opening a session only queues the goal (``h = 0``). Each :meth:`replan` after
+    the first moves the robot (new focus, ``d_curr`` bias), applies MODIFY-COST to
+    every edge the cell changes affect and continues PROCESS-STATE (see
+    :class:`~gridpilot.plugins.kernels.session.SearchSession`).
     """
 
+    #: ``touched`` counts states ever made non-NEW, over the whole session.
+    PER_SEARCH_COUNTERS: ClassVar[int] = 3
+
     def __init__(self, problem: Problem, *, planner: str, focussed: bool = True) -> None:
-        problem.check()
-        self._planner = planner
-        self._movement = problem.movement
-        self._heuristic = problem.heuristic
-        space = SearchSpace.from_problem(problem)
-        self._space = space
+        super().__init__(problem, planner=planner, fixed_start=None)
+        space = self._space
         self._hkind = space.hkind if focussed else 0
-        self._start = problem.start
-        self._goal = problem.goal
-        self._grid: Grid | None = problem.grid
         n = space.size
         self._h = np.full(n, np.inf, dtype=np.float64)
         self._k = np.full(n, np.inf, dtype=np.float64)
@@ -382,12 +368,10 @@ class DStarSession:
         # pos comes zeroed (the heap's ABSENT): every state starts off the queue.
         self._k1, self._k2, self._items, self._pos = heap_arrays(n, n)
         self._heap_size = np.zeros(1, dtype=np.int64)
-        self._counters = np.zeros(_COUNTERS, dtype=np.int64)
         self._affected = np.empty(max_affected_vertices(space.offsets), dtype=np.int64)
         self._trace_buf = np.empty(n, dtype=np.int64)
         self._focus_id = 0
         self._d_curr = 0.0
-        self._searches = 0
         self._heap_size[0] = _insert(
             space.goal, 0.0, space.wp, self._hkind, space.start, 0, 0.0,
             self._h, self._k, self._tag, self._r, self._k1, self._k2, self._items,
@@ -395,105 +379,48 @@ class DStarSession:
         )  # fmt: skip
 
     @property
-    def problem(self) -> Problem:
-        """The problem as it stands after the changes and start moves applied so far."""
-        if self._grid is None:
-            self._grid = current_grid(self._space)
-        return Problem(self._grid, self._start, self._goal, self._movement, self._heuristic)
-
-    @property
     def d_curr(self) -> float:
         """The accumulated focus bias: heuristic distance the robot moved, plus epsilons."""
         return self._d_curr
 
-    def replan(
-        self,
-        changes: Sequence[CellChange] = (),
-        start: Cell | None = None,
-        budget: Budget = _UNLIMITED,
-        *,
-        deadline_ns: int | None = None,
-    ) -> PlanResult:
-        """Move the robot to ``start``, apply ``changes``, and continue the search.
+    def _move_start(self, old: int, new: int) -> None:
+        if self._hkind != 0:
+            # The robot moved: new focus, and the bias grows by how far it went.
+            self._d_curr += float(_g(old, new, self._space.wp, self._hkind)) + BIAS_EPSILON
+            self._focus_id += 1
 
-        Raises
-        ------
-        OutOfBoundsError
-            A changed cell or the new start lies outside the grid.
-        EndpointChangeError
-            A change falls on the (new) start or on the goal.
-        BlockedEndpointError
-            The new start is on a blocked cell.
-
-        Nothing is applied unless every check passes. ``deadline_ns`` (absolute
-        ``perf_counter_ns``) replaces the budget's time limit counted from here: a
-        planner's ``plan()`` passes the one it took on entry, before the session
-        allocated its arrays.
-        """
-        new_start = check_replan(
-            self._space, changes, start, current_start=self._start, goal=self._goal
-        )
+    def _apply_change(self, p: int, blocked: bool) -> bool:
         space = self._space
-        deadline = budget.deadline_ns() if deadline_ns is None else deadline_ns
-        self._counters[0] = self._counters[1] = self._counters[2] = 0
-        if new_start != self._start:
-            if self._hkind != 0:
-                # The robot moved: new focus, and the bias grows by how far it went.
-                old = space.index(self._start)
-                moved = float(_g(old, space.index(new_start), space.wp, self._hkind))
-                self._d_curr += moved + BIAS_EPSILON
-                self._focus_id += 1
-            self._start = new_start
-        robot = space.index(new_start)
-        for change in changes:
-            p = space.index((int(change.cell[0]), int(change.cell[1])))
-            now_free = 0 if change.blocked else 1
-            if space.free[p] == now_free:
-                continue
-            self._grid = None
-            _modify_cell(
-                space.free, space.offsets, space.side_a, space.side_b, space.wp,
-                self._hkind, robot, self._focus_id, self._d_curr,
-                self._h, self._k, self._tag, self._r, self._k1, self._k2, self._items,
-                self._pos, self._heap_size, self._counters, p, now_free,
-                self._affected,
-            )  # fmt: skip
+        now_free = 0 if blocked else 1
+        if space.free[p] == now_free:
+            return False
+        _modify_cell(
+            space.free, space.offsets, space.side_a, space.side_b, space.wp,
+            self._hkind, space.index(self._start), self._focus_id, self._d_curr,
+            self._h, self._k, self._tag, self._r, self._k1, self._k2, self._items,
+            self._pos, self._heap_size, self._counters, p, now_free,
+            self._affected,
+        )  # fmt: skip
+        return True
 
-        def step(limit: int) -> int:
-            return int(
-                _process(
-                    space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                    space.wp, self._hkind, robot, self._focus_id, self._d_curr,
-                    self._h, self._k, self._tag, self._b, self._r,
-                    self._k1, self._k2, self._items, self._pos, self._heap_size,
-                    self._counters, limit,
-                )
-            )  # fmt: skip
+    def _step(self, limit: int) -> int:
+        space = self._space
+        return int(
+            _process(
+                space.free, space.offsets, space.costs, space.side_a, space.side_b,
+                space.wp, self._hkind, space.index(self._start), self._focus_id,
+                self._d_curr, self._h, self._k, self._tag, self._b, self._r,
+                self._k1, self._k2, self._items, self._pos, self._heap_size,
+                self._counters, limit,
+            )
+        )  # fmt: skip
 
-        code = run_in_slices(step, lambda: int(self._counters[0]), budget, deadline)
-        replans = self._searches
-        self._searches += 1
-        status = {FOUND: Status.FOUND, EXHAUSTED: Status.NO_PATH, BUDGET: Status.BUDGET_EXHAUSTED}[
-            code
-        ]
-        found = status is Status.FOUND
-        counters = self._counters
-        return PlanResult(
-            status=status,
-            path=self._path(robot) if found else np.zeros((0, 2), dtype=np.int64),
-            expansions=int(counters[0]),
-            generated=int(counters[1]),
-            peak_open=int(counters[2]),
-            touched=int(counters[3]),
-            replans=replans,
-        )
-
-    def _path(self, robot: int) -> NDArray[np.int64]:
+    def _path(self) -> NDArray[np.int64]:
         space = self._space
         n = int(
             _trace(
                 space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                self._h, self._b, robot, space.goal, self._trace_buf,
+                self._h, self._b, space.index(self._start), space.goal, self._trace_buf,
             )
         )  # fmt: skip
         if n < 0:

@@ -64,23 +64,16 @@ exactly the state a fully initialised one would.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from gridpilot.plugins.contract import EMPTY_PATH, Budget, CellChange, PlanResult, Problem, Status
+from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.errors import PlannerFault
-from gridpilot.plugins.grid import Cell, Grid
-from gridpilot.plugins.kernels.changes import (
-    affected_vertices,
-    check_replan,
-    current_grid,
-    max_affected_vertices,
-)
-from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push, heap_remove
-from gridpilot.plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
+from gridpilot.plugins.kernels.changes import affected_vertices, max_affected_vertices
+from gridpilot.plugins.kernels.heap import ABSENT, heap_arrays, heap_pop, heap_push, heap_remove
+from gridpilot.plugins.kernels.session import SearchSession
+from gridpilot.plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
 from gridpilot.plugins.kernels.space import (
     COST_EPS,
     MODE_FOUR,
@@ -88,7 +81,6 @@ from gridpilot.plugins.kernels.space import (
     STEP_DX,
     STEP_DY,
     STRAIGHT_SIDES,
-    SearchSpace,
     costs_differ,
     heuristic,
     heuristic_xy,
@@ -96,7 +88,6 @@ from gridpilot.plugins.kernels.space import (
 )
 
 __all__ = [
-    "COUNTERS",
     "KEY_TOLERANCE",
     "TRACE_BROKEN",
     "TRACE_NO_PATH",
@@ -111,8 +102,6 @@ I32 = NDArray[np.int32]
 I64 = NDArray[np.int64]
 F64 = NDArray[np.float64]
 
-#: Slots of the ``counters`` array: expansions, generated, peak open, touched.
-COUNTERS = 4
 TRACE_NO_PATH, TRACE_BROKEN = -1, -2
 #: Relative slack on the termination test's key comparison (see compute_shortest_path).
 KEY_TOLERANCE = 1e-9
@@ -439,10 +428,7 @@ def trace_path(
         p = nxt
 
 
-_NO_LIMITS = Budget()
-
-
-class IncrementalSession:
+class IncrementalSession(SearchSession):
     """Search state of one LPA* or D* Lite session over a private copy of the grid.
 
     Parameters
@@ -457,58 +443,41 @@ class IncrementalSession:
 
     Notes
     -----
-    Opening a session only initializes (``rhs(source) = 0``, the source queued). The
-    first :meth:`replan` runs the initial search and reports ``replans == 0``; each
-    later call applies its start move and cell changes, continues the search from
-    the state left by the previous call (also after a call that ran out of budget)
-    and reports its own expansions and ``replans`` = the number of searches before.
+    Opening a session only initializes (``rhs(source) = 0``, the source queued).
+    Each :meth:`replan` applies its start move and cell changes and continues the
+    search (see :class:`~gridpilot.plugins.kernels.session.SearchSession`).
     """
 
     def __init__(self, problem: Problem, *, planner: str, backward: bool) -> None:
-        problem.check()
-        self._planner = planner
+        fixed = None
+        if not backward:
+            fixed = (
+                "the start cannot move in an LPA* session (its search is rooted at "
+                "the start); use D* Lite, or open a new session from the new start"
+            )
+        super().__init__(problem, planner=planner, fixed_start=fixed)
         self._backward = backward
-        self._movement = problem.movement
-        self._heuristic = problem.heuristic
-        self._space = SearchSpace.from_problem(problem)
-        self._start = problem.start
-        self._goal = problem.goal
-        self._grid: Grid | None = problem.grid
-        n = self._space.size
+        space = self._space
+        n = space.size
         # No O(cells) initialisation: a cell's g, rhs and pos are only meaningful
         # where stamp != 0 (the kernels initialise a cell on first write, see _init).
         self._g = np.empty(n, dtype=np.float64)
         self._rhs = np.empty(n, dtype=np.float64)
-        self._k1 = np.empty(n, dtype=np.float64)
-        self._k2 = np.empty(n, dtype=np.float64)
-        self._items = np.empty(n, dtype=np.int32)
-        self._pos = np.empty(n, dtype=np.int32)
+        self._k1, self._k2, self._items, self._pos = heap_arrays(n, n)
         self._heap_size = np.zeros(1, dtype=np.int64)
-        self._counters = np.zeros(COUNTERS, dtype=np.int64)
         self._stamp = np.zeros(n, dtype=np.int32)
         self._trace = np.empty(n, dtype=np.int64)
-        self._scratch = np.empty(max_affected_vertices(self._space.offsets), dtype=np.int64)
-        self._mode = movement_mode(self._space)
+        self._scratch = np.empty(max_affected_vertices(space.offsets), dtype=np.int64)
+        self._mode = movement_mode(space)
         self._km = 0.0
-        self._searches = 0
-        source = self._space.goal if backward else self._space.start
+        source = space.goal if backward else space.start
         self._g[source] = np.inf
         self._rhs[source] = 0.0
-        self._pos[source] = ABSENT
         self._stamp[source] = FRESH
-        h0 = float(heuristic(source, self._target(), self._space.wp, self._space.hkind))
+        h0 = float(heuristic(source, self._target(), space.wp, space.hkind))
         self._heap_size[0] = heap_push(
             self._k1, self._k2, self._items, self._pos, 0, source, h0, 0.0, ABSENT
         )
-
-    # -- views -----------------------------------------------------------------------
-
-    @property
-    def problem(self) -> Problem:
-        """The problem as it stands after the changes and start moves applied so far."""
-        if self._grid is None:
-            self._grid = current_grid(self._space)
-        return Problem(self._grid, self._start, self._goal, self._movement, self._heuristic)
 
     @property
     def km(self) -> float:
@@ -521,92 +490,45 @@ class IncrementalSession:
     def _target(self) -> int:
         return self._space.index(self._start) if self._backward else self._space.goal
 
-    # -- replanning --------------------------------------------------------------------
-
-    def replan(
-        self,
-        changes: Sequence[CellChange] = (),
-        start: Cell | None = None,
-        budget: Budget = _NO_LIMITS,
-        *,
-        deadline_ns: int | None = None,
-    ) -> PlanResult:
-        """Apply a moved start (D* Lite only) and cell changes, then continue the search.
-
-        Raises
-        ------
-        OutOfBoundsError
-            A changed cell or the new start lies outside the grid.
-        EndpointChangeError
-            A change falls on the (new) start or on the goal.
-        BlockedEndpointError
-            The new start is on a blocked cell.
-        UnsupportedChangeError
-            LPA* was given a start other than its own.
-
-        Nothing is applied unless every check passes. ``deadline_ns`` (absolute
-        ``perf_counter_ns``) replaces the budget's time limit counted from here: a
-        planner's ``plan()`` passes the one it took on entry, before the session
-        allocated its arrays.
-        """
-        fixed = None
-        if not self._backward:
-            fixed = (
-                self._planner,
-                "the start cannot move in an LPA* session (its search is rooted at "
-                "the start); use D* Lite, or open a new session from the new start",
-            )
-        new_start = check_replan(
-            self._space, changes, start, current_start=self._start, goal=self._goal,
-            fixed_start=fixed,
-        )  # fmt: skip
+    def _move_start(self, old: int, new: int) -> None:
+        # km grows by h(s_last, s_start), s_last being the start of the previous
+        # replan: the paper's rule with every replan() as one scan. It is applied on
+        # a move without changes too, since this replan() searches toward the new
+        # start and the queued keys must stay lower bounds for it.
         space = self._space
-        deadline = budget.deadline_ns() if deadline_ns is None else deadline_ns
-        self._counters[:] = 0
-        mark = self._searches + 1
-        if new_start != self._start:
-            # km grows by h(s_last, s_start), s_last being the start of the previous
-            # replan: the paper's rule with every replan() as one scan. It is applied
-            # on a move without changes too, since this replan() searches toward the
-            # new start and the queued keys must stay lower bounds for it.
-            old = space.index(self._start)
-            self._km += float(heuristic(old, space.index(new_start), space.wp, space.hkind))
-            self._start = new_start
-        source, target = self._source(), self._target()
-        for change in changes:
-            x = space.index((int(change.cell[0]), int(change.cell[1])))
-            if apply_cell_change(
+        self._km += float(heuristic(old, new, space.wp, space.hkind))
+
+    def _apply_change(self, p: int, blocked: bool) -> bool:
+        space = self._space
+        return bool(
+            apply_cell_change(
                 space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                self._mode, STRAIGHT_SIDES, space.wp, space.hkind, source, target, self._km,
-                self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
-                self._heap_size, self._counters, self._stamp, mark, x, bool(change.blocked),
-                self._scratch,
-            ):  # fmt: skip
-                self._grid = None
+                self._mode, STRAIGHT_SIDES, space.wp, space.hkind, self._source(),
+                self._target(), self._km, self._g, self._rhs, self._k1, self._k2,
+                self._items, self._pos, self._heap_size, self._counters, self._stamp,
+                self._searches + 1, p, blocked, self._scratch,
+            )
+        )  # fmt: skip
+
+    def _step(self, limit: int) -> int:
+        space = self._space
         strict = 1 if self._backward else 0
+        return int(
+            compute_shortest_path(
+                space.free, space.offsets, space.costs, self._mode, STRAIGHT_SIDES,
+                STEP_DX, STEP_DY, space.wp, space.hkind, self._source(), self._target(),
+                self._km, strict,
+                self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
+                self._heap_size, self._counters, self._stamp, self._searches + 1, limit,
+            )
+        )  # fmt: skip
 
-        def step(limit: int) -> int:
-            return int(
-                compute_shortest_path(
-                    space.free, space.offsets, space.costs, self._mode, STRAIGHT_SIDES,
-                    STEP_DX, STEP_DY, space.wp, space.hkind, source, target, self._km,
-                    strict,
-                    self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
-                    self._heap_size, self._counters, self._stamp, mark, limit,
-                )
-            )  # fmt: skip
-
-        code = run_in_slices(step, lambda: int(self._counters[0]), budget, deadline)
-        replans = self._searches
-        self._searches += 1
-        if code == BUDGET:
-            return self._result(Status.BUDGET_EXHAUSTED, EMPTY_PATH, replans)
-        if code == EXHAUSTED:
-            return self._result(Status.NO_PATH, EMPTY_PATH, replans)
+    def _path(self) -> NDArray[np.int64]:
+        space = self._space
         n = int(
             trace_path(
                 space.free, space.offsets, space.costs, self._mode, STRAIGHT_SIDES,
-                self._g, self._stamp, source, target, self._trace,
+                self._g, self._stamp, self._source(), self._target(), self._trace,
             )
         )  # fmt: skip
         if n == TRACE_NO_PATH:
@@ -619,16 +541,4 @@ class IncrementalSession:
         path = np.empty((n, 2), dtype=np.int64)
         path[:, 0] = flat % space.wp - 1
         path[:, 1] = flat // space.wp - 1
-        return self._result(Status.FOUND, path, replans)
-
-    def _result(self, status: Status, path: NDArray[np.int64], replans: int) -> PlanResult:
-        c = self._counters
-        return PlanResult(
-            status=status,
-            path=path,
-            expansions=int(c[0]),
-            generated=int(c[1]),
-            peak_open=int(c[2]),
-            touched=int(c[3]),
-            replans=replans,
-        )
+        return path

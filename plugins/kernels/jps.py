@@ -31,7 +31,8 @@ now only ``slot_of`` is written sparsely. A node is closed exactly when it is of
 the heap (``pos == ABSENT``): every touched node is pushed at once, and with a
 consistent heuristic a popped node is final. Arrays come from the caller
 (``slot_of`` zeroed, the rest uninitialised), with ``heap_size`` and
-``counters``: expansions, generated, peak OPEN size, cells scanned by jumps, nodes.
+``counters`` (:func:`~gridpilot.plugins.kernels.slicing.new_counters`, the
+shared slots with ``touched`` = nodes, then the cells scanned by jumps).
 """
 
 from __future__ import annotations
@@ -40,11 +41,22 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push
-from gridpilot.plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
-from gridpilot.plugins.kernels.space import SQRT2, heuristic
+from gridpilot.plugins.contract import Budget, Planner, PlanResult, Problem
+from gridpilot.plugins.kernels.heap import ABSENT, heap_arrays, heap_pop, heap_push
+from gridpilot.plugins.kernels.slicing import (
+    EXHAUSTED,
+    FOUND,
+    PAUSED,
+    new_counters,
+    run_in_slices,
+    search_result,
+)
+from gridpilot.plugins.kernels.space import SQRT2, SearchSpace, heuristic
 
-__all__ = ["count_jump_path", "fill_jump_path", "jps_search"]
+__all__ = ["count_jump_path", "fill_jump_path", "jps_search", "plan_jps"]
+
+#: Counter slot after the shared ones: cells the jumps stepped over.
+SCANNED = 4
 
 F64 = NDArray[np.float64]
 I32 = NDArray[np.int32]
@@ -122,8 +134,8 @@ def _relax(
         return size
     sj = slot_of[j] - 1
     if sj < 0:  # first touch: a new node
-        sj = counters[4]
-        counters[4] += 1
+        sj = counters[3]
+        counters[3] += 1
         slot_of[j] = sj + 1
         cell[sj] = j
         g[sj] = np.inf
@@ -246,7 +258,7 @@ def jps_search(
                     k1, k2, items, pos, size, counters,
                 )  # fmt: skip
     heap_size[0] = size
-    counters[3] += scanned
+    counters[4] += scanned
     return code
 
 
@@ -283,3 +295,47 @@ def fill_jump_path(parent: I32, cell: I32, node: int, wp: int, out: I64) -> None
             out[i, 0] = x - 1
             out[i, 1] = y - 1
         p = q
+
+
+def plan_jps(planner: Planner, problem: Problem, budget: Budget) -> PlanResult:
+    """The whole ``plan()`` of JPS: input checks, working arrays, the sliced search.
+
+    ``extras['scanned']`` counts the cells the jumps stepped over (JPS's real work).
+    """
+    deadline = budget.deadline_ns()  # the limit counts from the call, setup included
+    planner.check_problem(problem)
+    space = SearchSpace.from_problem(problem)
+    n = space.size
+    # Per-node arrays (see the module docstring): only ``slot_of`` is per cell.
+    slot_of = np.zeros(n, dtype=np.int32)
+    cell = np.empty(n, dtype=np.int32)
+    g = np.empty(n, dtype=np.float64)
+    parent = np.empty(n, dtype=np.int32)
+    k1, k2, items, pos = heap_arrays(n, n)
+    heap_size = np.zeros(1, dtype=np.int64)
+    counters = new_counters(1)
+    wp, goal, hkind = space.wp, space.goal, space.hkind
+    slot_of[space.start] = 1  # node 0: the start
+    cell[0] = space.start
+    g[0] = 0.0
+    parent[0] = -1
+    h0 = heuristic(space.start, goal, wp, hkind)
+    heap_size[0] = heap_push(k1, k2, items, pos, 0, 0, h0, h0, ABSENT)
+    counters[1:4] = 1  # generated, peak open, nodes: the start
+
+    def step(limit: int) -> int:
+        return int(
+            jps_search(
+                space.free, wp, goal, hkind,
+                slot_of, cell, g, parent, k1, k2, items, pos, heap_size, counters, limit,
+            )
+        )  # fmt: skip
+
+    def path() -> NDArray[np.int64]:
+        node = int(slot_of[goal]) - 1
+        out = np.empty((count_jump_path(parent, cell, node, wp), 2), dtype=np.int64)
+        fill_jump_path(parent, cell, node, wp, out)
+        return out
+
+    code = run_in_slices(step, counters, budget, deadline)
+    return search_result(code, counters, path, extras={"scanned": float(counters[SCANNED])})

@@ -47,8 +47,20 @@ from numba import njit
 from numpy.typing import NDArray
 
 from gridpilot.plugins.capabilities import ParamRole, role
-from gridpilot.plugins.contract import Budget, Planner, PlanResult, Problem, Status
-from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push
+from gridpilot.plugins.contract import Budget, Planner, PlannerParams, PlanResult, Problem
+from gridpilot.plugins.kernels.heap import ABSENT, heap_arrays, heap_pop, heap_push
+from gridpilot.plugins.kernels.slicing import (
+    EXHAUSTED,
+    EXPANSIONS,
+    FOUND,
+    GENERATED,
+    PAUSED,
+    PEAK_OPEN,
+    TOUCHED,
+    new_counters,
+    run_in_slices,
+    search_result,
+)
 from gridpilot.plugins.kernels.space import SQRT2, SearchSpace, heuristic
 
 __all__ = [
@@ -77,9 +89,9 @@ _NEW, _OPEN, _CLOSED, _LEARNED = 0, 1, 2, 3
 _FROM_START, _FROM_GOAL = 1, 2
 _UNDECIDED, _CONNECTED, _DISCONNECTED = 0, 1, 2
 
-# Slots of the int64 ``counters`` array shared with Python.
-AGENT, TRAJ_LEN, EXPANSIONS, GENERATED, TOUCHED, PEAK_OPEN, ITER_EXPANSIONS = range(7)
-N_COUNTERS = 7
+# Slots of the int64 ``counters`` array shared with Python: the driver's shared
+# slots first (see plugins.kernels.slicing), then this kernel's own.
+AGENT, TRAJ_LEN, ITER_EXPANSIONS = 4, 5, 6
 # Slots of the int64 ``flood`` array: queue heads/tails per side, verdict, visits.
 F_HEAD_S, F_TAIL_S, F_HEAD_G, F_TAIL_G, F_VERDICT, F_VISITS = range(6)
 
@@ -379,18 +391,16 @@ def realtime_search(
     g = np.empty(n, dtype=np.float64)
     parent = np.empty(n, dtype=np.int32)
     state = np.zeros(n, dtype=np.uint8)
-    pos = np.empty(n, dtype=np.int32)
-    k1 = np.empty(cap, dtype=np.float64)
-    k2 = np.empty(cap, dtype=np.float64)
-    items = np.empty(cap, dtype=np.int32)
+    # The heap holds one lookahead's states; pos is per cell.
+    k1, k2, items, pos = heap_arrays(cap, n)
     touched = np.empty(cap, dtype=np.int32)
     closed = np.empty(min(n, lookahead), dtype=np.int32)
     saved = np.empty(min(n, lookahead), dtype=np.float64)
     # One iteration adds at most min(lookahead, n) moves; grow before a call if needed.
-    step = min(lookahead, n) + 1
-    trajectory = np.empty(max(1024, 2 * step), dtype=np.int64)
-    trajectory[0] = space.start
-    counters = np.zeros(N_COUNTERS, dtype=np.int64)
+    grow = min(lookahead, n) + 1
+    trajectory = [np.empty(max(1024, 2 * grow), dtype=np.int64)]
+    trajectory[0][0] = space.start
+    counters = new_counters(3)
     counters[AGENT] = space.start
     counters[TRAJ_LEN] = 1
     mark = np.zeros(n, dtype=np.uint8)
@@ -403,74 +413,54 @@ def realtime_search(
         queue[n - 1] = space.goal
         flood[F_TAIL_S] = flood[F_TAIL_G] = 1
     flood_limit = max(1, lookahead // 4)
+    # iterations, most expansions of one, longest one (ns)
+    stats = [0, 0, 0]
 
-    status = Status.FOUND if space.start == space.goal else None
-    iterations = 0
-    max_iter_exp = 0
-    max_iter_ns = 0
-    while status is None:
-        limit = lookahead
-        if budget.max_expansions is not None:
-            limit = min(limit, budget.max_expansions - int(counters[EXPANSIONS]))
-            if limit <= 0:
-                status = Status.BUDGET_EXHAUSTED
-                break
-        t = int(counters[TRAJ_LEN])
-        if t + step > trajectory.shape[0]:
-            trajectory = np.concatenate([trajectory, np.empty_like(trajectory)])
+    def step(limit: int) -> int:
+        # One lookahead iteration per call: the driver reads the clock after each.
+        traj = trajectory[0]
+        if int(counters[TRAJ_LEN]) + grow > traj.shape[0]:
+            traj = trajectory[0] = np.concatenate([traj, np.empty_like(traj)])
         t0 = time.perf_counter_ns()
         code = _iterate(
             space.free, space.offsets, space.costs, space.side_a, space.side_b,
-            space.wp, space.goal, space.hkind, rule, limit,
+            space.wp, space.goal, space.hkind, rule, min(limit, lookahead),
             h, g, parent, state, k1, k2, items, pos, touched, closed, saved,
-            trajectory, counters, mark, queue, flood, flood_limit,
+            traj, counters, mark, queue, flood, flood_limit,
         )  # fmt: skip
-        t1 = time.perf_counter_ns()
-        iterations += 1
-        max_iter_ns = max(max_iter_ns, t1 - t0)
-        max_iter_exp = max(max_iter_exp, int(counters[ITER_EXPANSIONS]))
+        stats[0] += 1
+        stats[1] = max(stats[1], int(counters[ITER_EXPANSIONS]))
+        stats[2] = max(stats[2], time.perf_counter_ns() - t0)
         if on_iteration is not None:
-            on_iteration(
-                IterationView(
-                    iteration=iterations,
-                    agent=space.cell(int(counters[AGENT])),
-                    expansions=int(counters[ITER_EXPANSIONS]),
-                    learned_h=h,
-                )
-            )
-        if code == _REACHED:
-            status = Status.FOUND
-        elif code == _NO_PATH:
-            status = Status.NO_PATH
-        elif (deadline_ns is not None and t1 >= deadline_ns) or (
-            budget.cancelled is not None and budget.cancelled()
-        ):
-            status = Status.BUDGET_EXHAUSTED
+            agent = space.cell(int(counters[AGENT]))
+            view = IterationView(stats[0], agent, int(counters[ITER_EXPANSIONS]), h)
+            on_iteration(view)
+        return {_REACHED: FOUND, _MOVED: PAUSED, _NO_PATH: EXHAUSTED}[int(code)]
 
-    length = int(counters[TRAJ_LEN])
-    if status is Status.NO_PATH:
-        path = np.zeros((0, 2), dtype=np.int64)
-    else:
-        flat = trajectory[:length]
-        path = np.stack([flat % space.wp - 1, flat // space.wp - 1], axis=1)
-    return PlanResult(
-        status=status,
-        path=path,
-        expansions=int(counters[EXPANSIONS]),
-        generated=int(counters[GENERATED]),
-        touched=int(counters[TOUCHED]),
-        peak_open=int(counters[PEAK_OPEN]),
-        lookahead_iterations=iterations,
+    code = FOUND
+    if space.start != space.goal:
+        code = run_in_slices(step, counters, budget, deadline_ns, slice_expansions=lookahead)
+
+    def path() -> NDArray[np.int64]:
+        flat = trajectory[0][: int(counters[TRAJ_LEN])]
+        return np.stack([flat % space.wp - 1, flat // space.wp - 1], axis=1)
+
+    return search_result(
+        code,
+        counters,
+        path,
+        path_on_budget=True,
+        lookahead_iterations=stats[0],
         extras={
-            "max_iteration_expansions": float(max_iter_exp),
-            "max_iteration_ms": max_iter_ns / 1e6,
-            "trajectory_moves": float(length - 1),
+            "max_iteration_expansions": float(stats[1]),
+            "max_iteration_ms": stats[2] / 1e6,
+            "trajectory_moves": float(counters[TRAJ_LEN] - 1),
             "flood_visits": float(flood[F_VISITS]),
         },
     )
 
 
-class LookaheadParams(Planner.Params):
+class LookaheadParams(PlannerParams):
     """The parameters LRTA* and RTAA* share: the lookahead, 250 as in the paper."""
 
     lookahead: int = pydantic.Field(
@@ -482,10 +472,12 @@ class LookaheadParams(Planner.Params):
     )
 
 
-def plan_realtime(problem: Problem, budget: Budget, *, rule: int, lookahead: int) -> PlanResult:
+def plan_realtime(
+    planner: Planner, problem: Problem, budget: Budget, *, rule: int, lookahead: int
+) -> PlanResult:
     """The whole ``plan()`` of a real-time planner; the deadline is taken first."""
     deadline = budget.deadline_ns()
-    problem.check()
+    planner.check_problem(problem)
     space = SearchSpace.from_problem(problem)
     return realtime_search(
         space, rule=rule, lookahead=lookahead, budget=budget, deadline_ns=deadline
