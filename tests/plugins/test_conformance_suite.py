@@ -18,23 +18,32 @@ import pytest
 from gridpilot.plugins.builtin.astar import AStarPlanner
 from gridpilot.plugins.conformance import (
     Check,
-    capabilities_for,
     check_names,
     checks_for,
+    options_for,
     parametrize_with_checks,
     reference_cost,
+)
+from gridpilot.plugins.capabilities import (
+    Capabilities,
+    Execution,
+    ParamRole,
+    SessionKind,
+    role,
 )
 from gridpilot.plugins.contract import (
     Budget,
     CellChange,
     Family,
     Planner,
+    PlannerParams,
     PlanResult,
     Problem,
     Solution,
     Status,
 )
-from gridpilot.plugins.grid import Cell, Grid, Movement
+from gridpilot.plugins.errors import UnsupportedChangeError, UnsupportedMovementError
+from gridpilot.plugins.grid import Cell, Grid, Heuristic, Movement
 from gridpilot.plugins.harness import path_cost
 from gridpilot.plugins.kernels.best_first import best_first_search, plan_result
 from gridpilot.plugins.kernels.space import SearchSpace
@@ -44,6 +53,10 @@ COMMON = [
     "metadata",
     "params_defaults",
     "params_rejected",
+    "declared_movements",
+    "declared_heuristics",
+    "declared_sessions",
+    "declared_param_roles",
     "result_types",
     "legal_paths",
     "endpoints",
@@ -55,6 +68,7 @@ COMMON = [
     "budget_max_expansions",
     "budget_time_limit",
     "concurrent_calls",
+    "execution_process",
 ]
 
 
@@ -77,8 +91,8 @@ class BoundedPlanner(Planner):
     family: ClassVar[Family] = Family.BOUNDED_SUBOPTIMAL
     description: ClassVar[str] = "weighted A*, bound = weight"
 
-    class Params(Planner.Params):
-        weight: float = pydantic.Field(default=3.0, ge=1.0)
+    class Params(PlannerParams):
+        weight: float = pydantic.Field(default=3.0, ge=1.0, json_schema_extra=role(ParamRole.WEIGHT))
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
         problem.check()
@@ -93,7 +107,7 @@ class AnytimePlanner(Planner):
     family: ClassVar[Family] = Family.ANYTIME
     description: ClassVar[str] = "restarting weighted A*"
 
-    class Params(Planner.Params):
+    class Params(PlannerParams):
         schedule: tuple[float, ...] = (2.5, 1.5, 1.0)
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
@@ -134,8 +148,10 @@ class RealTimePlanner(Planner):
     family: ClassVar[Family] = Family.REAL_TIME
     description: ClassVar[str] = "A* reported in lookahead-sized iterations"
 
-    class Params(Planner.Params):
-        lookahead: int = pydantic.Field(default=250, ge=1)
+    class Params(PlannerParams):
+        lookahead: int = pydantic.Field(
+            default=250, ge=1, json_schema_extra=role(ParamRole.LOOKAHEAD)
+        )
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
         problem.check()
@@ -154,9 +170,12 @@ class RealTimePlanner(Planner):
 class ScratchSession:
     """A session that replans from scratch: correct, though it reuses nothing."""
 
-    def __init__(self, problem: Problem, ignore_changes: bool = False) -> None:
+    def __init__(
+        self, problem: Problem, ignore_changes: bool = False, refuse_moves: bool = False
+    ) -> None:
         self._problem = self._first = problem
         self._ignore = ignore_changes
+        self._refuse = refuse_moves
         self._replans = 0
 
     @property
@@ -170,6 +189,8 @@ class ScratchSession:
         budget: Budget = UNLIMITED,
     ) -> PlanResult:
         p = self._problem
+        if self._refuse and start is not None and tuple(start) != p.start:
+            raise UnsupportedChangeError("ctl", "this session's start is fixed")
         grid = p.grid.with_cells({c.cell: c.blocked for c in changes})
         self._problem = Problem(grid, start or p.start, p.goal, p.movement, p.heuristic)
         solve = self._problem
@@ -184,6 +205,7 @@ class ScratchSession:
 class IncrementalPlanner(AStarPlanner):
     name: ClassVar[str] = "ctl_incremental"
     family: ClassVar[Family] = Family.INCREMENTAL
+    capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.MOVING_START)
 
     def open_session(self, problem: Problem, params: Any) -> ScratchSession:
         problem.check()
@@ -212,8 +234,30 @@ class SlowPurePlanner(Planner):
         raise AssertionError("unreachable")
 
 
+class GreedyPlanner(Planner):
+    """Greedy best-first search (a huge weight): legal paths, no cost bound."""
+
+    name: ClassVar[str] = "ctl_greedy"
+    version: ClassVar[str] = "1"
+    family: ClassVar[Family] = Family.UNBOUNDED
+    description: ClassVar[str] = "greedy best-first search"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        self.check_problem(problem)
+        return _weighted(problem, budget, 1e6)
+
+
+class ThreadedPurePlanner(SlowPurePlanner):
+    """Declares THREAD honestly: it sleeps (releasing the GIL) and polls the clock."""
+
+    name: ClassVar[str] = "ctl_thread"
+    capabilities: ClassVar[Capabilities] = Capabilities(execution=Execution.THREAD)
+
+
 CONTROLS = [
     AStarPlanner,
+    GreedyPlanner,
+    ThreadedPurePlanner,
     BoundedPlanner,
     AnytimePlanner,
     RealTimePlanner,
@@ -233,8 +277,9 @@ def test_family_chooses_checks() -> None:
     assert check_names(AnytimePlanner) == [*COMMON, "anytime_solutions"]
     assert check_names(RealTimePlanner) == [*COMMON, "real_time_trajectory"]
     assert check_names(IncrementalPlanner) == [*COMMON, "optimal_cost", "incremental_sessions"]
+    assert check_names(GreedyPlanner) == COMMON
     # An override of the family re-derives the flags; single flags can be turned off.
-    assert capabilities_for(AStarPlanner, family=Family.ANYTIME).anytime
+    assert options_for(AStarPlanner, family=Family.ANYTIME).anytime
     assert "optimal_cost" not in check_names(AStarPlanner, optimal=False)
 
 
@@ -391,6 +436,114 @@ class StaleSession(IncrementalPlanner):
         return ScratchSession(problem, ignore_changes=True)
 
 
+class HandlesUndeclaredMovement(AStarPlanner):
+    name: ClassVar[str] = "bad_movements"
+    capabilities: ClassVar[Capabilities] = Capabilities(movements=frozenset({Movement.OCTILE}))
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        problem.check()  # skips the declared-capability check
+        return _weighted(problem, budget, 1.0)
+
+
+class RefusesDeclaredMovement(AStarPlanner):
+    name: ClassVar[str] = "bad_refusal"
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        if problem.movement is Movement.FOUR:
+            raise UnsupportedMovementError(self.name, "four", ["octile"])
+        return super().plan(problem, params, budget)
+
+
+class HandlesUndeclaredHeuristic(HandlesUndeclaredMovement):
+    name: ClassVar[str] = "bad_heuristics"
+    capabilities: ClassVar[Capabilities] = Capabilities(
+        heuristics=frozenset({Heuristic.OCTILE})
+    )
+
+
+class SessionsWhileNone(AStarPlanner):
+    name: ClassVar[str] = "bad_undeclared_session"
+
+    def open_session(self, problem: Problem, params: Any) -> ScratchSession:
+        return ScratchSession(problem)
+
+
+class IncrementalWithoutSessions(AStarPlanner):
+    name: ClassVar[str] = "bad_incremental"
+    family: ClassVar[Family] = Family.INCREMENTAL
+
+
+class FixedStartMoves(IncrementalPlanner):
+    name: ClassVar[str] = "bad_fixed_start"
+    capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.FIXED_START)
+
+
+class MovingStartRefuses(IncrementalPlanner):
+    name: ClassVar[str] = "bad_moving_start"
+
+    def open_session(self, problem: Problem, params: Any) -> ScratchSession:
+        return ScratchSession(problem, refuse_moves=True)
+
+
+class FixedStartHonest(MovingStartRefuses):
+    """Refuses start moves and says so: the positive control of fixed-start."""
+
+    name: ClassVar[str] = "ctl_fixed_start"
+    capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.FIXED_START)
+
+
+class DuplicateRoles(AStarPlanner):
+    name: ClassVar[str] = "bad_roles"
+
+    class Params(PlannerParams):
+        a: float = pydantic.Field(1.0, json_schema_extra=role(ParamRole.WEIGHT))
+        b: float = pydantic.Field(2.0, json_schema_extra=role(ParamRole.WEIGHT))
+
+
+class UnknownRole(AStarPlanner):
+    name: ClassVar[str] = "bad_role_name"
+
+    class Params(PlannerParams):
+        speed: float = pydantic.Field(1.0, json_schema_extra={"gridpilot_role": "speed"})
+
+
+class TextRole(AStarPlanner):
+    name: ClassVar[str] = "bad_role_type"
+
+    class Params(PlannerParams):
+        mode: str = pydantic.Field("fast", json_schema_extra=role(ParamRole.LOOKAHEAD))
+
+
+class RealTimeWithoutRole(RealTimePlanner):
+    name: ClassVar[str] = "bad_no_lookahead_role"
+
+    class Params(PlannerParams):
+        lookahead: int = 250
+
+
+class HoldsTheGil(AStarPlanner):
+    """Declares THREAD but computes in pure Python: other threads wait for the GIL."""
+
+    name: ClassVar[str] = "bad_gil"
+    capabilities: ClassVar[Capabilities] = Capabilities(execution=Execution.THREAD)
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        deadline = budget.deadline_ns()
+        self.check_problem(problem)
+        if problem.grid.cells > 5000:
+            while deadline is None or time.perf_counter_ns() < deadline:
+                sum(range(100))
+            return PlanResult(Status.BUDGET_EXHAUSTED)
+        return super().plan(problem, params, budget)
+
+
+def _unpicklable() -> Planner:
+    class LocalPlanner(AStarPlanner):  # a worker process cannot import it
+        name: ClassVar[str] = "bad_local"
+
+    return LocalPlanner()
+
+
 @pytest.mark.parametrize(
     ("planner", "check", "message", "overrides"),
     [
@@ -425,6 +578,31 @@ class StaleSession(IncrementalPlanner):
         pytest.param(RisingEpsilon(), "anytime_solutions", "epsilon rises", {}, id="anytime"),
         pytest.param(OverLookahead(), "real_time_trajectory", "exceed the lookahead", {}, id="rt"),
         pytest.param(
+            HandlesUndeclaredMovement(), "declared_movements", "not declared", {}, id="movement"
+        ),
+        pytest.param(
+            RefusesDeclaredMovement(), "declared_movements", "refused it", {}, id="refusal"
+        ),
+        pytest.param(
+            HandlesUndeclaredHeuristic(), "declared_heuristics", "not declared", {}, id="heur"
+        ),
+        pytest.param(
+            SessionsWhileNone(), "declared_sessions", "returned a session", {}, id="no-session"
+        ),
+        pytest.param(
+            IncrementalWithoutSessions(), "declared_sessions", "promises", {}, id="incr-none"
+        ),
+        pytest.param(FixedStartMoves(), "declared_sessions", "moved the start", {}, id="fixed"),
+        pytest.param(MovingStartRefuses(), "declared_sessions", "refused", {}, id="moving"),
+        pytest.param(DuplicateRoles(), "declared_param_roles", "both claim", {}, id="dup-role"),
+        pytest.param(UnknownRole(), "declared_param_roles", "unknown role", {}, id="role-name"),
+        pytest.param(TextRole(), "declared_param_roles", "no number", {}, id="role-type"),
+        pytest.param(
+            RealTimeWithoutRole(), "declared_param_roles", "LOOKAHEAD", {}, id="role-missing"
+        ),
+        pytest.param(HoldsTheGil(), "execution_thread", "Execution.THREAD", {}, id="gil"),
+        pytest.param(_unpicklable(), "execution_process", "cannot be pickled", {}, id="pickle"),
+        pytest.param(
             StaleSession(),
             "incremental_sessions",
             "fresh reference|blocked cell",
@@ -457,3 +635,8 @@ def test_pytest_is_no_runtime_dependency() -> None:
         "assert 'gridpilot.plugins.conformance' not in sys.modules, 'the suite was imported'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize("check", ["declared_sessions", "incremental_sessions"])
+def test_honest_fixed_start_session_passes(check: str) -> None:
+    _run(FixedStartHonest(), check)
