@@ -39,6 +39,7 @@ from gridpilot.benchmarks.db.results import (
 from gridpilot.benchmarks.executors import DaskExecutor, Executor, LocalExecutor, Outcome, Task
 from gridpilot.benchmarks.generators import GenerationFailure, Instance
 from gridpilot.benchmarks.presets import PAPER_PRESETS, Preset, get_preset
+from gridpilot.plugins.capabilities import by_field, param_roles
 from gridpilot.plugins.errors import UnknownPlannerError
 from gridpilot.plugins.registry import Registry, default_registry
 
@@ -52,18 +53,6 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
-
-#: Alternative field names by meaning, so a preset's "lookahead 250" reaches whatever
-#: the installed planner calls it.
-_ALIASES: dict[str, tuple[str, ...]] = {
-    "lookahead": (
-        "lookahead",
-        "lookahead_expansions",
-        "expansions_per_lookahead",
-        "expansions_per_step",
-    ),
-    "weight": ("weight", "initial_weight", "epsilon", "initial_epsilon", "w", "epsilon_start"),
-}
 
 
 @dataclass
@@ -87,23 +76,26 @@ def _hash(obj: Any) -> str:
 def resolve_params(
     registry: Registry, planner: str, wanted: dict[str, Any]
 ) -> tuple[dict[str, Any], list[str]]:
-    """The planner's full parameter dict with the preset's wishes applied by meaning.
+    """The planner's full parameter dict with the preset's wishes applied.
 
-    Returns the parameters (validated, defaults filled in) and notes about wishes
-    that matched no field (so provenance says when a paper setting could not apply).
+    A wish names a field of the planner's ``Params`` or a role it declares
+    (:class:`~gridpilot.plugins.capabilities.ParamRole`: ``weight``, ``lookahead``,
+    ...), which reaches whatever field plays it. Returns the parameters (validated,
+    defaults filled in) and notes about wishes that matched nothing (so provenance
+    says when a paper setting could not apply).
     """
     p = registry.get(planner)
     fields = set(p.Params.model_fields)
     raw: dict[str, Any] = {}
     notes = []
-    for meaning, value in wanted.items():
-        for name in _ALIASES.get(meaning, (meaning,)):
-            if name in fields:
-                raw[name] = value
-                break
+    for key, value in by_field(p.Params, wanted).items():
+        if key in fields:
+            raw[key] = value
         else:
+            roles = sorted(str(r) for r in param_roles(p.Params))
             notes.append(
-                f"{planner}: no parameter for {meaning}={value!r} (fields: {sorted(fields)})"
+                f"{planner}: no parameter or role for {key}={value!r} "
+                f"(fields: {sorted(fields)}, roles: {roles})"
             )
     return p.parse_params(raw).model_dump(mode="json"), notes
 

@@ -159,7 +159,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     # The planner's root: a session that can move its start searches from the goal.
     warm = Problem(Grid.empty(16, 16), (0, 0), (15, 15))
-    root_is_goal = {p.name: moves_start(p, warm) for p in planners}
+    root_is_goal = {p.name: moves_start(p) for p in planners}
     for p in planners:  # compile every kernel outside the measured runs
         for kind in (ACROSS, BESIDE):
             case = GridCase("warm-up", 16, (warm,))

@@ -24,8 +24,8 @@ from gridpilot.benchmarks.replan.floor import (
     relevant_cells,
     settled_cells,
 )
+from gridpilot.plugins.capabilities import SessionKind
 from gridpilot.plugins.contract import Budget, CellChange, Planner, PlanResult, Problem, Status
-from gridpilot.plugins.errors import InputError
 from gridpilot.plugins.grid import Cell
 from gridpilot.plugins.harness import validate_path
 
@@ -204,14 +204,6 @@ def run_site(
     )
 
 
-def moves_start(planner: Planner, problem: Problem) -> bool:
-    # Ask the session itself: a planner that cannot move its start raises a typed error.
-    session = planner.open_session(problem, planner.Params())
-    result = session.replan()
-    if result.status is not Status.FOUND or len(result.path) < 2:
-        return False
-    try:
-        session.replan(start=cell_of(result.path[1]))
-    except (InputError, NotImplementedError):
-        return False
-    return True
+def moves_start(planner: Planner) -> bool:
+    """Whether the planner's sessions take a moved start, as its class declares."""
+    return planner.capabilities.session is SessionKind.MOVING_START

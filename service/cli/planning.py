@@ -160,6 +160,12 @@ def _cmd_planners(args: argparse.Namespace) -> int:
               f"{d['distribution_version']}")  # fmt: skip
         if d["description"]:
             print(f"    {d['description']}")
+        caps = d["capabilities"]
+        roles = ", ".join(f"{r} = {f}" for r, f in d["param_roles"].items()) or "none"
+        print(f"    movements: {', '.join(caps['movements'])}; "
+              f"heuristics: {', '.join(caps['heuristics'])}")  # fmt: skip
+        print(f"    sessions: {caps['session']}; runs in: {caps['execution']}; "
+              f"param roles: {roles}")  # fmt: skip
         defaults = d["params_defaults"]
         props = d["params_schema"].get("properties", {})
         if not props:
