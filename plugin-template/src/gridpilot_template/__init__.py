@@ -1,5 +1,9 @@
-"""A template gridpilot plugin: one planner, registered through an entry point."""
+"""A template gridpilot plugin: one planner, registered through an entry point.
 
-from gridpilot_template.planner import WeightedAStarPlanner
+The entry point names ``gridpilot_template.planner:WeightedAStarPlanner`` directly;
+this package exports the planner and its Params model for users and type checkers.
+"""
 
-__all__ = ["WeightedAStarPlanner"]
+from gridpilot_template.planner import WeightedAStarParams, WeightedAStarPlanner
+
+__all__ = ["WeightedAStarParams", "WeightedAStarPlanner"]

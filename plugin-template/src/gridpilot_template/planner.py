@@ -14,10 +14,19 @@ from typing import ClassVar
 
 import numpy as np
 import pydantic
-from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
-from gridpilot.plugins.grid import Cell, Movement
+from gridpilot.plugins.capabilities import Capabilities, Execution, ParamRole, SessionKind, role
+from gridpilot.plugins.contract import (
+    Budget,
+    Family,
+    Planner,
+    PlannerParams,
+    PlanResult,
+    Problem,
+    Status,
+)
+from gridpilot.plugins.grid import Cell, Heuristic, Movement
 
-__all__ = ["WeightedAStarPlanner"]
+__all__ = ["WeightedAStarParams", "WeightedAStarPlanner"]
 
 SQRT2 = math.sqrt(2.0)
 STRAIGHT = ((1, 0), (-1, 0), (0, 1), (0, -1))
@@ -26,7 +35,15 @@ DIAGONAL = ((1, 1), (1, -1), (-1, 1), (-1, -1))
 CHECK_EVERY = 256
 
 
-class WeightedAStarPlanner(Planner):
+class WeightedAStarParams(PlannerParams):
+    """The planner's parameters; ``weight`` declares the role the host reads as the bound."""
+
+    weight: float = pydantic.Field(
+        default=2.0, ge=1.0, le=100.0, json_schema_extra=role(ParamRole.WEIGHT)
+    )
+
+
+class WeightedAStarPlanner(Planner[WeightedAStarParams]):
     """Weighted A*: best-first on ``g + weight * h``, each state expanded once.
 
     Parameters
@@ -39,13 +56,18 @@ class WeightedAStarPlanner(Planner):
     version: ClassVar[str] = "0.1.0"
     family: ClassVar[Family] = Family.BOUNDED_SUBOPTIMAL
     description: ClassVar[str] = "Weighted A* in plain Python (template plugin)"
+    # Pure Python holds the GIL while it searches: the service runs it in a worker.
+    capabilities: ClassVar[Capabilities] = Capabilities(
+        movements=frozenset(Movement),
+        heuristics=frozenset(Heuristic),
+        session=SessionKind.NONE,
+        execution=Execution.PROCESS,
+    )
+    Params = WeightedAStarParams
 
-    class Params(Planner.Params):
-        weight: float = pydantic.Field(default=2.0, ge=1.0, le=100.0)
-
-    def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
-        problem.check()  # typed errors for bad endpoints, before any search
+    def plan(self, problem: Problem, params: WeightedAStarParams, budget: Budget) -> PlanResult:
         deadline = budget.deadline_ns()
+        self.check_problem(problem)  # typed errors before any search
         limit = budget.max_expansions
         blocked: list[list[bool]] = problem.grid.blocked.tolist()
         width, height = problem.grid.width, problem.grid.height
