@@ -336,10 +336,8 @@ class DStarSession(SearchSession):
 
     Parameters
     ----------
-    problem
-        The initial problem; checked before anything is allocated.
-    planner
-        The planner's name, for error messages.
+    problem, planner
+        As for :class:`~gridpilot.plugins.kernels.session.SearchSession`.
     focussed
         ``True`` for Focussed D* (keys biased toward the robot); ``False`` for the
         unfocussed D* of 1994 (keys are ``k`` alone, a Dijkstra wave from the goal).
@@ -428,8 +426,4 @@ class DStarSession(SearchSession):
                 n, "h inconsistent with the move costs"
             )
             raise PlannerFault(self._planner, f"back-pointer chain from the start has {reason}")
-        flat = self._trace_buf[:n]
-        out = np.empty((n, 2), dtype=np.int64)
-        out[:, 0] = flat % space.wp - 1
-        out[:, 1] = flat // space.wp - 1
-        return out
+        return space.cells(self._trace_buf[:n])

@@ -14,25 +14,18 @@ it into the calling kernel at the IR level, so no call with array arguments sits
 a search loop. Called from Python they are ordinary compiled functions.
 
 Kernels use these functions rather than writing the loops out: one heap layout,
-and so one tie-breaking, everywhere. Against the loops written out (best_first's
-A* and Dijkstra, incremental's LPA* and D* Lite, timed side by side) they cost
-nothing, under two rules the measurements gave:
+and so one tie-breaking, everywhere. Two rules keep them as fast as loops written
+out (the planner benchmark compares):
 
 * An inlined function uses every array argument on every path. numba binds an
-  inlined function's arguments to new variables, a reference-count increment
-  each, with the decrement where the variable dies. When the arrays died on two
-  paths (heap_pop skipped the sift under ``if size > 0``) the pairs survived
-  numba's reference-count pruning: four ``NRT_incref`` and four ``NRT_decref``
-  calls (``k1``, ``k2``, ``items``, ``pos``) per pop in the calling loop, and an A*
-  expansion took 172 ns against 140 ns with the loop written out (MovingAI
-  game-map scenarios). So :func:`heap_pop` sifts unconditionally: with one item
-  left the sift writes it back into slot 0, and ``pos`` then marks it absent.
+  inlined function's arguments to new variables, a reference-count pair each, and
+  pairs whose arrays die on two different paths survive its pruning, which puts
+  increments and decrements in the search loop. So :func:`heap_pop` sifts
+  unconditionally: with one item left the sift writes it back into slot 0, and
+  ``pos`` then marks it absent.
 * Key changes take ``pos[item]`` from the caller, who has usually read it anyway
   (:func:`heap_push`), and a hot loop whose keys only drop skips the test for a
-  raised key (:func:`heap_lower`): see there for what each saves.
-
-Neither the ``(item, size)`` tuple :func:`heap_pop` returns nor the ``pos``
-encoding (``slot + 1`` against ``-1`` for absent) measured above noise.
+  raised key (:func:`heap_lower`).
 """
 
 from __future__ import annotations
@@ -125,8 +118,7 @@ def heap_push(
     :data:`ABSENT` for an item the caller knows is not queued (its ``pos`` need not
     have been written then). Kernels usually have it at hand, having classified the
     item; passing it saves a load the compiler repeats, since the stores in between
-    (to ``g``, ``parent``, ...) may alias ``pos`` as far as it knows. Measured: D*
-    Lite and LPA* 1-2 % faster with it than with ``pos[item]`` read here.
+    (to ``g``, ``parent``, ...) may alias ``pos`` as far as it knows.
     """
     i = pos_item - 1
     if i >= 0 and (key1 > k1[i] or (key1 == k1[i] and key2 > k2[i])):
@@ -143,9 +135,7 @@ def heap_lower(
     """:func:`heap_push` for a key that is new or not above the queued one.
 
     Saves heap_push's test for a raised key, for kernels whose keys only drop while
-    queued (A*: ``g`` drops, ``h`` is fixed). Measured on A*: 2-4 % of its time on
-    250 x 250 random grids when ``pos[item]`` was also read in the function, about
-    1 % on the game maps with it passed in.
+    queued (A*: ``g`` drops, ``h`` is fixed).
     """
     i = pos_item - 1
     if i < 0:

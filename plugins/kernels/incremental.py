@@ -1,65 +1,34 @@
 """Incremental search over ``g`` and ``rhs`` arrays: the engine of LPA* and D* Lite.
 
-Both planners keep, for every cell ``s``, its distance estimate ``g(s)`` and the
-one-step lookahead ``rhs(s) = min over neighbours s' of c(s, s') + g(s')`` (0 at the
-search's *source*), and a priority queue that holds exactly the locally
-inconsistent cells (``g`` and ``rhs`` differ) keyed ``[min(g, rhs) + h(s, target) + km;
-min(g, rhs)]``. LPA* searches forward (source = start, target = goal, ``km = 0``);
-D* Lite searches backward (source = goal, target = the current start, ``km`` grows
-by ``h(s_last, s_start)`` when the start moves). The grid graph is symmetric (a
-move and its reverse pass the same side cells), so predecessors and successors are
-the same neighbours and ``c(s, s') = c(s', s)``.
+Every cell ``s`` keeps its distance estimate ``g(s)`` and the one-step lookahead
+``rhs(s) = min over neighbours s' of c(s, s') + g(s')`` (0 at the search's
+*source*); the queue holds exactly the locally inconsistent cells, keyed
+``[min(g, rhs) + h(s, target) + km; min(g, rhs)]``. LPA* searches forward (source =
+start, target = goal, ``km = 0``); D* Lite backward (source = goal, target = the
+current start, ``km`` grows by ``h(s_last, s_start)`` when the start moves). Moves
+and their reverses pass the same side cells, so ``c(s, s') = c(s', s)``.
 
-:func:`compute_shortest_path` is ComputeShortestPath in the optimized form of
-Koenig and Likhachev (2002): ``rhs`` is lowered in place after an over-consistent
-expansion and only recomputed for neighbours whose ``rhs`` came through the cell
-just raised; a neighbour is only re-queued when its ``rhs`` actually changed. The
-loop runs while ``TopKey < Key(target)`` or the target is inconsistent: with
-``strict`` it stops once ``rhs(target) <= g(target)`` (D* Lite's optimized
-condition ``rhs(s_start) > g(s_start)``), without it once ``rhs == g`` (LPA*).
-A popped cell whose key is stale (computed under a smaller ``km``) is re-queued
-with its fresh key and not expanded; while ``km == 0`` no key can be stale (the
-start never moved) and the test is skipped.
+:func:`compute_shortest_path` is ComputeShortestPath in the optimized form of Koenig
+and Likhachev (2002): ``rhs`` is lowered in place after an over-consistent expansion
+and recomputed only for neighbours whose ``rhs`` came through the cell just raised.
+It runs while ``TopKey < Key(target)`` or the target is inconsistent (with
+``strict``, D* Lite's ``rhs(s_start) > g(s_start)``); a popped cell with a stale key
+(older ``km``) is re-queued, not expanded. Costs are compared within
+:data:`~gridpilot.plugins.kernels.space.COST_EPS`: equal costs summed along
+different routes differ by an ulp, and compared exactly each ulp would start a wave
+of needless re-expansions. The hot loop is written like best_first's (each cell read
+once, straight neighbours kept as bits for the diagonals, counters in locals).
 
-Costs are compared within :data:`gridpilot.plugins.kernels.space.COST_EPS`
-(:func:`~gridpilot.plugins.kernels.space.costs_differ`): consistency, the lowering of an
-``rhs``, the test that an ``rhs`` came through a raised cell, and the target's
-consistency at the stop. Equal costs summed along different routes differ by an
-ulp; compared exactly, each such ulp counted as a change and started a wave through
-every cell behind it (on open ground a replan re-expanded up to 8.7 times the cells
-the change required, on MovingAI den520d over 1000 times). Stored values are always
-float sums along real paths, so the tolerance never accumulates.
+:func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled: for
+every vertex with an edge whose legality reads that cell
+(:func:`~gridpilot.plugins.kernels.changes.affected_vertices`), ``rhs`` is recomputed
+from scratch under the new costs (at most 9 x 8 neighbour reads per toggle, and no
+edge's old cost is needed) and the vertex re-queued if that made it inconsistent.
 
-The expansion loop is written for speed the way :mod:`gridpilot.plugins.kernels.best_first`
-is, without changing what it computes: legality by movement model
-(:func:`gridpilot.plugins.kernels.space.movement_mode`; each cell read once, the straight
-neighbours' freeness kept as bits for the diagonals), UpdateVertex of a lowered
-neighbour written out around :func:`gridpilot.plugins.kernels.heap.heap_push` (its g and pos
-are known there), a single ``stamp`` read per neighbour serving both the lazy
-initialisation and the ``touched`` count, and the counters kept in locals. The
-rarer paths (under-consistent expansions, cell changes) use the shared helpers.
-
-:func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled.
-Every edge whose legality reads that cell changes: the edges into and out of it
-and, without corner cutting, the diagonals between two of its side neighbours,
-which pass it. The neighbour table says which
-(:func:`gridpilot.plugins.kernels.changes.affected_vertices`): vertex
-``u`` has an out-edge ``k`` that reads cell ``x`` when ``x`` is ``u``,
-``u + offsets[k]``, ``u + side_a[k]`` or ``u + side_b[k]``. For each such ``u``
-(other than the source) ``rhs(u)`` is recomputed from scratch under the new costs
-and ``u`` is re-queued if that made it inconsistent. Recomputing is the paper's
-per-edge rule without its shortcut; it costs at most 9 x 8 neighbour reads per
-toggled cell and cannot miss an edge whose old cost it would have had to know.
-
-All working arrays come from numpy on the Python side; the kernels resume where
-they paused (see :mod:`gridpilot.plugins.kernels.slicing`). None of them is initialised in
-O(cells): ``g``, ``rhs`` and the heap's ``pos`` are ``np.empty`` and a cell reads as
-``g = rhs = inf``, off the queue, until ``stamp`` (``np.zeros``) says it was
-initialised (``_init``, or written out in the expansion loop, on the first write or
-queueing). Every read of a cell that may never have been written (a lowered
-neighbour's ``rhs``, a neighbour's ``g`` in an rhs recomputation or the path trace)
-goes through that test, so a session replanning after changes or start moves sees
-exactly the state a fully initialised one would.
+No array is initialised in O(cells): a cell reads as ``g = rhs = inf``, off the
+queue, until ``stamp`` (``np.zeros``) says it was initialised, and every read of a
+cell that may never have been written goes through that test, so a replanning
+session sees exactly the state a fully initialised one would.
 """
 
 from __future__ import annotations
@@ -115,9 +84,8 @@ FRESH = -1
 @njit(cache=True, inline="always")
 def _moves_from(free: U8, p: int, n_moves: int) -> int:
     # A blocked cell keeps its g/rhs slots but has no edges at all, in or out. (The
-    # move tests are written out in each loop: an inlined helper for them, returning
-    # -1 or the updated bits, measured 1.5x slower in compute_shortest_path and 1.25x
-    # in replans, as an earlier one returning an `or` chain had.)
+    # move tests are written out in each loop: numba compiles an inlined helper for
+    # them to slower code.)
     return n_moves if free[p] != 0 else 0
 
 
@@ -428,33 +396,21 @@ def trace_path(
         p = nxt
 
 
+_LPA_FIXED_START = (
+    "the start cannot move in an LPA* session (its search is rooted at the start); "
+    "use D* Lite, or open a new session from the new start"
+)
+
+
 class IncrementalSession(SearchSession):
-    """Search state of one LPA* or D* Lite session over a private copy of the grid.
+    """One LPA* session (``backward=False``: rooted at the start, which is fixed) or
+    D* Lite session (``backward=True``: rooted at the goal, the start may move).
 
-    Parameters
-    ----------
-    problem
-        The initial problem; checked before anything is allocated.
-    planner
-        The planner's name, for error messages.
-    backward
-        ``True`` for D* Lite (search from the goal toward the start, the start may
-        move), ``False`` for LPA* (from the start toward the goal, fixed start).
-
-    Notes
-    -----
-    Opening a session only initializes (``rhs(source) = 0``, the source queued).
-    Each :meth:`replan` applies its start move and cell changes and continues the
-    search (see :class:`~gridpilot.plugins.kernels.session.SearchSession`).
+    Opening a session only queues the source (``rhs(source) = 0``).
     """
 
     def __init__(self, problem: Problem, *, planner: str, backward: bool) -> None:
-        fixed = None
-        if not backward:
-            fixed = (
-                "the start cannot move in an LPA* session (its search is rooted at "
-                "the start); use D* Lite, or open a new session from the new start"
-            )
+        fixed = None if backward else _LPA_FIXED_START
         super().__init__(problem, planner=planner, fixed_start=fixed)
         self._backward = backward
         space = self._space
@@ -536,9 +492,5 @@ class IncrementalSession(SearchSession):
         if n == TRACE_BROKEN:
             raise PlannerFault(self._planner, "the argmin walk did not reach the source")
         flat = self._trace[:n]
-        if not self._backward:
-            flat = flat[::-1]  # LPA* traces from the goal back to the start
-        path = np.empty((n, 2), dtype=np.int64)
-        path[:, 0] = flat % space.wp - 1
-        path[:, 1] = flat // space.wp - 1
-        return path
+        # LPA* traces from the goal back to the start
+        return space.cells(flat if self._backward else flat[::-1])

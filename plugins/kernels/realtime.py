@@ -442,8 +442,7 @@ def realtime_search(
         code = run_in_slices(step, counters, budget, deadline_ns, slice_expansions=lookahead)
 
     def path() -> NDArray[np.int64]:
-        flat = trajectory[0][: int(counters[TRAJ_LEN])]
-        return np.stack([flat % space.wp - 1, flat // space.wp - 1], axis=1)
+        return space.cells(trajectory[0][: int(counters[TRAJ_LEN])])
 
     return search_result(
         code,

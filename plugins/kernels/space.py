@@ -216,6 +216,13 @@ class SearchSpace:
         fill_path(parent, goal, self.wp, out)
         return out
 
+    def cells(self, flat: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The ``(k, 2)`` array of ``(x, y)`` cells of padded flat indices ``flat``."""
+        out = np.empty((len(flat), 2), dtype=np.int64)
+        out[:, 0] = flat % self.wp - 1
+        out[:, 1] = flat // self.wp - 1
+        return out
+
     def table(
         self,
     ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
