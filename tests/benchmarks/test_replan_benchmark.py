@@ -43,7 +43,7 @@ from gridpilot.benchmarks.replan import (
     target_lines,
     verdict,
 )
-from gridpilot.plugins.contract import Budget, CellChange, Planner, Problem
+from gridpilot.plugins.contract import Budget, CellChange, Planner, PlannerParams, Problem
 from gridpilot.plugins.formats import grid_from_rows, read_movingai_map, read_scenarios
 from gridpilot.plugins.grid import SQRT2, Grid, Heuristic
 from gridpilot.plugins.harness import path_cost
@@ -67,7 +67,7 @@ def test_discovers_the_incremental_planners() -> None:
 
 def test_across_change_is_a_wall_through_the_path() -> None:
     problem = Problem(Grid.empty(20, 20), (0, 10), (19, 10))
-    path = _planner("lpastar").plan(problem, Planner.Params(), Budget()).path
+    path = _planner("lpastar").plan(problem, PlannerParams(), Budget()).path
     i = len(path) // 2
     cells = change_cells(problem, path, i, ACROSS)
     assert (int(path[i][0]), int(path[i][1])) in cells
@@ -87,7 +87,7 @@ def test_beside_change_leaves_the_path_legal_and_optimal() -> None:
     ]
     grid = grid_from_rows(rows)
     problem = Problem(grid, (0, 4), (9, 0))
-    path = _planner("lpastar").plan(problem, Planner.Params(), Budget()).path
+    path = _planner("lpastar").plan(problem, PlannerParams(), Budget()).path
     old = path_cost(problem, path)
     on_path = {(int(x), int(y)) for x, y in path}
     for i in range(1, len(path) - 1):

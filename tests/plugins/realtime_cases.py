@@ -302,7 +302,7 @@ def realtime_checks(planner: type[Planner], learning_rule: int) -> type:
 
         def test_params(self) -> None:
             planner = self.planner_cls()
-            assert planner.parse_params({}).lookahead == 250  # type: ignore[attr-defined]
+            assert planner.parse_params({}).lookahead == 250
             for bad in ({"lookahead": 0}, {"lookahead": -3}, {"lookahead": "many"}, {"depth": 3}):
                 with pytest.raises(BadParametersError):
                     planner.parse_params(bad)

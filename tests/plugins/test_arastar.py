@@ -218,13 +218,20 @@ def test_start_equals_goal(planner: ARAStarPlanner) -> None:
         {"epsilon_decrement": 0.0},
         {"final_epsilon": 0.5},
         {"initial_epsilon": 2.0, "final_epsilon": 3.0},
-        {"weight": 2.0},
+        {"w": 2.0},
     ],
     ids=["initial-below-1", "zero-decrement", "final-below-1", "final-above-initial", "unknown"],
 )
 def test_bad_params_are_typed_errors(planner: ARAStarPlanner, raw: dict[str, float]) -> None:
     with pytest.raises(BadParametersError):
         planner.parse_params(raw)
+
+
+def test_weight_role_reaches_initial_epsilon(planner: ARAStarPlanner) -> None:
+    # The declared role's name is accepted for its field: presets and --param say weight.
+    assert planner.parse_params({"weight": 3.0}).initial_epsilon == 3.0
+    with pytest.raises(BadParametersError):
+        planner.parse_params({"weight": 0.5})
 
 
 def test_registered_with_paper_defaults() -> None:

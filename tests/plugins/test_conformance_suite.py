@@ -16,6 +16,13 @@ import pydantic
 import pytest
 
 from gridpilot.plugins.builtin.astar import AStarPlanner
+from gridpilot.plugins.capabilities import (
+    Capabilities,
+    Execution,
+    ParamRole,
+    SessionKind,
+    role,
+)
 from gridpilot.plugins.conformance import (
     Check,
     check_names,
@@ -23,13 +30,6 @@ from gridpilot.plugins.conformance import (
     options_for,
     parametrize_with_checks,
     reference_cost,
-)
-from gridpilot.plugins.capabilities import (
-    Capabilities,
-    Execution,
-    ParamRole,
-    SessionKind,
-    role,
 )
 from gridpilot.plugins.contract import (
     Budget,
@@ -92,7 +92,9 @@ class BoundedPlanner(Planner):
     description: ClassVar[str] = "weighted A*, bound = weight"
 
     class Params(PlannerParams):
-        weight: float = pydantic.Field(default=3.0, ge=1.0, json_schema_extra=role(ParamRole.WEIGHT))
+        weight: float = pydantic.Field(
+            default=3.0, ge=1.0, json_schema_extra=role(ParamRole.WEIGHT)
+        )
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
         problem.check()
@@ -456,9 +458,7 @@ class RefusesDeclaredMovement(AStarPlanner):
 
 class HandlesUndeclaredHeuristic(HandlesUndeclaredMovement):
     name: ClassVar[str] = "bad_heuristics"
-    capabilities: ClassVar[Capabilities] = Capabilities(
-        heuristics=frozenset({Heuristic.OCTILE})
-    )
+    capabilities: ClassVar[Capabilities] = Capabilities(heuristics=frozenset({Heuristic.OCTILE}))
 
 
 class SessionsWhileNone(AStarPlanner):

@@ -9,7 +9,15 @@ import numpy as np
 import pytest
 
 from gridpilot.plugins.builtin.astar import AStarPlanner
-from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
+from gridpilot.plugins.contract import (
+    Budget,
+    Family,
+    Planner,
+    PlannerParams,
+    PlanResult,
+    Problem,
+    Status,
+)
 from gridpilot.plugins.errors import BlockedEndpointError, OutOfBoundsError, PlannerFault
 from gridpilot.plugins.formats import grid_from_rows
 from gridpilot.plugins.grid import SQRT2, Movement
@@ -38,7 +46,7 @@ class Scripted(Planner):
     name: ClassVar[str] = "scripted"
     family: ClassVar[Family] = Family.OPTIMAL
 
-    class Params(Planner.Params):
+    class Params(PlannerParams):
         pass
 
     def __init__(self, result: Any) -> None:

@@ -13,7 +13,15 @@ from hypothesis import strategies as st
 from incremental_support import MOVES, assert_matches_oracle, run_session_case, session_cases
 from numpy.typing import NDArray
 
-from gridpilot.plugins.contract import Budget, CellChange, Planner, PlanResult, Problem, Status
+from gridpilot.plugins.contract import (
+    Budget,
+    CellChange,
+    Planner,
+    PlannerParams,
+    PlanResult,
+    Problem,
+    Status,
+)
 from gridpilot.plugins.grid import Cell, Grid, Movement
 from gridpilot.plugins.kernels.changes import affected_vertices, max_affected_vertices
 from gridpilot.plugins.kernels.incremental import IncrementalSession
@@ -100,7 +108,7 @@ class _PoisonedSessions(Planner):
     name = "poisoned"
     backward = True
 
-    def open_session(self, problem: Problem, params: Planner.Params) -> IncrementalSession:
+    def open_session(self, problem: Problem, params: PlannerParams) -> IncrementalSession:
         session = IncrementalSession(problem, planner=self.name, backward=self.backward)
         unset = session._stamp == 0
         session._g[unset] = -1.0
@@ -108,7 +116,7 @@ class _PoisonedSessions(Planner):
         session._pos[unset] = 1  # slot 0 (pos is slot + 1)
         return session
 
-    def plan(self, problem: Problem, params: Planner.Params, budget: Budget) -> PlanResult:
+    def plan(self, problem: Problem, params: PlannerParams, budget: Budget) -> PlanResult:
         raise NotImplementedError  # only sessions are exercised here
 
 
@@ -181,7 +189,7 @@ class _CheckedSession(IncrementalSession):
 class _CheckedSessions(_PoisonedSessions):
     name = "checked"
 
-    def open_session(self, problem: Problem, params: Planner.Params) -> IncrementalSession:
+    def open_session(self, problem: Problem, params: PlannerParams) -> IncrementalSession:
         session = _CheckedSession(problem, planner=self.name, backward=self.backward)
         assert_queue_invariant(session)
         return session

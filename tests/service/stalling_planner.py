@@ -7,7 +7,15 @@ from __future__ import annotations
 import time
 from typing import ClassVar
 
-from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
+from gridpilot.plugins.contract import (
+    Budget,
+    Family,
+    Planner,
+    PlannerParams,
+    PlanResult,
+    Problem,
+    Status,
+)
 
 
 class StallingPlanner(Planner):
@@ -16,7 +24,7 @@ class StallingPlanner(Planner):
     family: ClassVar[Family] = Family.OPTIMAL
     description: ClassVar[str] = "ignores its time limit (test only)"
 
-    class Params(Planner.Params):
+    class Params(PlannerParams):
         stall_s: float = 0.0
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:

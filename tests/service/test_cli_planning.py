@@ -11,7 +11,7 @@ import pytest
 
 import gridpilot.plugins.registry as registry_module
 from gridpilot.plugins.builtin.astar import AStarPlanner
-from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.contract import Budget, Family, Planner, PlannerParams, PlanResult, Problem
 from gridpilot.plugins.registry import BrokenPlugin, PlannerInfo, Registry
 from gridpilot.service.cli import main
 
@@ -26,7 +26,7 @@ class TunedPlanner(Planner):
     version: ClassVar[str] = "0.1"
     calls: ClassVar[int] = 0
 
-    class Params(Planner.Params):
+    class Params(PlannerParams):
         weight: float = pydantic.Field(1.0, ge=1.0, le=10.0, description="heuristic weight")
         label: str = "x"
 
