@@ -232,7 +232,9 @@ class PlannerOut(_Model):
 
     name: str = Field(description="Entry-point name, used in plan requests.")
     version: str = Field(description="The planner's own version.")
-    family: str = Field(description="optimal, bounded-suboptimal, anytime, real-time, ...")
+    family: str = Field(
+        description="optimal, bounded-suboptimal, unbounded, anytime, real-time or incremental."
+    )
     description: str = Field(description="One line about it.")
     distribution: str = Field(description="The Python distribution that provides it.")
     distribution_version: str = Field(description="That distribution's version.")
@@ -241,7 +243,7 @@ class PlannerOut(_Model):
     params_defaults: dict[str, Any] = Field(description="Its default params.")
     capabilities: CapabilitiesOut = Field(description="What it declares it can do.")
     param_roles: dict[str, str] = Field(
-        description="Role (lookahead, initial_epsilon, ...) -> the params field that plays it."
+        description="Role (lookahead, weight, final_epsilon) -> the params field that plays it."
     )
     warm: str | None = Field(None, description="Warm-up outcome at start: ok, or the error.")
 
