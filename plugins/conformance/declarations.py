@@ -49,8 +49,10 @@ _REQUIRED_ROLES = {
 }
 #: Python's switch interval during the thread check: a planner holding the GIL keeps
 #: the main thread waiting about this long each time; one that releases it does not.
-_SWITCH_INTERVAL_S = 0.1
-_MAX_STALL_MS = 30.0
+_SWITCH_INTERVAL_S = 0.25
+#: Half the 200 ms limit: far above the scheduling delays of a loaded machine, far
+#: below the whole run a GIL-holding planner makes this thread wait.
+_MAX_STALL_MS = 100.0
 
 
 def _open_case(movement: Movement, heuristic: Heuristic) -> Case:
@@ -180,8 +182,9 @@ def check_execution_thread(planner: Planner, opts: SuiteOptions) -> None:
     best of three attempts counts (load on a shared machine only adds waiting).
     """
     values = params(planner, opts)
-    call(planner, Problem(Grid.empty(4, 4), (0, 0), (3, 3)), values, Budget(), opts, "warm-up")
     problem = Problem(big_grid(), (0, 0), (BIG - 1, BIG - 1))
+    # Warm up on the same problem, so compilation of what it runs stays out.
+    call(planner, problem, values, Budget(time_limit_ms=1.0), opts, "warm-up")
     limit_ms = 200.0
     attempts: list[tuple[float, float]] = []
     old = sys.getswitchinterval()
@@ -222,7 +225,10 @@ def _watch(
         last = now
         if now - t0 > opts.call_timeout_s:
             fail(f"plan() did not return within {opts.call_timeout_s:g} s")
-    took = time.perf_counter() - t0
+    # The wait that ended with the thread (all of the run, if this thread got the
+    # GIL back only then) counts too.
+    now = time.perf_counter()
+    stall, took = max(stall, now - last), now - t0
     if box:
         raise box[0]
     return stall * 1e3, took * 1e3

@@ -14,6 +14,7 @@ from typing import Any, ClassVar
 import numpy as np
 import pydantic
 import pytest
+from numba import njit
 
 from gridpilot.plugins.builtin.astar import AStarPlanner
 from gridpilot.plugins.capabilities import (
@@ -537,6 +538,52 @@ class HoldsTheGil(AStarPlanner):
         return super().plan(problem, params, budget)
 
 
+@njit(nogil=True)
+def _spin_releasing(n: int) -> float:
+    total = 0.0
+    for i in range(n):
+        total += (i % 7) * 0.5
+    return total
+
+
+@njit
+def _spin_holding(n: int) -> float:
+    total = 0.0
+    for i in range(n):
+        total += (i % 7) * 0.5
+    return total
+
+
+class CompiledSlicesPlanner(AStarPlanner):
+    """Declares THREAD; on big grids it runs compiled slices until its deadline."""
+
+    name: ClassVar[str] = "ctl_nogil"
+    capabilities: ClassVar[Capabilities] = Capabilities(execution=Execution.THREAD)
+
+    @staticmethod
+    def spin(n: int) -> float:
+        return float(_spin_releasing(n))
+
+    def plan(self, problem: Problem, params: Any, budget: Budget) -> PlanResult:
+        deadline = budget.deadline_ns()
+        self.check_problem(problem)
+        if problem.grid.cells < 5000:
+            return super().plan(problem, params, budget)
+        while deadline is None or time.perf_counter_ns() < deadline:
+            self.spin(1_000_000)  # one slice of compiled work, then the clock
+        return PlanResult(Status.BUDGET_EXHAUSTED)
+
+
+class CompiledSlicesHoldingGil(CompiledSlicesPlanner):
+    """The same slices compiled without ``nogil``: the GIL stays held."""
+
+    name: ClassVar[str] = "bad_compiled_gil"
+
+    @staticmethod
+    def spin(n: int) -> float:
+        return float(_spin_holding(n))
+
+
 def _unpicklable() -> Planner:
     class LocalPlanner(AStarPlanner):  # a worker process cannot import it
         name: ClassVar[str] = "bad_local"
@@ -601,6 +648,9 @@ def _unpicklable() -> Planner:
             RealTimeWithoutRole(), "declared_param_roles", "LOOKAHEAD", {}, id="role-missing"
         ),
         pytest.param(HoldsTheGil(), "execution_thread", "Execution.THREAD", {}, id="gil"),
+        pytest.param(
+            CompiledSlicesHoldingGil(), "execution_thread", "Execution.THREAD", {}, id="numba-gil"
+        ),
         pytest.param(_unpicklable(), "execution_process", "cannot be pickled", {}, id="pickle"),
         pytest.param(
             StaleSession(),
@@ -640,3 +690,8 @@ def test_pytest_is_no_runtime_dependency() -> None:
 @pytest.mark.parametrize("check", ["declared_sessions", "incremental_sessions"])
 def test_honest_fixed_start_session_passes(check: str) -> None:
     _run(FixedStartHonest(), check)
+
+
+def test_compiled_nogil_slices_pass_the_thread_check() -> None:
+    # The positive control for the speed work: numba nogil=True kernels in slices.
+    _run(CompiledSlicesPlanner(), "execution_thread")
