@@ -1,86 +1,48 @@
 """Incremental search over ``g`` and ``rhs`` arrays: the engine of LPA* and D* Lite.
 
-Both planners keep, for every cell ``s``, its distance estimate ``g(s)`` and the
-one-step lookahead ``rhs(s) = min over neighbours s' of c(s, s') + g(s')`` (0 at the
-search's *source*), and a priority queue that holds exactly the locally
-inconsistent cells (``g`` and ``rhs`` differ) keyed ``[min(g, rhs) + h(s, target) + km;
-min(g, rhs)]``. LPA* searches forward (source = start, target = goal, ``km = 0``);
-D* Lite searches backward (source = goal, target = the current start, ``km`` grows
-by ``h(s_last, s_start)`` when the start moves). The grid graph is symmetric (a
-move and its reverse pass the same side cells), so predecessors and successors are
-the same neighbours and ``c(s, s') = c(s', s)``.
+Every cell ``s`` keeps its distance estimate ``g(s)`` and the one-step lookahead
+``rhs(s) = min over neighbours s' of c(s, s') + g(s')`` (0 at the search's
+*source*); the queue holds exactly the locally inconsistent cells, keyed
+``[min(g, rhs) + h(s, target) + km; min(g, rhs)]``. LPA* searches forward (source =
+start, target = goal, ``km = 0``); D* Lite backward (source = goal, target = the
+current start, ``km`` grows by ``h(s_last, s_start)`` when the start moves). Moves
+and their reverses pass the same side cells, so ``c(s, s') = c(s', s)``.
 
-:func:`compute_shortest_path` is ComputeShortestPath in the optimized form of
-Koenig and Likhachev (2002): ``rhs`` is lowered in place after an over-consistent
-expansion and only recomputed for neighbours whose ``rhs`` came through the cell
-just raised; a neighbour is only re-queued when its ``rhs`` actually changed. The
-loop runs while ``TopKey < Key(target)`` or the target is inconsistent: with
-``strict`` it stops once ``rhs(target) <= g(target)`` (D* Lite's optimized
-condition ``rhs(s_start) > g(s_start)``), without it once ``rhs == g`` (LPA*).
-A popped cell whose key is stale (computed under a smaller ``km``) is re-queued
-with its fresh key and not expanded; while ``km == 0`` no key can be stale (the
-start never moved) and the test is skipped.
+:func:`compute_shortest_path` is ComputeShortestPath in the optimized form of Koenig
+and Likhachev (2002): ``rhs`` is lowered in place after an over-consistent expansion
+and recomputed only for neighbours whose ``rhs`` came through the cell just raised.
+It runs while ``TopKey < Key(target)`` or the target is inconsistent (with
+``strict``, D* Lite's ``rhs(s_start) > g(s_start)``); a popped cell with a stale key
+(older ``km``) is re-queued, not expanded. Costs are compared within
+:data:`~gridpilot.plugins.kernels.space.COST_EPS`: equal costs summed along
+different routes differ by an ulp, and compared exactly each ulp would start a wave
+of needless re-expansions. The hot loop is written like best_first's (each cell read
+once, straight neighbours kept as bits for the diagonals, counters in locals).
 
-Costs are compared within :data:`gridpilot.plugins.kernels.space.COST_EPS`
-(:func:`~gridpilot.plugins.kernels.space.costs_differ`): consistency, the lowering of an
-``rhs``, the test that an ``rhs`` came through a raised cell, and the target's
-consistency at the stop. Equal costs summed along different routes differ by an
-ulp; compared exactly, each such ulp counted as a change and started a wave through
-every cell behind it (on open ground a replan re-expanded up to 8.7 times the cells
-the change required, on MovingAI den520d over 1000 times). Stored values are always
-float sums along real paths, so the tolerance never accumulates.
+:func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled: for
+every vertex with an edge whose legality reads that cell
+(:func:`~gridpilot.plugins.kernels.changes.affected_vertices`), ``rhs`` is recomputed
+from scratch under the new costs (at most 9 x 8 neighbour reads per toggle, and no
+edge's old cost is needed) and the vertex re-queued if that made it inconsistent.
 
-The expansion loop is written for speed the way :mod:`gridpilot.plugins.kernels.best_first`
-is, without changing what it computes: legality by movement model
-(:func:`gridpilot.plugins.kernels.space.movement_mode`; each cell read once, the straight
-neighbours' freeness kept as bits for the diagonals), UpdateVertex of a lowered
-neighbour written out around :func:`gridpilot.plugins.kernels.heap.heap_push` (its g and pos
-are known there), a single ``stamp`` read per neighbour serving both the lazy
-initialisation and the ``touched`` count, and the counters kept in locals. The
-rarer paths (under-consistent expansions, cell changes) use the shared helpers.
-
-:func:`apply_cell_change` restores the ``rhs`` invariant after one cell toggled.
-Every edge whose legality reads that cell changes: the edges into and out of it
-and, without corner cutting, the diagonals between two of its side neighbours,
-which pass it. The neighbour table says which
-(:func:`gridpilot.plugins.kernels.changes.affected_vertices`): vertex
-``u`` has an out-edge ``k`` that reads cell ``x`` when ``x`` is ``u``,
-``u + offsets[k]``, ``u + side_a[k]`` or ``u + side_b[k]``. For each such ``u``
-(other than the source) ``rhs(u)`` is recomputed from scratch under the new costs
-and ``u`` is re-queued if that made it inconsistent. Recomputing is the paper's
-per-edge rule without its shortcut; it costs at most 9 x 8 neighbour reads per
-toggled cell and cannot miss an edge whose old cost it would have had to know.
-
-All working arrays come from numpy on the Python side; the kernels resume where
-they paused (see :mod:`gridpilot.plugins.kernels.slicing`). None of them is initialised in
-O(cells): ``g``, ``rhs`` and the heap's ``pos`` are ``np.empty`` and a cell reads as
-``g = rhs = inf``, off the queue, until ``stamp`` (``np.zeros``) says it was
-initialised (``_init``, or written out in the expansion loop, on the first write or
-queueing). Every read of a cell that may never have been written (a lowered
-neighbour's ``rhs``, a neighbour's ``g`` in an rhs recomputation or the path trace)
-goes through that test, so a session replanning after changes or start moves sees
-exactly the state a fully initialised one would.
+No array is initialised in O(cells): a cell reads as ``g = rhs = inf``, off the
+queue, until ``stamp`` (``np.zeros``) says it was initialised, and every read of a
+cell that may never have been written goes through that test, so a replanning
+session sees exactly the state a fully initialised one would.
 """
 
 from __future__ import annotations
-
-from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from gridpilot.plugins.contract import EMPTY_PATH, Budget, CellChange, PlanResult, Problem, Status
+from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.errors import PlannerFault
-from gridpilot.plugins.grid import Cell, Grid
-from gridpilot.plugins.kernels.changes import (
-    affected_vertices,
-    check_replan,
-    current_grid,
-    max_affected_vertices,
-)
-from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push, heap_remove
-from gridpilot.plugins.kernels.slicing import BUDGET, EXHAUSTED, FOUND, PAUSED, run_in_slices
+from gridpilot.plugins.kernels.changes import affected_vertices, max_affected_vertices
+from gridpilot.plugins.kernels.heap import ABSENT, heap_arrays, heap_pop, heap_push, heap_remove
+from gridpilot.plugins.kernels.session import SearchSession
+from gridpilot.plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
 from gridpilot.plugins.kernels.space import (
     COST_EPS,
     MODE_FOUR,
@@ -88,7 +50,6 @@ from gridpilot.plugins.kernels.space import (
     STEP_DX,
     STEP_DY,
     STRAIGHT_SIDES,
-    SearchSpace,
     costs_differ,
     heuristic,
     heuristic_xy,
@@ -96,7 +57,6 @@ from gridpilot.plugins.kernels.space import (
 )
 
 __all__ = [
-    "COUNTERS",
     "KEY_TOLERANCE",
     "TRACE_BROKEN",
     "TRACE_NO_PATH",
@@ -111,8 +71,6 @@ I32 = NDArray[np.int32]
 I64 = NDArray[np.int64]
 F64 = NDArray[np.float64]
 
-#: Slots of the ``counters`` array: expansions, generated, peak open, touched.
-COUNTERS = 4
 TRACE_NO_PATH, TRACE_BROKEN = -1, -2
 #: Relative slack on the termination test's key comparison (see compute_shortest_path).
 KEY_TOLERANCE = 1e-9
@@ -126,9 +84,8 @@ FRESH = -1
 @njit(cache=True, inline="always")
 def _moves_from(free: U8, p: int, n_moves: int) -> int:
     # A blocked cell keeps its g/rhs slots but has no edges at all, in or out. (The
-    # move tests are written out in each loop: an inlined helper for them, returning
-    # -1 or the updated bits, measured 1.5x slower in compute_shortest_path and 1.25x
-    # in replans, as an earlier one returning an `or` chain had.)
+    # move tests are written out in each loop: numba compiles an inlined helper for
+    # them to slower code.)
     return n_moves if free[p] != 0 else 0
 
 
@@ -439,76 +396,44 @@ def trace_path(
         p = nxt
 
 
-_NO_LIMITS = Budget()
+_LPA_FIXED_START = (
+    "the start cannot move in an LPA* session (its search is rooted at the start); "
+    "use D* Lite, or open a new session from the new start"
+)
 
 
-class IncrementalSession:
-    """Search state of one LPA* or D* Lite session over a private copy of the grid.
+class IncrementalSession(SearchSession):
+    """One LPA* session (``backward=False``: rooted at the start, which is fixed) or
+    D* Lite session (``backward=True``: rooted at the goal, the start may move).
 
-    Parameters
-    ----------
-    problem
-        The initial problem; checked before anything is allocated.
-    planner
-        The planner's name, for error messages.
-    backward
-        ``True`` for D* Lite (search from the goal toward the start, the start may
-        move), ``False`` for LPA* (from the start toward the goal, fixed start).
-
-    Notes
-    -----
-    Opening a session only initializes (``rhs(source) = 0``, the source queued). The
-    first :meth:`replan` runs the initial search and reports ``replans == 0``; each
-    later call applies its start move and cell changes, continues the search from
-    the state left by the previous call (also after a call that ran out of budget)
-    and reports its own expansions and ``replans`` = the number of searches before.
+    Opening a session only queues the source (``rhs(source) = 0``).
     """
 
     def __init__(self, problem: Problem, *, planner: str, backward: bool) -> None:
-        problem.check()
-        self._planner = planner
+        fixed = None if backward else _LPA_FIXED_START
+        super().__init__(problem, planner=planner, fixed_start=fixed)
         self._backward = backward
-        self._movement = problem.movement
-        self._heuristic = problem.heuristic
-        self._space = SearchSpace.from_problem(problem)
-        self._start = problem.start
-        self._goal = problem.goal
-        self._grid: Grid | None = problem.grid
-        n = self._space.size
+        space = self._space
+        n = space.size
         # No O(cells) initialisation: a cell's g, rhs and pos are only meaningful
         # where stamp != 0 (the kernels initialise a cell on first write, see _init).
         self._g = np.empty(n, dtype=np.float64)
         self._rhs = np.empty(n, dtype=np.float64)
-        self._k1 = np.empty(n, dtype=np.float64)
-        self._k2 = np.empty(n, dtype=np.float64)
-        self._items = np.empty(n, dtype=np.int32)
-        self._pos = np.empty(n, dtype=np.int32)
+        self._k1, self._k2, self._items, self._pos = heap_arrays(n, n)
         self._heap_size = np.zeros(1, dtype=np.int64)
-        self._counters = np.zeros(COUNTERS, dtype=np.int64)
         self._stamp = np.zeros(n, dtype=np.int32)
         self._trace = np.empty(n, dtype=np.int64)
-        self._scratch = np.empty(max_affected_vertices(self._space.offsets), dtype=np.int64)
-        self._mode = movement_mode(self._space)
+        self._scratch = np.empty(max_affected_vertices(space.offsets), dtype=np.int64)
+        self._mode = movement_mode(space)
         self._km = 0.0
-        self._searches = 0
-        source = self._space.goal if backward else self._space.start
+        source = space.goal if backward else space.start
         self._g[source] = np.inf
         self._rhs[source] = 0.0
-        self._pos[source] = ABSENT
         self._stamp[source] = FRESH
-        h0 = float(heuristic(source, self._target(), self._space.wp, self._space.hkind))
+        h0 = float(heuristic(source, self._target(), space.wp, space.hkind))
         self._heap_size[0] = heap_push(
             self._k1, self._k2, self._items, self._pos, 0, source, h0, 0.0, ABSENT
         )
-
-    # -- views -----------------------------------------------------------------------
-
-    @property
-    def problem(self) -> Problem:
-        """The problem as it stands after the changes and start moves applied so far."""
-        if self._grid is None:
-            self._grid = current_grid(self._space)
-        return Problem(self._grid, self._start, self._goal, self._movement, self._heuristic)
 
     @property
     def km(self) -> float:
@@ -521,92 +446,45 @@ class IncrementalSession:
     def _target(self) -> int:
         return self._space.index(self._start) if self._backward else self._space.goal
 
-    # -- replanning --------------------------------------------------------------------
-
-    def replan(
-        self,
-        changes: Sequence[CellChange] = (),
-        start: Cell | None = None,
-        budget: Budget = _NO_LIMITS,
-        *,
-        deadline_ns: int | None = None,
-    ) -> PlanResult:
-        """Apply a moved start (D* Lite only) and cell changes, then continue the search.
-
-        Raises
-        ------
-        OutOfBoundsError
-            A changed cell or the new start lies outside the grid.
-        EndpointChangeError
-            A change falls on the (new) start or on the goal.
-        BlockedEndpointError
-            The new start is on a blocked cell.
-        UnsupportedChangeError
-            LPA* was given a start other than its own.
-
-        Nothing is applied unless every check passes. ``deadline_ns`` (absolute
-        ``perf_counter_ns``) replaces the budget's time limit counted from here: a
-        planner's ``plan()`` passes the one it took on entry, before the session
-        allocated its arrays.
-        """
-        fixed = None
-        if not self._backward:
-            fixed = (
-                self._planner,
-                "the start cannot move in an LPA* session (its search is rooted at "
-                "the start); use D* Lite, or open a new session from the new start",
-            )
-        new_start = check_replan(
-            self._space, changes, start, current_start=self._start, goal=self._goal,
-            fixed_start=fixed,
-        )  # fmt: skip
+    def _move_start(self, old: int, new: int) -> None:
+        # km grows by h(s_last, s_start), s_last being the start of the previous
+        # replan: the paper's rule with every replan() as one scan. It is applied on
+        # a move without changes too, since this replan() searches toward the new
+        # start and the queued keys must stay lower bounds for it.
         space = self._space
-        deadline = budget.deadline_ns() if deadline_ns is None else deadline_ns
-        self._counters[:] = 0
-        mark = self._searches + 1
-        if new_start != self._start:
-            # km grows by h(s_last, s_start), s_last being the start of the previous
-            # replan: the paper's rule with every replan() as one scan. It is applied
-            # on a move without changes too, since this replan() searches toward the
-            # new start and the queued keys must stay lower bounds for it.
-            old = space.index(self._start)
-            self._km += float(heuristic(old, space.index(new_start), space.wp, space.hkind))
-            self._start = new_start
-        source, target = self._source(), self._target()
-        for change in changes:
-            x = space.index((int(change.cell[0]), int(change.cell[1])))
-            if apply_cell_change(
+        self._km += float(heuristic(old, new, space.wp, space.hkind))
+
+    def _apply_change(self, p: int, blocked: bool) -> bool:
+        space = self._space
+        return bool(
+            apply_cell_change(
                 space.free, space.offsets, space.costs, space.side_a, space.side_b,
-                self._mode, STRAIGHT_SIDES, space.wp, space.hkind, source, target, self._km,
-                self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
-                self._heap_size, self._counters, self._stamp, mark, x, bool(change.blocked),
-                self._scratch,
-            ):  # fmt: skip
-                self._grid = None
+                self._mode, STRAIGHT_SIDES, space.wp, space.hkind, self._source(),
+                self._target(), self._km, self._g, self._rhs, self._k1, self._k2,
+                self._items, self._pos, self._heap_size, self._counters, self._stamp,
+                self._searches + 1, p, blocked, self._scratch,
+            )
+        )  # fmt: skip
+
+    def _step(self, limit: int) -> int:
+        space = self._space
         strict = 1 if self._backward else 0
+        return int(
+            compute_shortest_path(
+                space.free, space.offsets, space.costs, self._mode, STRAIGHT_SIDES,
+                STEP_DX, STEP_DY, space.wp, space.hkind, self._source(), self._target(),
+                self._km, strict,
+                self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
+                self._heap_size, self._counters, self._stamp, self._searches + 1, limit,
+            )
+        )  # fmt: skip
 
-        def step(limit: int) -> int:
-            return int(
-                compute_shortest_path(
-                    space.free, space.offsets, space.costs, self._mode, STRAIGHT_SIDES,
-                    STEP_DX, STEP_DY, space.wp, space.hkind, source, target, self._km,
-                    strict,
-                    self._g, self._rhs, self._k1, self._k2, self._items, self._pos,
-                    self._heap_size, self._counters, self._stamp, mark, limit,
-                )
-            )  # fmt: skip
-
-        code = run_in_slices(step, lambda: int(self._counters[0]), budget, deadline)
-        replans = self._searches
-        self._searches += 1
-        if code == BUDGET:
-            return self._result(Status.BUDGET_EXHAUSTED, EMPTY_PATH, replans)
-        if code == EXHAUSTED:
-            return self._result(Status.NO_PATH, EMPTY_PATH, replans)
+    def _path(self) -> NDArray[np.int64]:
+        space = self._space
         n = int(
             trace_path(
                 space.free, space.offsets, space.costs, self._mode, STRAIGHT_SIDES,
-                self._g, self._stamp, source, target, self._trace,
+                self._g, self._stamp, self._source(), self._target(), self._trace,
             )
         )  # fmt: skip
         if n == TRACE_NO_PATH:
@@ -614,21 +492,5 @@ class IncrementalSession:
         if n == TRACE_BROKEN:
             raise PlannerFault(self._planner, "the argmin walk did not reach the source")
         flat = self._trace[:n]
-        if not self._backward:
-            flat = flat[::-1]  # LPA* traces from the goal back to the start
-        path = np.empty((n, 2), dtype=np.int64)
-        path[:, 0] = flat % space.wp - 1
-        path[:, 1] = flat // space.wp - 1
-        return self._result(Status.FOUND, path, replans)
-
-    def _result(self, status: Status, path: NDArray[np.int64], replans: int) -> PlanResult:
-        c = self._counters
-        return PlanResult(
-            status=status,
-            path=path,
-            expansions=int(c[0]),
-            generated=int(c[1]),
-            peak_open=int(c[2]),
-            touched=int(c[3]),
-            replans=replans,
-        )
+        # LPA* traces from the goal back to the start
+        return space.cells(flat if self._backward else flat[::-1])
