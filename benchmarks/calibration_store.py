@@ -27,9 +27,10 @@ from gridpilot.benchmarks.db.grids import get_grid, to_grid
 from gridpilot.benchmarks.db.results import CalibrationRecord, InstanceRecord, ResultRecord
 from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.grid import Grid, Movement
-from gridpilot.selector.calibrated import CalibratedSelector, CalibrationModel, fit
+from gridpilot.selector.calibrated import CalibratedSelector, CalibrationModel
 from gridpilot.selector.evaluation import cross_validate
 from gridpilot.selector.features import compute_features
+from gridpilot.selector.fitting import fit
 from gridpilot.selector.paper import Selector
 from gridpilot.selector.planning import default_selector
 from gridpilot.selector.rows import Observation

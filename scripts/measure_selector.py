@@ -22,7 +22,7 @@ from gridpilot.plugins.contract import Budget, Problem
 from gridpilot.plugins.grid import Grid
 from gridpilot.plugins.harness import measure
 from gridpilot.selector import CalibratedSelector, CalibrationModel, Priority, compute_features
-from gridpilot.selector.calibrated import Leaf, Split, TreeRule
+from gridpilot.selector.rules import Leaf, Split, TreeRule
 
 
 def _problem(n: int, seed: int) -> Problem:

@@ -32,7 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from gridpilot.selector.calibrated import CalibratedSelector, fit_threshold, fit_tree
+from gridpilot.selector.calibrated import CalibratedSelector
+from gridpilot.selector.fitting import fit_threshold, fit_tree
 from gridpilot.selector.paper import FeatureSelector, PaperSelector, Priority
 from gridpilot.selector.rows import (
     FAILURE_PENALTY,

@@ -167,7 +167,7 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _describe(rule: Any) -> str:
-    from gridpilot.selector.calibrated import Leaf, Split, ThresholdRule
+    from gridpilot.selector.rules import Leaf, Split, ThresholdRule
 
     if isinstance(rule, ThresholdRule):
         if not rule.thresholds:

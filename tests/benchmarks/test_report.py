@@ -10,7 +10,7 @@ import pytest
 
 from gridpilot.benchmarks.db import make_engine, make_session_factory
 from gridpilot.benchmarks.executors import LocalExecutor
-from gridpilot.benchmarks.report import CLAIMS, Aggregates, check_claims, paper_pick, write_report
+from gridpilot.benchmarks.report import CLAIMS, Aggregates, Stat, check_claims, write_report
 from gridpilot.benchmarks.runner import run_sweep
 
 PAPER = ["dstar", "dstar_lite", "lpastar", "lrtastar", "rtaastar", "arastar"]
@@ -19,7 +19,7 @@ PAPER = ["dstar", "dstar_lite", "lpastar", "lrtastar", "rtaastar", "arastar"]
 def _agg(preset: str, varied: str, table: dict[str, dict[str, dict[Any, float]]]) -> Aggregates:
     xs = sorted({x for by_p in table.values() for series in by_p.values() for x in series})
     data = {
-        m: {p: {x: (v, 0.0, 10) for x, v in s.items()} for p, s in by_p.items()}
+        m: {p: {x: Stat(v, v, v, v, 10) for x, v in s.items()} for p, s in by_p.items()}
         for m, by_p in table.items()
     }
     planners = sorted({p for by_p in table.values() for p in by_p})
@@ -55,17 +55,11 @@ def test_lowest_cost_claim_accepts_ties_and_rejects_a_cheaper_rival() -> None:
 
 def test_claims_without_their_planner_are_not_checked() -> None:
     only_astar = _agg("paper-density", "density", {"solving_time_ms": {"astar": {0.1: 1.0}}})
-    verdicts = check_claims([only_astar])
+    verdicts = check_claims([only_astar], CLAIMS)
     density = [v for v in verdicts if v["preset"] == "paper-density"]
     assert density and all(v["holds"] is None for v in density)
     others = [v for v in verdicts if v["preset"] != "paper-density"]
     assert all(v["detail"] == "preset not in the report's sweeps" for v in others)
-
-
-def test_paper_rule() -> None:
-    assert paper_pick("path_cost", 10) == paper_pick("memory_kb", 500) == "dstar_lite"
-    assert paper_pick("solving_time_ms", 139.9) == "arastar"
-    assert paper_pick("solving_time_ms", 140.0) == "rtaastar"
 
 
 def test_every_claim_names_a_paper_preset() -> None:
@@ -90,6 +84,6 @@ def test_report_files_for_a_sweep(tmp_path: Path) -> None:
         assert f"smoke-{metric}.png" in names and f"smoke-{metric}.svg" in names
     assert {"README.md", "table.md", "claims.md"} <= set(names)
     table = (tmp_path / "rep" / "table.md").read_text()
-    assert table.count("| A* |") == 2 and table.count("| Dijkstra |") == 2  # two settings
+    assert table.count("| astar |") == 2 and table.count("| dijkstra |") == 2  # two settings
     assert (tmp_path / "rep" / "smoke-path_cost.png").read_bytes()[:4] == b"\x89PNG"
     assert len(out["claims"]) == len(CLAIMS)

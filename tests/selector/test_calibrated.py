@@ -19,8 +19,8 @@ from gridpilot.selector import (
     fit_threshold,
     fit_tree,
 )
-from gridpilot.selector.calibrated import Leaf, Split, TreeRule
 from gridpilot.selector.rows import FAILURE_PENALTY, performance_table
+from gridpilot.selector.rules import Leaf, Split, TreeRule
 
 
 def test_threshold_refits_the_distance_and_chooses_the_planners() -> None:
