@@ -36,31 +36,23 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from gridpilot.benchmarks.generators import Instance
+from gridpilot.benchmarks.oracle import move_graph
 from gridpilot.plugins.builtin.astar import AStarPlanner
 from gridpilot.plugins.contract import Budget, Problem, Status
-from gridpilot.plugins.grid import SQRT2, Cell, Grid
+from gridpilot.plugins.grid import SQRT2, Cell, Grid, Heuristic
 from gridpilot.plugins.harness import path_cost
 
-__all__ = ["Instance", "main", "make_instance", "solvers"]
+__all__ = ["main", "make_instance", "solvers"]
 
 STRAIGHT, DIAGONAL = 13860, 19601  # 19601 / 13860 ~ sqrt(2), a continued-fraction convergent
 SIZES = (100, 250, 500, 1000)
-
-
-@dataclass(frozen=True, slots=True)
-class Instance:
-    """One benchmark problem."""
-
-    size: int
-    seed: int
-    problem: Problem
 
 
 def make_instance(size: int, density: float, seed: int) -> Instance:
@@ -76,10 +68,17 @@ def make_instance(size: int, density: float, seed: int) -> Instance:
     ys, xs = np.nonzero(labels == int(np.argmax(sizes)))
     start = int(np.argmin(xs + ys))
     goal = int(np.argmax(xs + ys))
-    problem = Problem(
-        Grid(blocked), (int(xs[start]), int(ys[start])), (int(xs[goal]), int(ys[goal]))
+    return Instance(
+        generator="peers",
+        params={"size": size, "density": density},
+        seed=seed,
+        grid=Grid(blocked),
+        start=(int(xs[start]), int(ys[start])),
+        goal=(int(xs[goal]), int(ys[goal])),
+        features={},
+        optimal_cost=None,
+        group=f"peers:{size}",
     )
-    return Instance(size, seed, problem)
 
 
 # --- the solvers: each returns (cost, expansions or -1) and is timed as a whole ---
@@ -143,32 +142,6 @@ def _tcod() -> Solver:
         return _tcod_cost(problem, _tcod_search(graph, problem)), -1
 
     return solve
-
-
-def _csgraph_matrix(problem: Problem) -> Any:
-    from scipy.sparse import coo_matrix
-
-    blocked = problem.grid.blocked
-    h, w = blocked.shape
-    free = np.zeros((h + 2, w + 2), dtype=np.bool_)
-    free[1:-1, 1:-1] = ~blocked
-    ids = np.arange(h * w).reshape(h, w)
-    rows, cols, vals = [], [], []
-    for dy in (-1, 0, 1):
-        for dx in (-1, 0, 1):
-            if dx == dy == 0:
-                continue
-            ok = free[1:-1, 1:-1] & free[1 + dy : h + 1 + dy, 1 + dx : w + 1 + dx]
-            if dx and dy:
-                ok &= free[1:-1, 1 + dx : w + 1 + dx] & free[1 + dy : h + 1 + dy, 1:-1]
-            ys, xs = np.nonzero(ok)
-            rows.append(ids[ys, xs])
-            cols.append(ids[ys + dy, xs + dx])
-            vals.append(np.full(len(ys), SQRT2 if dx and dy else 1.0))
-    n = h * w
-    return coo_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
-    ).tocsr()
 
 
 def _python_astar(problem: Problem) -> tuple[float, int]:
@@ -242,8 +215,8 @@ def main(argv: list[str] | None = None) -> int:
     # One uncounted warm-up per solver (JIT, imports, caches).
     warm = make_instance(32, args.density, args.seed)
     for name in ("gridpilot", "tcod", "python"):
-        solve[name](warm.problem)
-    dijkstra(_csgraph_matrix(warm.problem), indices=0, min_only=True)
+        solve[name](warm.problem(Heuristic.OCTILE))
+    dijkstra(move_graph(warm.grid.blocked), indices=0, min_only=True)
 
     header = f"{'size':>5} {'n':>2} {'solver':<12} {'median CPU ms':>14} {'x ours':>8}"
     header += f" {'expansions':>11} {'ns/exp':>8}"
@@ -256,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
         expansions: list[int] = []
         for i in range(args.instances):
             inst = make_instance(size, args.density, args.seed + 1000 * size + i)
-            p = inst.problem
+            p = inst.problem(Heuristic.OCTILE)
             (ours, exp), ms = _cpu_ms(partial(solve["gridpilot"], p))
             times["gridpilot"].append(ms)
             expansions.append(exp)
@@ -266,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
             path, ms = _cpu_ms(partial(_tcod_search, graph, p))
             times["tcod-search"].append(ms)
             costs["tcod-search"] = _tcod_cost(p, path)
-            matrix = _csgraph_matrix(p)  # graph build time excluded
+            matrix = move_graph(p.grid.blocked)  # graph build time excluded
             w = p.grid.width
             src, dst = p.start[1] * w + p.start[0], p.goal[1] * w + p.goal[0]
             dist, ms = _cpu_ms(partial(dijkstra, matrix, indices=src, min_only=True))

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gridpilot.benchmarks.generators import Instance
 from gridpilot.plugins.contract import Budget, Planner, Problem, Status
 from gridpilot.plugins.formats import read_movingai_map, read_scenarios
 from gridpilot.plugins.grid import Grid, Heuristic
@@ -40,7 +41,7 @@ from gridpilot.plugins.harness import measure, validate_path
 from gridpilot.plugins.kernels.flood import reachable
 from gridpilot.plugins.registry import load_registry
 
-__all__ = ["Instance", "Row", "main", "movingai_instances", "random_instances", "run_setting"]
+__all__ = ["Row", "main", "movingai_instances", "random_instances", "run_setting"]
 
 #: The planners the paper evaluated (the 1 ms target at 100 x 100 applies to them).
 PAPER_PLANNERS = ("dstar", "dstar_lite", "lpastar", "lrtastar", "rtaastar", "arastar")
@@ -48,15 +49,6 @@ PAPER_PLANNERS = ("dstar", "dstar_lite", "lpastar", "lrtastar", "rtaastar", "ara
 GAME_MAPS = ("dao/den520d.map", "bg512/AR0011SR.map", "sc1/Aftershock.map", "da2/ht_chantry.map")
 SG_TOLERANCE = 1.0  #: cells: |distance - target| allowed for random instances
 BUDGET_MS = 10_000.0  #: per call; a planner that hangs shows up as budget_exhausted
-
-
-@dataclass(frozen=True, slots=True)
-class Instance:
-    """One problem with its known optimal cost."""
-
-    label: str
-    problem: Problem
-    optimum: float
 
 
 @dataclass(slots=True)
@@ -110,8 +102,19 @@ def random_instances(
             problem = Problem(grid, (sx, sy), (gx, gy), heuristic=Heuristic.EUCLIDEAN)
             if not reachable(problem):
                 continue
-            label = f"{size}x{size}#{len(out)}"
-            out.append(Instance(label, problem, _reference_cost(problem)))
+            out.append(
+                Instance(
+                    generator="planners-random",
+                    params={"size": size, "density": density, "sg_distance": sg_distance},
+                    seed=seed,
+                    grid=grid,
+                    start=(sx, sy),
+                    goal=(gx, gy),
+                    features={"index": len(out)},
+                    optimal_cost=_reference_cost(problem),
+                    group=f"{size}x{size}#{len(out)}",
+                )
+            )
             break
     return out
 
@@ -135,13 +138,27 @@ def movingai_instances(root: Path, maps: Sequence[str], per_map: int) -> list[In
         step = len(top) / per_map
         for i in range(min(per_map, len(top))):
             s = top[int(i * step)]
-            problem = Problem(grid, s.start, s.goal, heuristic=Heuristic.OCTILE)
-            out.append(Instance(f"{path.stem}:{s.line}", problem, s.optimal_length))
+            out.append(
+                Instance(
+                    generator="movingai",
+                    params={"map": name, "scenario_line": s.line},
+                    seed=None,
+                    grid=grid,
+                    start=s.start,
+                    goal=s.goal,
+                    features={},
+                    optimal_cost=s.optimal_length,
+                    group=f"{path.stem}:{s.line}",
+                )
+            )
     return out
 
 
 def run_setting(
-    instances: Sequence[Instance], planners: Sequence[Planner], repeats: int
+    instances: Sequence[Instance],
+    planners: Sequence[Planner],
+    repeats: int,
+    heuristic: Heuristic = Heuristic.EUCLIDEAN,
 ) -> list[Row]:
     """Measure every planner on every instance, side by side per instance."""
     rows = {p.name: Row(p.name, str(p.family)) for p in planners}
@@ -154,13 +171,13 @@ def run_setting(
             try:
                 m = measure(
                     planner,
-                    inst.problem,
+                    inst.problem(heuristic),
                     budget=budget,
                     repeats=repeats,
-                    optimal_cost=inst.optimum,
+                    optimal_cost=inst.optimal_cost,
                 ).metrics
             except Exception as exc:  # a broken plugin must not stop the benchmark
-                row.errors.append(f"{inst.label}: {type(exc).__name__}: {exc}")
+                row.errors.append(f"{inst.group}: {type(exc).__name__}: {exc}")
                 continue
             row.statuses.append(str(m.status))
             row.times.append(m.solving_time_ms)
@@ -268,7 +285,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.skip_movingai:
         games = movingai_instances(root, GAME_MAPS, args.per_map)
         if games:
-            maps = sorted({i.label.split(":")[0] for i in games})
+            maps = sorted({i.group.split(":")[0] for i in games})
             game_setting = "movingai-games"
             settings[game_setting] = (
                 f"MovingAI game maps ({', '.join(maps)}), {args.per_map} long scenarios each, "
@@ -280,7 +297,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     results: dict[str, list[Row]] = {}
     for key, (title, instances) in settings.items():
-        rows = run_setting(instances, planners, args.repeats)
+        # The paper's random settings use its Euclidean heuristic; the game maps octile.
+        heuristic = Heuristic.OCTILE if key == game_setting else Heuristic.EUCLIDEAN
+        rows = run_setting(instances, planners, args.repeats, heuristic)
         results[key] = rows
         print()
         print(

@@ -21,6 +21,7 @@ from gridpilot.benchmarks.generators import (
     personalised_instance,
     random_instance,
 )
+from gridpilot.plugins.errors import did_you_mean
 from gridpilot.plugins.grid import Heuristic
 
 __all__ = [
@@ -47,12 +48,12 @@ PAPER_PLANNERS: tuple[str, ...] = (
 )
 #: References run alongside when installed (not part of the paper).
 REFERENCE_PLANNERS: tuple[str, ...] = ("astar", "dijkstra", "jps")
-#: The paper's planner settings (section 3), as wanted values by meaning; the runner
-#: maps each onto whichever field name the installed planner's ``Params`` uses.
+#: The paper's planner settings (section 3), keyed by parameter role; the runner
+#: finds the field each planner declares for the role (``param_roles``).
 PAPER_SETTINGS: Mapping[str, Mapping[str, Any]] = {
     "lrtastar": {"lookahead": 250},
     "rtaastar": {"lookahead": 250},
-    "arastar": {"weight": 2.5},
+    "arastar": {"initial_epsilon": 2.5},
 }
 #: Fixed values of the random-grid variations: the paper's own example (section 3).
 PAPER_SIZE, PAPER_DENSITY, PAPER_DISTANCE = 300, 0.25, 140.0
@@ -116,7 +117,7 @@ class Preset:
                             "movingai",
                             p,
                             None,
-                            f"map {p['map']} not found under GRIDPILOT_MOVINGAI_DIR",
+                            f"map {p['map']} not found in {root} (GRIDPILOT_MOVINGAI_DIR)",
                         ),
                     )
                     continue
@@ -314,7 +315,10 @@ def get_preset(name: str) -> Preset:
     try:
         return _PRESETS[name]
     except KeyError:
-        raise KeyError(f"unknown preset {name!r}; choose one of {', '.join(_PRESETS)}") from None
+        raise KeyError(
+            f"unknown preset {name!r}{did_you_mean(name, list(_PRESETS))}; "
+            f"choose one of {', '.join(_PRESETS)}"
+        ) from None
 
 
 def estimate_seconds(

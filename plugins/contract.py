@@ -73,7 +73,7 @@ class Problem:
             if not self.grid.in_bounds(cell):
                 raise OutOfBoundsError(which, cell, self.grid.width, self.grid.height)
             if not self.grid.is_free(cell):
-                raise BlockedEndpointError(which, cell)
+                raise BlockedEndpointError(which, cell, nearest=self.grid.nearest_free(cell))
 
 
 @dataclass(frozen=True, slots=True)

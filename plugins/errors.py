@@ -42,7 +42,20 @@ __all__ = [
     "UnknownPlannerError",
     "UnsupportedChangeError",
     "UnsupportedMovementError",
+    "did_you_mean",
 ]
+
+
+def did_you_mean(name: str, choices: Sequence[str]) -> str:
+    """``"; did you mean 'x'?"`` for the closest of ``choices`` (case and ``_`` ignored), or ``""``."""
+    import difflib
+
+    def key(s: str) -> str:
+        return s.lower().replace("_", "").replace("-", "").replace("*", "star")
+
+    by_key = {key(c): c for c in choices}
+    close = difflib.get_close_matches(key(name), list(by_key), n=1, cutoff=0.6)
+    return f"; did you mean {by_key[close[0]]!r}?" if close else ""
 
 
 class GridpilotError(Exception):
@@ -105,10 +118,16 @@ class OutOfBoundsError(EndpointError):
 class BlockedEndpointError(EndpointError):
     """Start or goal lies on a blocked cell."""
 
-    def __init__(self, which: str, cell: tuple[int, int]):
+    def __init__(
+        self, which: str, cell: tuple[int, int], *, nearest: tuple[int, int] | None = None
+    ):
+        hint = f"; the nearest free cell is {nearest}" if nearest is not None else ""
         super().__init__(
-            f"{which} {cell} is on a blocked cell; choose a free cell", which=which, cell=cell
+            f"{which} {cell} is on a blocked cell; choose a free cell{hint}",
+            which=which,
+            cell=cell,
         )
+        self.nearest = nearest
 
 
 class EndpointChangeError(EndpointError):
@@ -162,7 +181,8 @@ class UnknownPlannerError(InputError):
 
     def __init__(self, name: str, installed: Sequence[str]):
         super().__init__(
-            f"unknown planner {name!r}; installed planners: {', '.join(sorted(installed))}"
+            f"unknown planner {name!r}{did_you_mean(name, installed)}; "
+            f"installed planners: {', '.join(sorted(installed))}"
         )
         self.name = name
         self.installed = sorted(installed)

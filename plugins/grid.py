@@ -137,6 +137,14 @@ class Grid:
         """``True`` when the cell is inside the grid and not blocked."""
         return self.in_bounds(cell) and not bool(self.blocked[cell[1], cell[0]])
 
+    def nearest_free(self, cell: Cell) -> Cell | None:
+        """The free cell closest to ``cell`` (Euclidean; ties: lowest y, then x), if any."""
+        ys, xs = np.nonzero(~self.blocked)
+        if xs.size == 0:
+            return None
+        i = int(np.argmin((xs - cell[0]) ** 2 + (ys - cell[1]) ** 2))
+        return int(xs[i]), int(ys[i])
+
     def with_cells(self, changes: dict[Cell, bool]) -> Grid:
         """A new grid with the given cells set to blocked (``True``) or free."""
         array = self.blocked.copy()

@@ -16,6 +16,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from gridpilot.benchmarks.errors import NoInstancesError
 from gridpilot.plugins.errors import (
     BadParametersError,
     BlockedEndpointError,
@@ -120,6 +121,7 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     UnsupportedMediaTypeError: (415, "unsupported_media_type"),
     MapNotFoundError: (404, "map_not_found"),
     PlannerNotFoundError: (404, "planner_not_found"),
+    NoInstancesError: (422, "no_instances"),
     ServiceUnavailableError: (503, "unavailable"),
     WorkerLostError: (503, "worker_lost"),
     RequestValidationError: (422, "validation_error"),

@@ -1,6 +1,6 @@
 """Replanning benchmark for the incremental planners: ``python -m gridpilot.benchmarks.replan``.
 
-The claim under test (issue 3, item 5): after a local change (a few cells near the
+The claim under test (the replan target): after a local change (a few cells near the
 path) a replan costs at least 10x fewer expansions than planning from scratch, on
 256x256 and 512x512 maps.
 

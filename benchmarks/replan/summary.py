@@ -1,4 +1,4 @@
-"""Summaries over sites, the target lines and the verdict on issue 3 item 5."""
+"""Summaries over sites, the target lines and the verdict on the replan target."""
 
 from __future__ import annotations
 
@@ -150,7 +150,7 @@ def target_lines(results: Sequence[SiteResult], skips: Sequence[Skip] = ()) -> l
 
 
 def verdict(lines: Sequence[TargetLine]) -> str:
-    """One line on issue 3 item 5, counted from the target lines."""
+    """One line on the replan target, counted from the target lines."""
     passed = sum(t.passed for t in lines)
     floor_bound = sum(not t.passed and not t.allows for t in lines)
     open_ = len(lines) - passed - floor_bound
@@ -163,7 +163,7 @@ def verdict(lines: Sequence[TargetLine]) -> str:
     else:
         head = "NOT MET"
     return (
-        f"Issue 3 item 5 (>= {TARGET_RATIO:.0f}x fewer expansions than from scratch after a "
+        f"Replan target (>= {TARGET_RATIO:.0f}x fewer expansions than from scratch after a "
         f"local change, 256 and 512): {head}: {passed} of {len(lines)} targets pass on the "
         f"median ({robust} also at the 10th percentile); {floor_bound} fail where the floor "
         f"caps the median site below {TARGET_RATIO:.0f}x; {open_} fail although the floor "

@@ -156,7 +156,11 @@ def _presets(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     import logging
 
-    from gridpilot.benchmarks.runner import make_executor, run_preset, run_sweep
+    from gridpilot.benchmarks.db.base import make_engine, make_session_factory
+    from gridpilot.benchmarks.db.migrate import upgrade
+    from gridpilot.benchmarks.presets import presets
+    from gridpilot.benchmarks.runner import SweepRequest, make_executor, run_preset, run_sweep
+    from gridpilot.plugins.errors import did_you_mean
 
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
     logging.getLogger("alembic").setLevel(logging.WARNING)
@@ -165,34 +169,58 @@ def _run(args: argparse.Namespace) -> int:
             "gridpilot: error: bench run needs --preset NAME or --resume SWEEP_ID", file=sys.stderr
         )
         return 2
-    executor = make_executor(args.executor, workers=args.workers, scheduler=args.scheduler)
-    common: dict[str, Any] = {"db_url": args.db, "executor": executor}
-    from gridpilot.benchmarks.presets import presets
-
     if args.preset:
-        unknown = [n for n in args.preset.split(",") if n.strip() not in {*presets(), "paper"}]
+        choices = [*presets(), "paper"]
+        unknown = [n for n in args.preset.split(",") if n.strip() not in choices]
         if unknown:
             print(
-                f"gridpilot: error: unknown preset {unknown[0]!r}; choose from "
-                f"{', '.join(presets())} or 'paper'",
+                f"gridpilot: error: unknown preset {unknown[0]!r}"
+                f"{did_you_mean(unknown[0], choices)}; choose from {', '.join(choices)}",
                 file=sys.stderr,
             )
             return 2
-    if args.resume is not None:
-        try:
-            summaries = [run_sweep(resume=args.resume, **common)]
-        except LookupError as exc:
-            print(f"gridpilot: error: {exc}", file=sys.stderr)
-            return 2
-    else:
-        summaries = run_preset(
-            args.preset,
-            planners=args.planners,
-            instances=args.instances,
-            repeats=args.repeats,
-            new=args.new,
-            **common,
-        )
+    executor = make_executor(args.executor, workers=args.workers, scheduler=args.scheduler)
+    request = SweepRequest(
+        planners=_planner_names(args.planners),
+        instances=args.instances,
+        repeats=args.repeats,
+        resume=args.resume,
+        new=args.new,
+    )
+    engine = make_engine(args.db)
+    try:
+        upgrade(engine)
+        if args.resume is not None:
+            try:
+                summaries = [run_sweep(request, engine=engine, executor=executor)]
+            except LookupError as exc:
+                print(f"gridpilot: error: {exc}", file=sys.stderr)
+                return 2
+        else:
+            summaries = run_preset(args.preset, request, engine=engine, executor=executor)
+        _print_summaries(summaries)
+        if args.report is not None:
+            from gridpilot.benchmarks.report import write_report
+
+            with make_session_factory(engine)() as session:
+                out = write_report(session, [s.sweep_id for s in summaries], args.report)
+            print(f"report written to {out['out']}")
+    finally:
+        engine.dispose()
+    return 0
+
+
+def _planner_names(names: list[str] | None) -> list[str] | None:
+    # Planner ids are lower case; ``JPS`` means ``jps``.
+    if names is None:
+        return None
+    from gridpilot.plugins.registry import default_registry
+
+    installed = default_registry().planners
+    return [n.lower() if n not in installed and n.lower() in installed else n for n in names]
+
+
+def _print_summaries(summaries: list[Any]) -> None:
     for s in summaries:
         statuses = ", ".join(f"{k} {v}" for k, v in sorted(s.statuses.items())) or "nothing new"
         print(
@@ -205,18 +233,6 @@ def _run(args: argparse.Namespace) -> int:
     if len(summaries) > 1:
         total = sum(s.seconds for s in summaries)
         print(f"{len(summaries)} sweeps in {total:.0f} s ({total / 60:.1f} min)")
-    if args.report is not None:
-        from gridpilot.benchmarks.db.base import make_engine, make_session_factory
-        from gridpilot.benchmarks.report import write_report
-
-        engine = make_engine(args.db)
-        try:
-            with make_session_factory(engine)() as session:
-                out = write_report(session, [s.sweep_id for s in summaries], args.report)
-            print(f"report written to {out['out']}")
-        finally:
-            engine.dispose()
-    return 0
 
 
 def _emit(rows: list[dict[str, Any]], fmt: str) -> None:

@@ -2,9 +2,9 @@
 
 * ``planners`` lists every installed planner (and every broken plugin with its error).
 * ``plan`` runs one planner on one map through the measuring harness.
-* ``scen`` checks a planner against a MovingAI ``.scen`` file's optimal lengths and
-  exits non-zero on any disagreement; rows whose start or goal is not passable (the
-  legacy Warcraft III rows for other kinds of unit) are reported as skipped.
+* ``scen`` checks a planner against a MovingAI ``.scen`` file's optimal lengths
+  (:mod:`gridpilot.benchmarks.scen` does the checking) and exits non-zero on any
+  disagreement.
 
 Bad input raises a typed :class:`~gridpilot.plugins.errors.GridpilotError`, which the console
 script turns into one line on stderr and exit code 2; malformed arguments are
@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import statistics
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -25,8 +24,6 @@ from gridpilot.plugins.grid import DEFAULT_MAX_CELLS, Heuristic, Movement
 
 if TYPE_CHECKING:
     from gridpilot.plugins.contract import Planner
-    from gridpilot.plugins.formats import Scenario
-    from gridpilot.plugins.grid import Grid
 
 __all__ = ["parse_cell", "parse_param", "register"]
 
@@ -90,6 +87,9 @@ def _planner(name: str) -> Planner:
     from gridpilot.plugins.registry import default_registry
 
     registry = default_registry()
+    # Names are lower-case ids; a person typing ``JPS`` or ``AStar`` means the same planner.
+    if name not in registry.planners and name.lower() in registry.planners:
+        name = name.lower()
     for broken in registry.broken:
         if broken.name == name and name not in registry.planners:
             first = broken.error.splitlines()[0] if broken.error else "unknown error"
@@ -250,108 +250,31 @@ def _decide(args: argparse.Namespace, problem: Any) -> Any:
 # --- gridpilot scen ---
 
 
-def _scen_row(
-    planner: Planner, params: Any, budget: Any, grid: Grid, sc: Scenario, memory: bool
-) -> dict[str, Any]:
-    from gridpilot.plugins.contract import Problem, Status
-    from gridpilot.plugins.errors import PlannerFault
-    from gridpilot.plugins.harness import measure
-
-    row: dict[str, Any] = {
-        "line": sc.line,
-        "bucket": sc.bucket,
-        "start": list(sc.start),
-        "goal": list(sc.goal),
-        "optimal": sc.optimal_length,
-    }
-    blocked = [w for w, c in (("start", sc.start), ("goal", sc.goal)) if not grid.is_free(c)]
-    if blocked:
-        row.update(outcome="skipped", reason=f"{' and '.join(blocked)} not passable")
-        return row
-    problem = Problem(grid, sc.start, sc.goal)
-    try:
-        m = measure(
-            planner,
-            problem,
-            params,
-            budget,
-            repeats=1,
-            warmup=False,
-            memory=memory,
-            optimal_cost=sc.optimal_length,
-        )
-    except PlannerFault as exc:
-        row.update(outcome="disagree", status="fault", cost=None, reason=str(exc))
-        return row
-    cost = m.metrics.path_cost
-    ok = m.metrics.status is Status.FOUND and sc.agrees(cost)
-    row.update(
-        outcome="agree" if ok else "disagree",
-        status=str(m.metrics.status),
-        cost=None if math.isnan(cost) else cost,
-        time_ms=m.metrics.solving_time_ms,
-        expansions=m.metrics.expansions,
-    )
-    if memory:
-        row["memory_kb"] = m.metrics.memory_kb
-    return row
-
-
 def _cmd_scen(args: argparse.Namespace) -> int:
-    from gridpilot.plugins.contract import Problem
-    from gridpilot.plugins.errors import GridFormatError
-    from gridpilot.plugins.formats import load_grid_file, read_scenarios, spread_over_buckets
+    from gridpilot.benchmarks.scen import check_scenarios, load_scen_pair
 
     planner = _planner(args.planner)
     params = _params(planner, args.param)
-    budget = _budget(args)
-    grid = load_grid_file(args.map, max_cells=args.max_cells)
-    try:
-        scenarios = read_scenarios(args.scen, grid)
-    except FileNotFoundError:
-        raise GridFormatError(f"scenario file {args.scen!r} does not exist") from None
-    for sc in scenarios:
-        for which, cell in (("start", sc.start), ("goal", sc.goal)):
-            if not grid.in_bounds(cell):
-                raise GridFormatError(
-                    f"scenario {which} {cell} is outside the {grid.width}x{grid.height} map",
-                    line=sc.line,
-                )
-    chosen = spread_over_buckets(scenarios, args.limit)
-    # One uncounted warm-up per planner (JIT load, caches), then one timed run per
-    # scenario: re-warming for every row would double the work for nothing.
-    for sc in chosen:
-        if grid.is_free(sc.start) and grid.is_free(sc.goal):
-            planner.plan(Problem(grid, sc.start, sc.goal), params, budget)
-            break
-    rows = []
-    for sc in chosen:
-        row = _scen_row(planner, params, budget, grid, sc, args.memory)
-        rows.append(row)
+    grid, scenarios = load_scen_pair(args.map, args.scen, max_cells=args.max_cells)
+
+    def show(row: dict[str, Any]) -> None:
         if not args.json and (not args.quiet or row["outcome"] == "disagree"):
             _print_row(row)
-    counts = {k: sum(r["outcome"] == k for r in rows) for k in ("agree", "disagree", "skipped")}
-    times = [r["time_ms"] for r in rows if "time_ms" in r]
-    median_ms = statistics.median(times) if times else None
-    summary = {
-        "planner": planner.name,
-        "map": Path(args.map).name,
-        "scen": Path(args.scen).name,
-        "scenarios_in_file": len(scenarios),
-        "run": len(rows),
-        **counts,
-        "median_time_ms": median_ms,
-        "total_time_ms": sum(times),
-    }
+
+    check = check_scenarios(
+        planner, params, _budget(args), grid, scenarios, limit=args.limit,
+        memory=args.memory, on_row=show,
+    )  # fmt: skip
+    summary = {"map": Path(args.map).name, "scen": Path(args.scen).name, **check.summary()}
     if args.json:
-        _print_json({"summary": summary, "scenarios": rows})
+        _print_json({"summary": summary, "scenarios": check.rows})
     else:
         print(
-            f"{planner.name} on {summary['map']}: {len(rows)} of {len(scenarios)} scenarios, "
-            f"{counts['agree']} agree, {counts['disagree']} disagree, "
-            f"{counts['skipped']} skipped; median {_fmt(median_ms)} ms"
+            f"{planner.name} on {summary['map']}: {summary['run']} of {len(scenarios)} "
+            f"scenarios, {summary['agree']} agree, {summary['disagree']} disagree, "
+            f"{summary['skipped']} skipped; median {_fmt(check.median_time_ms)} ms"
         )
-    return 1 if counts["disagree"] else 0
+    return 1 if summary["disagree"] else 0
 
 
 def _print_row(row: dict[str, Any]) -> None:

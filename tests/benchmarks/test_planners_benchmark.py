@@ -24,15 +24,15 @@ def test_random_instances_meet_the_setting() -> None:
     instances = random_instances(60, 0.25, 40.0, 3, seed=5)
     assert len(instances) == 3
     for inst in instances:
-        p = inst.problem
+        p = inst.problem()
         assert (
             abs(math.hypot(p.goal[0] - p.start[0], p.goal[1] - p.start[1]) - 40.0) <= SG_TOLERANCE
         )
         assert p.heuristic is Heuristic.EUCLIDEAN
         assert abs(p.grid.density - 0.25) < 0.05
-        assert reachable(p) and inst.optimum >= 40.0 - SG_TOLERANCE
+        assert reachable(p) and (inst.optimal_cost or 0.0) >= 40.0 - SG_TOLERANCE
     again = random_instances(60, 0.25, 40.0, 3, seed=5)
-    assert [i.problem.start for i in again] == [i.problem.start for i in instances]
+    assert [i.start for i in again] == [i.start for i in instances]
 
 
 def test_run_setting_measures_side_by_side() -> None:
@@ -50,7 +50,7 @@ def test_run_setting_measures_side_by_side() -> None:
 def test_movingai_instances_are_long(movingai: Path) -> None:
     instances = movingai_instances(movingai, ("dao/arena.map",), 3)
     assert len(instances) == 3
-    assert all(i.optimum > 30 for i in instances)
+    assert all(i.optimal_cost is not None and i.optimal_cost > 30 for i in instances)
 
 
 def test_main_prints_tables(capsys: pytest.CaptureFixture[str]) -> None:

@@ -27,7 +27,7 @@ def test_paper_presets_use_the_papers_settings(name: str) -> None:
         == dict(p.planner_settings["rtaastar"])
         == {"lookahead": 250}
     )
-    assert dict(p.planner_settings["arastar"]) == {"weight": 2.5}
+    assert dict(p.planner_settings["arastar"]) == {"initial_epsilon": 2.5}
     assert p.rationale  # every preset says what it chose where the paper is silent
     if p.settings[0].generator == "random":
         assert p.instances_per_setting == 10

@@ -440,4 +440,4 @@ def test_main_runs_end_to_end_on_random_grids(capsys: pytest.CaptureFixture[str]
                  "lpastar", "--no-static"]) == 0  # fmt: skip
     out = capsys.readouterr().out
     assert out.count("[PASS]") + out.count("[FAIL]") == 2 * 3 * 2  # sizes x placements x kinds
-    assert "Issue 3 item 5" in out and "near start (root)" in out
+    assert "Replan target (>= 10x" in out and "near start (root)" in out

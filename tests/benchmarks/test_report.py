@@ -7,11 +7,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from testkit.sweeps import sweep_into
 
 from gridpilot.benchmarks.db import make_engine, make_session_factory
 from gridpilot.benchmarks.executors import LocalExecutor
 from gridpilot.benchmarks.report import CLAIMS, Aggregates, Stat, check_claims, write_report
-from gridpilot.benchmarks.runner import run_sweep
 
 PAPER = ["dstar", "dstar_lite", "lpastar", "lrtastar", "rtaastar", "arastar"]
 
@@ -72,7 +72,7 @@ def test_every_claim_names_a_paper_preset() -> None:
 @pytest.mark.slow
 def test_report_files_for_a_sweep(tmp_path: Path) -> None:
     url = f"sqlite:///{tmp_path / 'r.sqlite3'}"
-    summary = run_sweep("smoke", db_url=url, executor=LocalExecutor(2))
+    summary = sweep_into(url, LocalExecutor(2), preset="smoke")
     engine = make_engine(url)
     try:
         with make_session_factory(engine)() as session:

@@ -15,12 +15,12 @@ from typing import Any
 import numpy as np
 import pytest
 from sqlalchemy import func, select
+from testkit.sweeps import sweep_into
 
 from gridpilot.benchmarks.db import make_engine, make_session_factory
 from gridpilot.benchmarks.db.results import ResultRecord, SweepRecord
 from gridpilot.benchmarks.executors import LocalExecutor, Task, run_task
 from gridpilot.benchmarks.generators import personalised_instance
-from gridpilot.benchmarks.runner import run_sweep
 from gridpilot.plugins.grid import Grid
 from gridpilot.service.cli import main
 
@@ -152,9 +152,9 @@ def test_smoke_writes_expected_rows_and_groups(
 
 def test_resume_skips_what_is_done(tmp_path: Path) -> None:
     url = f"sqlite:///{tmp_path / 'r.sqlite3'}"
-    first = run_sweep("smoke", db_url=url, executor=LocalExecutor(1), planners=["astar"])
+    first = sweep_into(url, LocalExecutor(1), preset="smoke", planners=["astar"])
     assert (first.planned, first.written) == (4, 4)
-    again = run_sweep(resume=first.sweep_id, db_url=url, executor=LocalExecutor(1))
+    again = sweep_into(url, LocalExecutor(1), resume=first.sweep_id)
     assert (again.sweep_id, again.already_done, again.written) == (first.sweep_id, 4, 0)
     assert len(_rows(url, first.sweep_id)) == 4
 
@@ -307,3 +307,34 @@ def test_local_executor_kills_overrunning_runs_and_records_them() -> None:
     LocalExecutor(1).run([slow, fast], lambda t, o: seen.append((t.instance_id, o["status"])))
     # The overrun becomes a timeout row and a fresh worker carries on with the next task.
     assert seen == [("x", "timeout"), ("y", "found")]
+
+
+def test_params_reach_the_field_declared_for_their_role() -> None:
+    from gridpilot.benchmarks.runner import resolve_params
+    from gridpilot.plugins.registry import default_registry
+
+    registry = default_registry()
+    params, notes = resolve_params(registry, "arastar", {"initial_epsilon": 3.0})
+    assert params["initial_epsilon"] == 3.0 and not notes
+    params, notes = resolve_params(registry, "lrtastar", {"lookahead": 40})
+    assert params["lookahead"] == 40 and not notes
+    _, notes = resolve_params(registry, "astar", {"lookahead": 40})
+    assert notes and "no parameter for lookahead=40" in notes[0]
+
+
+def test_movingai_preset_on_an_empty_folder_fails_and_records_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    empty = tmp_path / "maps"
+    empty.mkdir()
+    monkeypatch.setenv("GRIDPILOT_MOVINGAI_DIR", str(empty))
+    url = f"sqlite:///{tmp_path / 'e.sqlite3'}"
+    assert main(["bench", "run", "--preset", "movingai", "--db", url, "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert str(empty) in err and "no sweep was recorded" in err
+    engine = make_engine(url)
+    try:
+        with make_session_factory(engine)() as s:
+            assert s.scalar(select(func.count()).select_from(SweepRecord)) == 0
+    finally:
+        engine.dispose()

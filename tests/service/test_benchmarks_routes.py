@@ -15,10 +15,10 @@ from typing import Any
 import httpx
 import pytest
 from fastapi import FastAPI
+from testkit.sweeps import sweep_into
 
 from gridpilot.benchmarks.db import make_engine, make_session_factory
 from gridpilot.benchmarks.executors import LocalExecutor
-from gridpilot.benchmarks.runner import run_sweep
 from gridpilot.service.routes import benchmarks
 
 
@@ -41,7 +41,7 @@ class BenchClient:
 def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[BenchClient]:
     path: Path = tmp_path_factory.mktemp("bench") / "b.sqlite3"
     url = f"sqlite:///{path}"
-    run_sweep("smoke", db_url=url, executor=LocalExecutor(2))
+    sweep_into(url, LocalExecutor(2), preset="smoke")
     engine = make_engine(url)
     app = FastAPI()
     app.include_router(benchmarks.router)
@@ -120,7 +120,7 @@ def test_the_service_app_serves_benchmarks(tmp_path: Path) -> None:
     from gridpilot.service.app import create_app
 
     settings = make_settings(tmp_path)
-    run_sweep("smoke", db_url=settings.database_url, executor=LocalExecutor(1), planners=["astar"])
+    sweep_into(settings.database_url, LocalExecutor(1), preset="smoke", planners=["astar"])
     served = InProcess(create_app(settings))
     try:
         r = served.get("/v1/benchmarks/sweeps")

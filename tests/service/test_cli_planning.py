@@ -367,3 +367,34 @@ def test_scen_agrees_with_movingai(
     # The sample spans the file: its buckets reach the file's last ones.
     buckets = [r["bucket"] for r in data["scenarios"]]
     assert max(buckets) - min(buckets) >= min(10, summary["scenarios_in_file"] // 20)
+
+
+def test_scen_with_the_files_swapped_names_the_file(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    m, s = write_scen(tmp_path, ["0 0 3 0 3"])
+    code, out, err = run(capsys, "scen", s, m)
+    assert code == 2 and "Traceback" not in err + out
+    assert f"map file {str(s)!r} is a scenario file" in err
+
+
+def test_plan_suggests_the_planner_meant_and_ignores_case(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    m, _ = write_scen(tmp_path, ["0 0 3 0 3"])
+    code, _, err = run(capsys, "plan", "--map", m, "--start", "0,0", "--goal", "3,0",
+                       "--planner", "a_star")  # fmt: skip
+    assert code == 2 and "did you mean 'astar'?" in err
+    code, out, _ = run(capsys, "plan", "--map", m, "--start", "0,0", "--goal", "3,0",
+                       "--planner", "JPS", "--no-memory")  # fmt: skip
+    assert code == 0 and "planner     jps" in out
+
+
+def test_plan_from_a_wall_names_the_nearest_free_cell(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    grid = tmp_path / "g.txt"
+    grid.write_text("..#.\n..#.\n....\n")
+    code, _, err = run(capsys, "plan", "--map", str(grid), "--start", "2,0", "--goal", "0,0")
+    assert code == 2 and "start (2, 0) is on a blocked cell" in err
+    assert "the nearest free cell is (1, 0)" in err
