@@ -24,7 +24,12 @@ from sqlalchemy.orm import Session
 from gridpilot.benchmarks.db import results
 from gridpilot.benchmarks.db.base import default_database_url, make_engine, make_session_factory
 from gridpilot.benchmarks.db.grids import get_grid, to_grid
-from gridpilot.benchmarks.db.results import CalibrationRecord, InstanceRecord, ResultRecord
+from gridpilot.benchmarks.db.results import (
+    CalibrationRecord,
+    InstanceRecord,
+    ResultRecord,
+    SweepRecord,
+)
 from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.grid import Grid, Movement
 from gridpilot.selector.calibrated import CalibratedSelector, CalibrationModel
@@ -42,6 +47,7 @@ __all__ = [
     "active_selector",
     "calibrate",
     "calibration_summary",
+    "default_sweeps",
     "get_active_calibration",
     "get_calibration",
     "instance_labels",
@@ -232,12 +238,29 @@ def calibration_summary(
 
 @dataclass(frozen=True, slots=True)
 class Fitted:
-    """What :func:`calibrate` produced: the stored record, its model, and the scores."""
+    """What :func:`calibrate` produced: the record (``None`` unless stored), the model,
+    the scores, and the sweeps it was fitted on."""
 
-    record: CalibrationRecord
+    record: CalibrationRecord | None
     model: CalibrationModel
     scores: list[dict[str, Any]]
     observations: int
+    sweeps: list[int]
+
+
+#: Presets whose sweeps only check that the machinery runs; never fitted by default.
+SMOKE_PRESETS = frozenset({"smoke"})
+
+
+def default_sweeps(session: Session) -> list[int]:
+    """Every sweep with results except smoke sweeps: what calibration fits by default."""
+    stmt = (
+        select(SweepRecord.id)
+        .where(SweepRecord.preset.not_in(sorted(SMOKE_PRESETS)))
+        .where(SweepRecord.id.in_(select(ResultRecord.sweep_id).distinct()))
+        .order_by(SweepRecord.id)
+    )
+    return [int(i) for i in session.scalars(stmt)]
 
 
 def calibrate(
@@ -246,31 +269,39 @@ def calibrate(
     sweep_ids: Sequence[int] | None = None,
     method: str = "threshold",
     evaluate: bool = True,
+    store: bool = True,
     activate: bool = False,
     folds: int = 5,
     note: str | None = None,
 ) -> Fitted:
-    """Fit ``method`` on the sweeps' rows (all sweeps when ``None``) and store it.
+    """Fit ``method`` on the sweeps' rows and, with ``store``, save it.
 
+    ``sweep_ids=None`` means :func:`default_sweeps` (every sweep but smoke sweeps).
     With ``evaluate`` the cross-validated scores of the paper rule, the threshold and
-    the tree methods (and the SBS/VBS baselines) are stored with the calibration.
+    the tree methods (and the SBS/VBS baselines) are computed (and stored with it).
+    ``activate`` needs ``store``.
     """
-    observations = load_observations(session, sweep_ids=sweep_ids)
+    if activate and not store:
+        raise ValueError("a calibration must be stored to be activated")
+    chosen = default_sweeps(session) if sweep_ids is None else list(sweep_ids)
+    observations = load_observations(session, sweep_ids=chosen)
     if not observations:
-        which = "any sweep" if sweep_ids is None else f"sweeps {list(sweep_ids)}"
+        which = "any non-smoke sweep" if sweep_ids is None else f"sweeps {chosen}"
         raise ValueError(f"no benchmark results in {which} to calibrate from")
     model = fit(observations, method)
     scores = [s.as_dict() for s in cross_validate(observations, folds=folds)] if evaluate else []
-    used = sorted({int(s) for (s,) in session.execute(_sweeps_of(sweep_ids))})
-    record = save_calibration(
-        session,
-        model=model,
-        sweep_ids=used,
-        scores=scores if evaluate else None,
-        note=note,
-        activate=activate,
-    )
-    return Fitted(record=record, model=model, scores=scores, observations=len(observations))
+    used = sorted({int(s) for (s,) in session.execute(_sweeps_of(chosen))})
+    record = None
+    if store:
+        record = save_calibration(
+            session,
+            model=model,
+            sweep_ids=used,
+            scores=scores if evaluate else None,
+            note=note,
+            activate=activate,
+        )
+    return Fitted(record, model, scores, len(observations), used)
 
 
 def _sweeps_of(sweep_ids: Sequence[int] | None) -> Any:

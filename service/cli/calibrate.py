@@ -3,8 +3,10 @@
 ``calibrate`` fits a selector (``threshold``: the paper's rule with its distance
 re-fitted; ``tree``: a cost-sensitive decision tree over every feature) from the
 results of benchmark sweeps, stores it with its provenance and, with ``--activate``,
-makes it the one the service uses for priority requests. ``--evaluate`` prints the
-cross-validated scores of the paper rule, the threshold and the tree side by side;
+makes it the one the service uses for priority requests. By default it fits on every
+sweep but smoke sweeps, and says which. ``--evaluate`` prints the cross-validated
+scores of the paper rule, the threshold and the tree side by side and stores nothing
+unless ``--store`` (or ``--activate``) asks;
 ``--report FILE`` writes the paper's Table 1 layout with the new selector's picks.
 """
 
@@ -49,14 +51,20 @@ def register(subparsers: Any) -> None:
         type=_sweep_ids,
         default=None,
         metavar="IDS",
-        help="sweep ids to fit from, e.g. 1,2,5 (default: all sweeps)",
+        help="sweep ids to fit from, e.g. 1,2,5 (default: every sweep but smoke sweeps)",
     )
     p.add_argument("--method", choices=("threshold", "tree"), default="threshold")
-    p.add_argument("--activate", action="store_true", help="make it the active calibration")
+    p.add_argument(
+        "--activate", action="store_true", help="make it the active calibration (stores it)"
+    )
     p.add_argument(
         "--evaluate",
         action="store_true",
-        help="cross-validate paper, threshold and tree by instance group and print the table",
+        help="cross-validate paper, threshold and tree by instance group and print the "
+        "table; stores nothing unless --store or --activate is given",
+    )
+    p.add_argument(
+        "--store", action="store_true", help="with --evaluate: store the calibration as well"
     )
     p.add_argument("--folds", type=int, default=5, help="cross-validation folds (default 5)")
     p.add_argument(
@@ -116,6 +124,8 @@ def _calibrate(args: argparse.Namespace) -> int:
                 sweep_ids=args.sweeps,
                 method=args.method,
                 evaluate=args.evaluate or args.report is not None,
+                # Fitting stores a calibration; evaluating only looks, unless asked.
+                store=not args.evaluate or args.store or args.activate,
                 activate=args.activate,
                 folds=args.folds,
                 note=args.note,
@@ -123,11 +133,11 @@ def _calibrate(args: argparse.Namespace) -> int:
         except ValueError as exc:
             print(f"gridpilot: error: {exc}", file=sys.stderr)
             return 2
-        summary = calibration_summary(fitted.record, installed=_installed())
+        summary = _summary(fitted, calibration_summary)
         table1 = None
         if args.report is not None:
-            observations = load_observations(session, sweep_ids=args.sweeps)
-            selector = CalibratedSelector(fitted.model, f"calibration:{fitted.record.id}")
+            observations = load_observations(session, sweep_ids=fitted.sweeps)
+            selector = CalibratedSelector(fitted.model, f"calibration:{summary['id']}")
             labels = instance_labels(session, instance_ids=[o.instance_id for o in observations])
             table1 = table1_markdown(observations, selector, extra=labels)
     scores = [
@@ -144,9 +154,17 @@ def _calibrate(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2, sort_keys=True))
     else:
         state = "active" if summary["active"] else "inactive"
+        what = (
+            f"calibration {summary['id']} ({summary['method']}, {state})"
+            if fitted.record is not None
+            else f"{summary['method']} calibration (evaluated only, not stored)"
+        )
+        default = (
+            " (smoke sweeps left out; name them with --sweeps)" if args.sweeps is None else ""
+        )
         print(
-            f"calibration {summary['id']} ({summary['method']}, {state}) fitted on "
-            f"{fitted.observations} results from sweeps {summary['sweeps']}"
+            f"{what} fitted on {fitted.observations} results from sweeps "
+            f"{', '.join(map(str, fitted.sweeps))}{default}"
         )
         for priority, rule in fitted.model.rules.items():
             print(f"  {priority}: {_describe(rule)}")
@@ -164,6 +182,21 @@ def _calibrate(args: argparse.Namespace) -> int:
         args.report.write_text("\n".join(parts), encoding="utf-8")
         print(f"report written to {args.report}")
     return 0
+
+
+def _summary(fitted: Any, calibration_summary: Any) -> dict[str, Any]:
+    if fitted.record is not None:
+        summary: dict[str, Any] = calibration_summary(fitted.record, installed=_installed())
+        return summary
+    return {
+        "id": None,
+        "stored": False,
+        "method": fitted.model.method,
+        "active": False,
+        "sweeps": fitted.sweeps,
+        "model": fitted.model.to_json(),
+        "scores": fitted.scores,
+    }
 
 
 def _describe(rule: Any) -> str:
@@ -195,6 +228,7 @@ def _calibrations(args: argparse.Namespace) -> int:
     if not rows:
         print("no calibrations stored; the selector uses the paper's rule")
         return 0
+    print(f"{'id':>4}  {'method':<9}  {'sweeps':<19}  {'created_at':<32}  flags")
     for r in rows:
         flags = []
         if r["active"]:
@@ -202,7 +236,7 @@ def _calibrations(args: argparse.Namespace) -> int:
         if r["stale"]:
             flags.append("STALE: " + ", ".join(sorted(r["stale_planners"])))
         print(
-            f"{r['id']:>4}  {r['method']:<9}  sweeps {','.join(map(str, r['sweeps'])):<12}  "
-            f"{r['created_at']}  {' '.join(flags)}"
+            f"{r['id']:>4}  {r['method']:<9}  {','.join(map(str, r['sweeps'])):<19}  "
+            f"{r['created_at']!s:<32}  {' '.join(flags)}"
         )
     return 0

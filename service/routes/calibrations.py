@@ -131,6 +131,7 @@ def _fit(state: ServiceState, body: CalibrationRequest) -> dict[str, Any]:
             activate=body.activate,
             note=body.note,
         )
+        assert fitted.record is not None  # stored by default
         return _out(state, fitted.record, model=True)
 
 

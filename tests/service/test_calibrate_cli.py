@@ -32,7 +32,7 @@ def test_calibrate_evaluate_activate_and_list(
     args = ["calibrate", "--db", url, "--sweeps", "1", "--evaluate", "--activate"]
     assert main([*args, "--report", str(report)]) == 0
     out = capsys.readouterr().out
-    assert "calibration 1 (threshold, active) fitted on 16 results from sweeps [1]" in out
+    assert "calibration 1 (threshold, active) fitted on 16 results from sweeps 1\n" in out
     assert "solving_time: always astar" in out
     header = next(line for line in out.splitlines() if line.startswith("priority"))
     assert "gap closed" in header
@@ -47,9 +47,10 @@ def test_calibrate_evaluate_activate_and_list(
     assert second["model"]["rules"]["solving_time"]["root"]["planner"] == "dijkstra"
 
     assert main(["calibrations", "--db", url]) == 0
-    lines = capsys.readouterr().out.splitlines()
-    assert lines[0].split()[:2] == ["2", "tree"] and "ACTIVE" not in lines[0]
-    assert lines[1].split()[:2] == ["1", "threshold"] and "ACTIVE" in lines[1]
+    header, *lines = capsys.readouterr().out.splitlines()
+    assert header.split() == ["id", "method", "sweeps", "created_at", "flags"]
+    assert lines[0].split()[:3] == ["2", "tree", "2"] and "ACTIVE" not in lines[0]
+    assert lines[1].split()[:3] == ["1", "threshold", "1"] and "ACTIVE" in lines[1]
     # Synthetic rows carry version "?", which no installed planner has: flagged stale.
     assert "STALE: astar, dijkstra" in lines[1]
 
@@ -86,3 +87,25 @@ def test_plan_by_priority_uses_the_active_calibration(
     assert json.loads(capsys.readouterr().out)["selection"]["method"] == "explicit"
     with pytest.raises(SystemExit):
         main([*by_priority, "--planner", "astar"])
+
+
+def test_evaluate_stores_nothing_and_smoke_sweeps_are_left_out(
+    url: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from testkit.calibration_data import add_sweep as add
+
+    from gridpilot.benchmarks.db.results import SweepRecord
+
+    engine = make_engine(url)
+    with make_session_factory(engine).begin() as session:
+        smoke = add(session, times={"astar": 5.0, "dijkstra": 1.0})
+        session.get_one(SweepRecord, smoke).preset = "smoke"
+    engine.dispose()
+    assert main(["calibrate", "--db", url, "--evaluate"]) == 0
+    out = capsys.readouterr().out
+    assert "evaluated only, not stored" in out
+    assert "from sweeps 1, 2 (smoke sweeps left out; name them with --sweeps)" in out
+    assert main(["calibrations", "--db", url]) == 0
+    assert "no calibrations stored" in capsys.readouterr().out
+    assert main(["calibrate", "--db", url, "--evaluate", "--store"]) == 0
+    assert "calibration 1 (threshold, inactive)" in capsys.readouterr().out
