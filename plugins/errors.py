@@ -47,7 +47,7 @@ __all__ = [
 
 
 def did_you_mean(name: str, choices: Sequence[str]) -> str:
-    """``"; did you mean 'x'?"`` for the closest of ``choices`` (case and ``_`` ignored), or ``""``."""
+    """``"; did you mean 'x'?"`` naming the closest of ``choices`` (case, ``_`` ignored)."""
     import difflib
 
     def key(s: str) -> str:
