@@ -262,7 +262,7 @@ def _build() -> dict[str, Preset]:
         Preset(
             name="movingai",
             description="MovingAI sample maps, scenarios spread over buckets",
-            varied="sg_distance",
+            varied="map",
             settings=tuple(
                 Setting(m.split("/")[-1].removesuffix(".map"), m, "movingai", {"map": m})
                 for m in _MOVINGAI_MAPS

@@ -87,3 +87,37 @@ def test_report_files_for_a_sweep(tmp_path: Path) -> None:
     assert table.count("| astar |") == 2 and table.count("| dijkstra |") == 2  # two settings
     assert (tmp_path / "rep" / "smoke-path_cost.png").read_bytes()[:4] == b"\x89PNG"
     assert len(out["claims"]) == len(CLAIMS)
+
+
+def test_spread_is_quartiles_inside_the_data() -> None:
+    from gridpilot.benchmarks.report.aggregate import stat_of
+
+    s = stat_of([0.1, 0.2, 0.2, 0.3, 50.0])
+    assert 0.1 <= s.p25 <= s.median <= s.p75 <= 50.0 and s.n == 5
+    assert s.mean > s.p75  # one outlier: the mean leaves the band, the quartiles do not
+    assert stat_of([2.0]) == (2.0, 2.0, 2.0, 2.0, 1)
+
+
+def test_figures_for_maps_draw_no_lines_and_wide_ranges_go_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from matplotlib.figure import Figure
+
+    from gridpilot.benchmarks.report import figures
+
+    drawn: list[Any] = []
+    real = Figure.add_subplot
+
+    def spy(self: Figure, *a: Any, **k: Any) -> Any:
+        ax = real(self, *a, **k)
+        drawn.append(ax)
+        return ax
+
+    times = {"astar": {"a.map": 1.0, "b.map": 2.0}, "lrtastar": {"a.map": 300.0, "b.map": 900.0}}
+    agg = _agg("movingai", "map", {"solving_time_ms": times})
+    monkeypatch.setattr(Figure, "add_subplot", spy)
+    figures.plot_metric(agg, "solving_time_ms", "Solving time (ms)", tmp_path, "m")
+    (ax,) = drawn
+    assert ax.get_yscale() == "log" and ax.get_xlabel() == "Map"
+    assert all(line.get_linestyle() == "None" for line in ax.get_lines())  # dots, no joins
+    assert (tmp_path / "m-solving_time_ms.png").read_bytes()[:4] == b"\x89PNG"
