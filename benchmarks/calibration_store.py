@@ -22,7 +22,12 @@ from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session
 
 from gridpilot.benchmarks.db import results
-from gridpilot.benchmarks.db.base import default_database_url, make_engine, make_session_factory
+from gridpilot.benchmarks.db.base import (
+    default_database_url,
+    make_engine,
+    make_session_factory,
+    utc_iso,
+)
 from gridpilot.benchmarks.db.grids import get_grid, to_grid
 from gridpilot.benchmarks.db.results import (
     CalibrationRecord,
@@ -224,7 +229,7 @@ def calibration_summary(
         "active": record.active,
         "sweeps": list(record.sweeps),
         "planner_versions": dict(record.planner_versions),
-        "created_at": record.created_at.isoformat(),
+        "created_at": utc_iso(record.created_at),
         "note": record.note,
         "scores": record.scores,
         "model": record.model,

@@ -21,18 +21,21 @@ from sqlalchemy import Select, func, select
 from sqlalchemy.orm import Session
 from sqlalchemy.sql.elements import ColumnElement
 
+from gridpilot.benchmarks.db.base import utc_iso
 from gridpilot.benchmarks.db.results import (
     RESULT_METRICS,
     InstanceRecord,
     ResultRecord,
     SweepRecord,
 )
+from gridpilot.plugins.errors import InputError
 
 __all__ = [
     "COLUMNS",
     "Filter",
     "QueryError",
     "count_results",
+    "get_instance",
     "get_sweep",
     "grouped_results",
     "list_sweeps",
@@ -41,7 +44,7 @@ __all__ = [
 ]
 
 
-class QueryError(ValueError):
+class QueryError(InputError, ValueError):
     """A filter, grouping or metric the query cannot use (message names the choices)."""
 
 
@@ -74,6 +77,7 @@ COLUMNS: dict[str, Any] = {
     "start_y": InstanceRecord.start_y,
     "goal_x": InstanceRecord.goal_x,
     "goal_y": InstanceRecord.goal_y,
+    "grid_id": InstanceRecord.grid_id,
 }
 ALIASES = {"size": "width", "sg_distance": "sg_euclidean", "sweep": "sweep_id"}
 _TEXT = {
@@ -88,6 +92,7 @@ _TEXT = {
     "error",
     "generator",
     "group_key",
+    "grid_id",
 }
 #: Columns a plain row listing shows, in order.
 ROW_COLUMNS = (
@@ -111,6 +116,7 @@ ROW_COLUMNS = (
     "walls",
     "wall_length",
     "group_key",
+    "grid_id",
     "error",
 )
 _FILTER = re.compile(r"^\s*([A-Za-z_]+)\s*(<=|>=|!=|=|<|>)\s*(.*?)\s*$")
@@ -285,8 +291,8 @@ def _sweep_dict(
         "status": s.status,
         "planned": s.planned,
         "done": done,
-        "started_at": s.started_at.isoformat() if s.started_at else None,
-        "finished_at": s.finished_at.isoformat() if s.finished_at else None,
+        "started_at": utc_iso(s.started_at),
+        "finished_at": utc_iso(s.finished_at),
         "planners": list(s.config.get("planners", [])),
         "repeats": s.config.get("repeats"),
     }
@@ -324,3 +330,31 @@ def get_sweep(session: Session, *, sweep_id: int) -> dict[str, Any] | None:
     d["config"] = s.config
     d["provenance"] = s.provenance
     return d
+
+
+def get_instance(session: Session, *, instance_id: str) -> dict[str, Any] | None:
+    """One instance: endpoints, generator inputs, features and its grid's id."""
+    r = session.get(InstanceRecord, instance_id)
+    if r is None:
+        return None
+    return {
+        "id": r.id,
+        "grid_id": r.grid_id,
+        "generator": r.generator,
+        "params": r.params,
+        "seed": r.seed,
+        "start": [r.start_x, r.start_y],
+        "goal": [r.goal_x, r.goal_y],
+        "movement": r.movement,
+        "width": r.width,
+        "height": r.height,
+        "density": r.density,
+        "sg_euclidean": r.sg_euclidean,
+        "sg_octile": r.sg_octile,
+        "walls": r.walls,
+        "wall_length": r.wall_length,
+        "optimal_cost": r.optimal_cost,
+        "group_key": r.group_key,
+        "features": r.features,
+        "created_at": utc_iso(r.created_at),
+    }

@@ -16,7 +16,12 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from gridpilot.benchmarks.errors import NoInstancesError
+from gridpilot.benchmarks.errors import (
+    InstanceNotFoundError,
+    NoInstancesError,
+    SweepNotFoundError,
+)
+from gridpilot.benchmarks.queries import QueryError
 from gridpilot.plugins.errors import (
     BadParametersError,
     BlockedEndpointError,
@@ -33,6 +38,7 @@ from gridpilot.plugins.errors import (
     UnknownPlannerError,
     UnsupportedChangeError,
     UnsupportedMovementError,
+    did_you_mean,
 )
 
 __all__ = [
@@ -43,6 +49,7 @@ __all__ = [
     "PlannerNotFoundError",
     "ServiceUnavailableError",
     "TimeLimitError",
+    "UnknownQueryParameterError",
     "UnsupportedMediaTypeError",
     "WorkerLostError",
     "install_problem_handlers",
@@ -91,6 +98,17 @@ class PlannerNotFoundError(UnknownPlannerError):
     """``GET /v1/planners/{name}`` for a name that is not installed."""
 
 
+class UnknownQueryParameterError(InputError):
+    """A query parameter the route does not read (a typo would otherwise be ignored)."""
+
+    def __init__(self, name: str, known: list[str]):
+        super().__init__(
+            f"unknown query parameter {name!r}{did_you_mean(name, known)}; "
+            f"this route reads: {', '.join(known)}"
+        )
+        self.name = name
+
+
 class ServiceUnavailableError(GridpilotError):
     """The service cannot take the request now (starting, stopping, every worker busy)."""
 
@@ -122,6 +140,10 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     MapNotFoundError: (404, "map_not_found"),
     PlannerNotFoundError: (404, "planner_not_found"),
     NoInstancesError: (422, "no_instances"),
+    QueryError: (422, "bad_query"),
+    SweepNotFoundError: (404, "sweep_not_found"),
+    InstanceNotFoundError: (404, "instance_not_found"),
+    UnknownQueryParameterError: (422, "unknown_parameter"),
     ServiceUnavailableError: (503, "unavailable"),
     WorkerLostError: (503, "worker_lost"),
     RequestValidationError: (422, "validation_error"),

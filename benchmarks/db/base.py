@@ -24,6 +24,7 @@ __all__ = [
     "default_database_url",
     "make_engine",
     "make_session_factory",
+    "utc_iso",
     "utcnow",
 ]
 
@@ -50,6 +51,13 @@ class Base(DeclarativeBase):
 def utcnow() -> datetime:
     """Timezone-aware now, for ``created_at`` columns."""
     return datetime.now(UTC)
+
+
+def utc_iso(moment: datetime | None) -> str | None:
+    """ISO 8601 with its offset; SQLite hands stored UTC times back without one."""
+    if moment is None:
+        return None
+    return (moment if moment.tzinfo is not None else moment.replace(tzinfo=UTC)).isoformat()
 
 
 def default_database_url() -> str:

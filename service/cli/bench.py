@@ -108,7 +108,9 @@ def register(subparsers: Any) -> None:
     p = sub.add_parser(
         "report", help="figures, Table-1-style table and the paper's claims checked"
     )
-    p.add_argument("--sweep", type=_sweep_ids, required=True, help="sweep ids, or 'all'")
+    p.add_argument(
+        "--sweep", type=_sweep_ids, default=None, help="sweep ids, or 'all' (default: all)"
+    )
     p.add_argument(
         "--out", type=Path, default=Path("report"), help="output folder (default ./report)"
     )
@@ -332,7 +334,9 @@ def _report(args: argparse.Namespace) -> int:
     from gridpilot.benchmarks.report import write_report
 
     with _with_session(args.db) as session:
-        ids = args.sweep if args.sweep is not None else [s["id"] for s in list_sweeps(session)]
+        # By default every sweep with results: an empty one has nothing to draw.
+        every = [s["id"] for s in list_sweeps(session) if s["done"]]
+        ids = args.sweep if args.sweep is not None else every
         if not ids:
             print("gridpilot: error: no sweeps in this database", file=sys.stderr)
             return 2

@@ -3,26 +3,41 @@ grouped, paged), answered by :mod:`gridpilot.benchmarks.queries` like ``gridpilo
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+import csv
+import io
+from collections.abc import Callable
+from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, HTTPException, Path, Query
+from fastapi import APIRouter, Depends, Path, Query, Request, Response
 from pydantic import BaseModel, Field
 
+from gridpilot.benchmarks.errors import InstanceNotFoundError, SweepNotFoundError
 from gridpilot.benchmarks.queries import (
-    QueryError,
     count_results,
+    get_instance,
     get_sweep,
     grouped_results,
     list_sweeps,
     parse_filter,
     result_rows,
 )
+from gridpilot.plugins.errors import InputError
 from gridpilot.service.deps import SessionDep
+from gridpilot.service.problems import UnknownQueryParameterError
 from gridpilot.service.routes.responses import problems
 
 __all__ = ["ResultPage", "SweepOut", "router"]
 
 router = APIRouter(prefix="/v1/benchmarks", tags=["benchmarks"])
+
+
+def _only(*known: str) -> Callable[[Request], None]:
+    def check(request: Request) -> None:
+        for name in request.query_params:
+            if name not in known:
+                raise UnknownQueryParameterError(name, sorted(known))
+
+    return check
 
 
 # SQL engines take bounded integers; beyond these nothing can match anyway.
@@ -94,8 +109,37 @@ def sweep(
 ) -> dict[str, Any]:
     found = get_sweep(session, sweep_id=sweep_id)
     if found is None:
-        raise HTTPException(404, f"no sweep {sweep_id}; GET /v1/benchmarks/sweeps lists them")
+        raise SweepNotFoundError(sweep_id)
     return found
+
+
+@router.get(
+    "/instances/{instance_id}",
+    summary="One benchmark instance",
+    description=(
+        "The instance a result row names in `instance_id`: endpoints, generator inputs, "
+        "features, and `grid_id`, whose grid `GET /v1/maps/{grid_id}` serves."
+    ),
+    responses=problems(404, 422, 503),
+)
+def instance(
+    instance_id: Annotated[str, Path(max_length=64, description="Instance id.")],
+    session: SessionDep,
+) -> dict[str, Any]:
+    found = get_instance(session, instance_id=instance_id)
+    if found is None:
+        raise InstanceNotFoundError(instance_id)
+    found["links"] = {"grid": f"/v1/maps/{found['grid_id']}?grid=rows"}
+    return found
+
+
+def _csv(items: list[dict[str, Any]]) -> Response:
+    buf = io.StringIO()
+    cols = list(items[0]) if items else []
+    writer = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(items)
+    return Response(buf.getvalue(), media_type="text/csv; charset=utf-8")
 
 
 @router.get(
@@ -107,7 +151,13 @@ def sweep(
         "(`column OP value`, OP one of = != < <= > >=, `a|b` for any of), or grouped by "
         "`group_by` columns with aggregates of `metric`; paged by offset and limit."
     ),
-    responses=problems(422, 503),
+    responses={
+        200: {"content": {"text/csv": {}}, "description": "JSON page, or CSV rows"},
+        **problems(422, 503),
+    },
+    dependencies=[
+        Depends(_only("sweep", "where", "group_by", "metric", "offset", "limit", "format"))
+    ],
 )
 def results(
     session: SessionDep,
@@ -126,27 +176,29 @@ def results(
         int, Query(ge=0, le=_MAX_OFFSET, description="Index of the first item.")
     ] = 0,
     limit: Annotated[int, Query(ge=1, le=10_000, description="Most items to return.")] = 100,
-) -> ResultPage:
+    format: Annotated[
+        Literal["json", "csv"], Query(description="json (a page) or csv (the page's items).")
+    ] = "json",
+) -> ResultPage | Response:
     # Checked here: FastAPI does not apply item bounds to a repeated query parameter.
     bad = [s for s in sweep or [] if not 0 <= s <= _MAX_ID]
     if bad:
-        raise HTTPException(422, f"sweep ids must be 0..{_MAX_ID}, got {bad[0]}")
-    try:
-        filters = [parse_filter(w) for w in where or []]
-        if group_by:
-            cols = [c.strip() for c in group_by.split(",") if c.strip()]
-            groups = grouped_results(
-                session, group_by=cols, metric=metric, sweeps=sweep, filters=filters
-            )
-            return ResultPage(
-                total=len(groups),
-                offset=offset,
-                limit=limit,
-                grouped=True,
-                items=groups[offset : offset + limit],
-            )
+        raise InputError(f"sweep ids must be 0..{_MAX_ID}, got {bad[0]}")
+    filters = [parse_filter(w) for w in where or []]
+    if group_by:
+        cols = [c.strip() for c in group_by.split(",") if c.strip()]
+        groups = grouped_results(
+            session, group_by=cols, metric=metric, sweeps=sweep, filters=filters
+        )
+        page = ResultPage(
+            total=len(groups),
+            offset=offset,
+            limit=limit,
+            grouped=True,
+            items=groups[offset : offset + limit],
+        )
+    else:
         total = count_results(session, sweeps=sweep, filters=filters)
         rows = result_rows(session, sweeps=sweep, filters=filters, offset=offset, limit=limit)
-    except QueryError as exc:
-        raise HTTPException(422, str(exc)) from None
-    return ResultPage(total=total, offset=offset, limit=limit, grouped=False, items=rows)
+        page = ResultPage(total=total, offset=offset, limit=limit, grouped=False, items=rows)
+    return _csv(page.items) if format == "csv" else page

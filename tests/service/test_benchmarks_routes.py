@@ -19,6 +19,7 @@ from testkit.sweeps import sweep_into
 
 from gridpilot.benchmarks.db import make_engine, make_session_factory
 from gridpilot.benchmarks.executors import LocalExecutor
+from gridpilot.service.problems import install_problem_handlers
 from gridpilot.service.routes import benchmarks
 
 
@@ -44,6 +45,7 @@ def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[BenchClient]:
     sweep_into(url, LocalExecutor(2), preset="smoke")
     engine = make_engine(url)
     app = FastAPI()
+    install_problem_handlers(app)
     app.include_router(benchmarks.router)
     app.state.gridpilot = SimpleNamespace(sessions=make_session_factory(engine))
     yield BenchClient(app)
@@ -139,3 +141,37 @@ def test_out_of_range_ids_are_422(client: BenchClient) -> None:
     assert client.get("/v1/benchmarks/results", params={"sweep": 2**63}).status_code == 422
     assert client.get(f"/v1/benchmarks/sweeps/{2**63}").status_code == 422
     assert client.get("/v1/benchmarks/results", params={"offset": 2**63}).status_code == 422
+
+
+def test_results_as_csv_and_a_way_to_the_instance_and_grid(client: BenchClient) -> None:
+    r = client.get("/v1/benchmarks/results", params={"format": "csv", "limit": 3})
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/csv")
+    header, *rows = r.text.strip().splitlines()
+    assert header.split(",")[:3] == ["sweep_id", "preset", "setting"] and len(rows) == 3
+    row = client.get("/v1/benchmarks/results", params={"limit": 1}).json()["items"][0]
+    inst = client.get(f"/v1/benchmarks/instances/{row['instance_id']}").json()
+    assert inst["grid_id"] == row["grid_id"] and inst["start"] and inst["goal"]
+    assert inst["links"]["grid"] == f"/v1/maps/{row['grid_id']}?grid=rows"
+
+
+@pytest.mark.parametrize(
+    ("params", "status", "code"),
+    [
+        ({"formt": "csv"}, 422, "unknown_parameter"),
+        ({"where": "colour=red"}, 422, "bad_query"),
+    ],
+    ids=["misspelt-parameter", "unknown-column"],
+)
+def test_results_refusals_carry_their_own_code(
+    client: BenchClient, params: dict[str, str], status: int, code: str
+) -> None:
+    r = client.get("/v1/benchmarks/results", params=params)
+    assert r.status_code == status and r.json()["code"] == code
+    if code == "unknown_parameter":
+        assert "did you mean 'format'?" in r.json()["detail"]
+
+
+def test_missing_sweep_and_instance_are_404_with_codes(client: BenchClient) -> None:
+    assert client.get("/v1/benchmarks/sweeps/99").json()["code"] == "sweep_not_found"
+    r = client.get("/v1/benchmarks/instances/nope")
+    assert r.status_code == 404 and r.json()["code"] == "instance_not_found"
