@@ -21,6 +21,7 @@ from gridpilot.benchmarks.generators import (
     personalised_instance,
     random_instance,
 )
+from gridpilot.benchmarks.map_folder import MAP_SUFFIXES, folder_instances, map_files
 from gridpilot.plugins.errors import did_you_mean
 from gridpilot.plugins.grid import Heuristic
 
@@ -32,6 +33,7 @@ __all__ = [
     "Preset",
     "Setting",
     "estimate_seconds",
+    "folder_preset",
     "get_preset",
     "movingai_root",
     "presets",
@@ -123,6 +125,10 @@ class Preset:
                     continue
                 for inst in movingai_instances(path, n, root=root):
                     yield setting, inst
+            elif setting.generator == "folder":
+                seed = self.base_seed + 1000 * k
+                for inst in folder_instances(Path(p["root"]), p["map"], n, seed):
+                    yield setting, inst
             else:  # pragma: no cover - presets are defined below
                 raise ValueError(f"unknown generator {setting.generator!r}")
 
@@ -153,6 +159,36 @@ class Preset:
             else self.instances_per_setting
         )
         return per * len(self.settings)
+
+
+def folder_preset(root: Path, per_map: int = 10) -> Preset:
+    """A preset over every map file in ``root`` (:mod:`gridpilot.benchmarks.map_folder`).
+
+    Raises
+    ------
+    NoInstancesError
+        ``root`` is not a folder or holds no map file; the message names it.
+    """
+    from gridpilot.benchmarks.errors import NoInstancesError
+
+    root = root.resolve()
+    maps = map_files(root) if root.is_dir() else []
+    if not maps:
+        what = "is not a folder" if not root.is_dir() else "holds no map file"
+        suffixes = ", ".join(MAP_SUFFIXES)
+        raise NoInstancesError(f"maps:{root.name}", [f"{root} {what} ({suffixes})"])
+    return Preset(
+        name=f"maps:{root.name}",
+        description=f"every map in the folder {root.name}",
+        varied="map",
+        settings=tuple(
+            Setting(rel, rel, "folder", {"map": rel, "root": str(root)}) for rel in maps
+        ),
+        instances_per_setting=per_map,
+        repeats=10,
+        heuristic=Heuristic.OCTILE,
+        rationale="scenarios from .map.scen files where present, else seeded random pairs",
+    )
 
 
 def movingai_root() -> Path:

@@ -26,6 +26,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
+from pathlib import Path
 from typing import Any, TextIO
 
 from sqlalchemy import select
@@ -43,7 +44,7 @@ from gridpilot.benchmarks.db.results import (
 from gridpilot.benchmarks.errors import NoInstancesError
 from gridpilot.benchmarks.executors import DaskExecutor, Executor, LocalExecutor, Outcome, Task
 from gridpilot.benchmarks.generators import GenerationFailure, Instance
-from gridpilot.benchmarks.presets import PAPER_PRESETS, Preset, get_preset
+from gridpilot.benchmarks.presets import PAPER_PRESETS, Preset, folder_preset, get_preset
 from gridpilot.benchmarks.provenance import Progress, provenance
 from gridpilot.plugins.capabilities import param_roles
 from gridpilot.plugins.errors import UnknownPlannerError
@@ -67,10 +68,13 @@ class SweepRequest:
 
     Without ``resume``, an unfinished sweep with the same configuration is resumed
     (``new=True`` starts a fresh one instead); ``resume`` names the sweep to continue,
-    whose stored configuration wins over the other fields.
+    whose stored configuration wins over the other fields. ``maps`` names a folder
+    whose every map becomes a setting (:func:`~gridpilot.benchmarks.presets.folder_preset`).
     """
 
     preset: str | None = None
+    maps: str | None = None  #: a folder of maps instead of a preset
+    per_map: int | None = None  #: instances per map, with ``maps``
     planners: Sequence[str] | None = None
     instances: int | None = None
     repeats: int | None = None
@@ -135,6 +139,13 @@ def make_executor(
     raise ValueError(f"unknown executor {kind!r}; choose local or dask")
 
 
+def _preset_of(config: dict[str, Any]) -> Preset:
+    """The preset a configuration runs: a named one, or a map folder's."""
+    if "maps" in config:
+        return folder_preset(Path(config["maps"]["root"]), config["maps"]["per_map"])
+    return get_preset(config["preset"])
+
+
 def _new_config(
     preset: Preset, registry: Registry, request: SweepRequest
 ) -> tuple[dict[str, Any], list[str]]:
@@ -155,7 +166,7 @@ def _new_config(
         wanted = dict(preset.planner_settings.get(name, {}))
         params[name], more = resolve_params(registry, name, wanted)
         notes.extend(more)
-    config = {
+    config: dict[str, Any] = {
         "preset": preset.name,
         "planners": chosen,
         "params": params,
@@ -169,6 +180,9 @@ def _new_config(
         # x-axis value of each setting, so reports need not consult the (changeable) preset
         "settings": {s.label: s.value for s in preset.settings},
     }
+    if request.maps is not None:
+        root = preset.settings[0].params["root"]
+        config["maps"] = {"root": root, "per_map": preset.instances_per_setting}
     return config, notes
 
 
@@ -181,9 +195,13 @@ def _settle_config(
         if found is None:
             raise LookupError(f"no sweep {request.resume} in this database")
         return found, dict(found.config), []
-    if request.preset is None:
-        raise ValueError("name a preset or a sweep to resume")
-    config, notes = _new_config(get_preset(request.preset), registry, request)
+    if request.maps is not None:
+        preset = folder_preset(Path(request.maps), request.per_map or 10)
+    elif request.preset is not None:
+        preset = get_preset(request.preset)
+    else:
+        raise ValueError("name a preset, a map folder or a sweep to resume")
+    config, notes = _new_config(preset, registry, request)
     if not request.new:
         stmt = (
             select(SweepRecord)
@@ -258,7 +276,7 @@ def _open_record(
         record = session.get(SweepRecord, existing.id)
         assert record is not None
         return record
-    preset = get_preset(config["preset"])
+    preset = _preset_of(config)
     prov = provenance(registry, config["planners"])
     prov.update(
         {"started_at": datetime.now(UTC).isoformat(), "preset": preset.describe(), "notes": notes}
@@ -378,7 +396,7 @@ def run_sweep(
     t0 = time.monotonic()
     with factory() as session:
         existing, config, notes = _settle_config(session, request, registry)
-    preset = get_preset(config["preset"])
+    preset = _preset_of(config)
     made, failures = _make_instances(preset, config["instances_per_setting"])
     if not made:
         raise NoInstancesError(preset.name, [f["reason"] for f in failures] or ["no settings"])

@@ -64,6 +64,14 @@ def register(subparsers: Any) -> None:
         "--preset", help="preset name, several comma-separated, or 'paper' for all five"
     )
     p.add_argument(
+        "--maps",
+        metavar="DIR",
+        help="benchmark every map file in DIR (.map with its .map.scen, else random pairs)",
+    )
+    p.add_argument(
+        "--per-map", type=int, default=10, metavar="N", help="instances per map (default 10)"
+    )
+    p.add_argument(
         "--planners", type=_csv_list, help="comma-separated planner names (default: the preset's)"
     )
     p.add_argument("--instances", type=int, help="instances per setting (default: the preset's)")
@@ -166,9 +174,11 @@ def _run(args: argparse.Namespace) -> int:
 
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
     logging.getLogger("alembic").setLevel(logging.WARNING)
-    if args.resume is None and not args.preset:
+    if sum(x is not None for x in (args.preset, args.maps, args.resume)) != 1:
         print(
-            "gridpilot: error: bench run needs --preset NAME or --resume SWEEP_ID", file=sys.stderr
+            "gridpilot: error: bench run needs one of --preset NAME, --maps DIR or "
+            "--resume SWEEP_ID",
+            file=sys.stderr,
         )
         return 2
     if args.preset:
@@ -183,6 +193,8 @@ def _run(args: argparse.Namespace) -> int:
             return 2
     executor = make_executor(args.executor, workers=args.workers, scheduler=args.scheduler)
     request = SweepRequest(
+        maps=args.maps,
+        per_map=args.per_map,
         planners=_planner_names(args.planners),
         instances=args.instances,
         repeats=args.repeats,
@@ -192,7 +204,7 @@ def _run(args: argparse.Namespace) -> int:
     engine = make_engine(args.db)
     try:
         upgrade(engine)
-        if args.resume is not None:
+        if args.preset is None:
             try:
                 summaries = [run_sweep(request, engine=engine, executor=executor)]
             except LookupError as exc:
