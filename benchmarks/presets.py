@@ -21,6 +21,8 @@ from gridpilot.benchmarks.generators import (
     personalised_instance,
     random_instance,
 )
+from gridpilot.benchmarks.map_folder import MAP_SUFFIXES, folder_instances, map_files
+from gridpilot.plugins.errors import did_you_mean
 from gridpilot.plugins.grid import Heuristic
 
 __all__ = [
@@ -31,6 +33,7 @@ __all__ = [
     "Preset",
     "Setting",
     "estimate_seconds",
+    "folder_preset",
     "get_preset",
     "movingai_root",
     "presets",
@@ -47,12 +50,12 @@ PAPER_PLANNERS: tuple[str, ...] = (
 )
 #: References run alongside when installed (not part of the paper).
 REFERENCE_PLANNERS: tuple[str, ...] = ("astar", "dijkstra", "jps")
-#: The paper's planner settings (section 3), as wanted values by meaning; the runner
-#: maps each onto whichever field name the installed planner's ``Params`` uses.
+#: The paper's planner settings (section 3), keyed by parameter role; the runner
+#: finds the field each planner declares for the role (``param_roles``).
 PAPER_SETTINGS: Mapping[str, Mapping[str, Any]] = {
     "lrtastar": {"lookahead": 250},
     "rtaastar": {"lookahead": 250},
-    "arastar": {"weight": 2.5},
+    "arastar": {"initial_epsilon": 2.5},
 }
 #: Fixed values of the random-grid variations: the paper's own example (section 3).
 PAPER_SIZE, PAPER_DENSITY, PAPER_DISTANCE = 300, 0.25, 140.0
@@ -116,11 +119,15 @@ class Preset:
                             "movingai",
                             p,
                             None,
-                            f"map {p['map']} not found under GRIDPILOT_MOVINGAI_DIR",
+                            f"map {p['map']} not found in {root} (GRIDPILOT_MOVINGAI_DIR)",
                         ),
                     )
                     continue
                 for inst in movingai_instances(path, n, root=root):
+                    yield setting, inst
+            elif setting.generator == "folder":
+                seed = self.base_seed + 1000 * k
+                for inst in folder_instances(Path(p["root"]), p["map"], n, seed):
                     yield setting, inst
             else:  # pragma: no cover - presets are defined below
                 raise ValueError(f"unknown generator {setting.generator!r}")
@@ -152,6 +159,36 @@ class Preset:
             else self.instances_per_setting
         )
         return per * len(self.settings)
+
+
+def folder_preset(root: Path, per_map: int = 10) -> Preset:
+    """A preset over every map file in ``root`` (:mod:`gridpilot.benchmarks.map_folder`).
+
+    Raises
+    ------
+    NoInstancesError
+        ``root`` is not a folder or holds no map file; the message names it.
+    """
+    from gridpilot.benchmarks.errors import NoInstancesError
+
+    root = root.resolve()
+    maps = map_files(root) if root.is_dir() else []
+    if not maps:
+        what = "is not a folder" if not root.is_dir() else "holds no map file"
+        suffixes = ", ".join(MAP_SUFFIXES)
+        raise NoInstancesError(f"maps:{root.name}", [f"{root} {what} ({suffixes})"])
+    return Preset(
+        name=f"maps:{root.name}",
+        description=f"every map in the folder {root.name}",
+        varied="map",
+        settings=tuple(
+            Setting(rel, rel, "folder", {"map": rel, "root": str(root)}) for rel in maps
+        ),
+        instances_per_setting=per_map,
+        repeats=10,
+        heuristic=Heuristic.OCTILE,
+        rationale="scenarios from .map.scen files where present, else seeded random pairs",
+    )
 
 
 def movingai_root() -> Path:
@@ -261,7 +298,7 @@ def _build() -> dict[str, Preset]:
         Preset(
             name="movingai",
             description="MovingAI sample maps, scenarios spread over buckets",
-            varied="sg_distance",
+            varied="map",
             settings=tuple(
                 Setting(m.split("/")[-1].removesuffix(".map"), m, "movingai", {"map": m})
                 for m in _MOVINGAI_MAPS
@@ -314,7 +351,10 @@ def get_preset(name: str) -> Preset:
     try:
         return _PRESETS[name]
     except KeyError:
-        raise KeyError(f"unknown preset {name!r}; choose one of {', '.join(_PRESETS)}") from None
+        raise KeyError(
+            f"unknown preset {name!r}{did_you_mean(name, list(_PRESETS))}; "
+            f"choose one of {', '.join(_PRESETS)}"
+        ) from None
 
 
 def estimate_seconds(

@@ -21,7 +21,7 @@ __all__ = ["install_problem_schema", "problems"]
 _DESCRIPTIONS = {
     404: (
         "Not found (not_found, map_not_found, planner_not_found, sweep_not_found, "
-        "calibration_not_found)."
+        "instance_not_found, calibration_not_found)."
     ),
     405: "Method not allowed (method_not_allowed).",
     413: "Body over the size limit (body_too_large).",
@@ -30,7 +30,8 @@ _DESCRIPTIONS = {
         "Bad input: validation_error, malformed_grid (line, column), grid_too_large, "
         "out_of_bounds, blocked_endpoint, unknown_planner (installed), bad_params (errors), "
         "time_limit_too_large, unsupported_movement (supported), endpoint_change, "
-        "unsupported_change, bad_endpoint, bad_input, bad_query, calibration_input."
+        "unsupported_change, bad_endpoint, bad_input, bad_query, calibration_input, "
+        "unsupported_heuristic, no_instances, unknown_parameter, empty_sweep."
     ),
     500: (
         "A planner, plugin or stored record is faulty (planner_fault, plugin_load_failed, "

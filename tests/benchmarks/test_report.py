@@ -7,11 +7,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from testkit.sweeps import sweep_into
 
 from gridpilot.benchmarks.db import make_engine, make_session_factory
 from gridpilot.benchmarks.executors import LocalExecutor
-from gridpilot.benchmarks.report import CLAIMS, Aggregates, check_claims, paper_pick, write_report
-from gridpilot.benchmarks.runner import run_sweep
+from gridpilot.benchmarks.report import CLAIMS, Aggregates, Stat, check_claims, write_report
 
 PAPER = ["dstar", "dstar_lite", "lpastar", "lrtastar", "rtaastar", "arastar"]
 
@@ -19,7 +19,7 @@ PAPER = ["dstar", "dstar_lite", "lpastar", "lrtastar", "rtaastar", "arastar"]
 def _agg(preset: str, varied: str, table: dict[str, dict[str, dict[Any, float]]]) -> Aggregates:
     xs = sorted({x for by_p in table.values() for series in by_p.values() for x in series})
     data = {
-        m: {p: {x: (v, 0.0, 10) for x, v in s.items()} for p, s in by_p.items()}
+        m: {p: {x: Stat(v, v, v, v, 10) for x, v in s.items()} for p, s in by_p.items()}
         for m, by_p in table.items()
     }
     planners = sorted({p for by_p in table.values() for p in by_p})
@@ -55,17 +55,11 @@ def test_lowest_cost_claim_accepts_ties_and_rejects_a_cheaper_rival() -> None:
 
 def test_claims_without_their_planner_are_not_checked() -> None:
     only_astar = _agg("paper-density", "density", {"solving_time_ms": {"astar": {0.1: 1.0}}})
-    verdicts = check_claims([only_astar])
+    verdicts = check_claims([only_astar], CLAIMS)
     density = [v for v in verdicts if v["preset"] == "paper-density"]
     assert density and all(v["holds"] is None for v in density)
     others = [v for v in verdicts if v["preset"] != "paper-density"]
     assert all(v["detail"] == "preset not in the report's sweeps" for v in others)
-
-
-def test_paper_rule() -> None:
-    assert paper_pick("path_cost", 10) == paper_pick("memory_kb", 500) == "dstar_lite"
-    assert paper_pick("solving_time_ms", 139.9) == "arastar"
-    assert paper_pick("solving_time_ms", 140.0) == "rtaastar"
 
 
 def test_every_claim_names_a_paper_preset() -> None:
@@ -78,7 +72,7 @@ def test_every_claim_names_a_paper_preset() -> None:
 @pytest.mark.slow
 def test_report_files_for_a_sweep(tmp_path: Path) -> None:
     url = f"sqlite:///{tmp_path / 'r.sqlite3'}"
-    summary = run_sweep("smoke", db_url=url, executor=LocalExecutor(2))
+    summary = sweep_into(url, LocalExecutor(2), preset="smoke")
     engine = make_engine(url)
     try:
         with make_session_factory(engine)() as session:
@@ -90,6 +84,40 @@ def test_report_files_for_a_sweep(tmp_path: Path) -> None:
         assert f"smoke-{metric}.png" in names and f"smoke-{metric}.svg" in names
     assert {"README.md", "table.md", "claims.md"} <= set(names)
     table = (tmp_path / "rep" / "table.md").read_text()
-    assert table.count("| A* |") == 2 and table.count("| Dijkstra |") == 2  # two settings
+    assert table.count("| astar |") == 2 and table.count("| dijkstra |") == 2  # two settings
     assert (tmp_path / "rep" / "smoke-path_cost.png").read_bytes()[:4] == b"\x89PNG"
     assert len(out["claims"]) == len(CLAIMS)
+
+
+def test_spread_is_quartiles_inside_the_data() -> None:
+    from gridpilot.benchmarks.report.aggregate import stat_of
+
+    s = stat_of([0.1, 0.2, 0.2, 0.3, 50.0])
+    assert 0.1 <= s.p25 <= s.median <= s.p75 <= 50.0 and s.n == 5
+    assert s.mean > s.p75  # one outlier: the mean leaves the band, the quartiles do not
+    assert stat_of([2.0]) == (2.0, 2.0, 2.0, 2.0, 1)
+
+
+def test_figures_for_maps_draw_no_lines_and_wide_ranges_go_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from matplotlib.figure import Figure
+
+    from gridpilot.benchmarks.report import figures
+
+    drawn: list[Any] = []
+    real = Figure.add_subplot
+
+    def spy(self: Figure, *a: Any, **k: Any) -> Any:
+        ax = real(self, *a, **k)
+        drawn.append(ax)
+        return ax
+
+    times = {"astar": {"a.map": 1.0, "b.map": 2.0}, "lrtastar": {"a.map": 300.0, "b.map": 900.0}}
+    agg = _agg("movingai", "map", {"solving_time_ms": times})
+    monkeypatch.setattr(Figure, "add_subplot", spy)
+    figures.plot_metric(agg, "solving_time_ms", "Solving time (ms)", tmp_path, "m")
+    (ax,) = drawn
+    assert ax.get_yscale() == "log" and ax.get_xlabel() == "Map"
+    assert all(line.get_linestyle() == "None" for line in ax.get_lines())  # dots, no joins
+    assert (tmp_path / "m-solving_time_ms.png").read_bytes()[:4] == b"\x89PNG"
