@@ -40,7 +40,6 @@ from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.grid import Grid, Movement
 from gridpilot.selector.calibrated import CalibratedSelector, CalibrationModel
 from gridpilot.selector.errors import CalibrationInputError
-from gridpilot.selector.fitting import fit
 from gridpilot.selector.evaluation import cross_validate
 from gridpilot.selector.features import compute_features
 from gridpilot.selector.fitting import fit

@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from gridpilot.selector.errors import CalibrationFormatError
 from gridpilot.plugins.contract import Problem
+from gridpilot.selector.errors import CalibrationFormatError
 from gridpilot.selector.features import COMPONENT_FEATURES, compute_features
 from gridpilot.selector.paper import Decision, Priority, decide_paper
 from gridpilot.selector.rules import Rule, rule_from_json

@@ -25,8 +25,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from gridpilot.selector.errors import CalibrationInputError
 from gridpilot.selector.calibrated import CalibrationModel
+from gridpilot.selector.errors import CalibrationInputError
 from gridpilot.selector.paper import Priority
 from gridpilot.selector.rows import Observation, PerformanceTable, performance_table
 from gridpilot.selector.rules import Leaf, Rule, Split, ThresholdRule, TreeRule

@@ -21,7 +21,6 @@ from gridpilot.benchmarks.queries import (
     parse_filter,
     result_rows,
 )
-from gridpilot.plugins.errors import InputError
 from gridpilot.service.deps import SessionDep
 from gridpilot.service.problems import UnknownQueryParameterError
 from gridpilot.service.routes.responses import problems

@@ -19,8 +19,8 @@ from gridpilot.selector import (
     fit_threshold,
     fit_tree,
 )
-from gridpilot.selector.rows import FAILURE_PENALTY, performance_table
 from gridpilot.selector.errors import CalibrationFormatError
+from gridpilot.selector.rows import FAILURE_PENALTY, performance_table
 from gridpilot.selector.rules import Leaf, Split, TreeRule
 
 
