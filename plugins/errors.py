@@ -11,6 +11,7 @@
     │   │   ├── BlockedEndpointError  on a blocked cell
     │   │   └── EndpointChangeError  a session's cell change would block or free the start or goal
     │   ├── UnsupportedChangeError  a session cannot apply this kind of change (LPA*: moved start)
+    │   ├── PatchOutOfBoundsError   a map patch does not fit inside the map
     │   ├── BadParametersError      planner parameters fail their model
     │   ├── UnsupportedMovementError  the planner does not handle this movement model
     │   └── UnknownPlannerError     no installed planner has that name
@@ -37,6 +38,7 @@ __all__ = [
     "GridpilotError",
     "InputError",
     "OutOfBoundsError",
+    "PatchOutOfBoundsError",
     "PlannerFault",
     "PluginLoadError",
     "UnknownPlannerError",
@@ -129,6 +131,19 @@ class UnsupportedChangeError(InputError):
     def __init__(self, planner: str, message: str):
         super().__init__(f"planner {planner!r}: {message}")
         self.planner = planner
+
+
+class PatchOutOfBoundsError(InputError):
+    """A map patch reaches outside the map it is pasted on."""
+
+    def __init__(self, corner: tuple[int, int], size: tuple[int, int], width: int, height: int):
+        w, h = size
+        super().__init__(
+            f"a {w}x{h} patch at {corner} does not fit the {width}x{height} map; its top-left "
+            f"corner must be in 0..{width - w} x 0..{height - h}"
+        )
+        self.corner = corner
+        self.size = size
 
 
 class BadParametersError(InputError):

@@ -301,10 +301,17 @@ def _cmd_scen(args: argparse.Namespace) -> int:
     from gridpilot.plugins.contract import Problem
     from gridpilot.plugins.errors import GridFormatError
     from gridpilot.plugins.formats import load_grid_file, read_scenarios, spread_over_buckets
+    from gridpilot.plugins.scen2 import is_scen2
 
     planner = _planner(args.planner)
     params = _params(planner, args.param)
     budget = _budget(args)
+    if is_scen2(args.map):  # version 2: the file names its patches; no map argument
+        from gridpilot.service.cli.scen2 import run_scen2
+
+        return run_scen2(args, planner, params, budget)
+    if args.scen is None:
+        raise GridFormatError("give the map and its .scen file (or one version 2 .scen file)")
     grid = load_grid_file(args.map, max_cells=args.max_cells)
     try:
         scenarios = read_scenarios(args.scen, grid)
@@ -417,8 +424,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p = subparsers.add_parser(
         "scen", help="check a planner against a MovingAI .scen file's optimal lengths"
     )
-    p.add_argument("map", metavar="MAP", help="the MovingAI .map file")
-    p.add_argument("scen", metavar="SCEN", help="its .map.scen file")
+    p.add_argument("map", metavar="MAP", help="the MovingAI .map file, or a version 2 .scen")
+    p.add_argument("scen", metavar="SCEN", nargs="?", help="its .map.scen file (version 1)")
     p.add_argument("--planner", default="astar", metavar="NAME", help="default: astar")
     p.add_argument(
         "--limit",
