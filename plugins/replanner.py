@@ -144,9 +144,15 @@ class Replanner:
             result, reused = self._run(problem, list(changes), moved, budget)
         except InputError:
             raise
-        except Exception:
+        except PlannerFault:
             self.lost = True
             raise
+        except Exception as exc:
+            # A plugin's own exception: its search state is unknown from here on.
+            self.lost = True
+            raise PlannerFault(
+                self.planner.name, f"replan raised {type(exc).__name__}: {exc}"
+            ) from exc
         ms = (time.perf_counter_ns() - t0) / 1e6
         try:
             cost = validate_path(problem, result, planner=self.planner.name)

@@ -22,6 +22,7 @@ from gridpilot.service import routes
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.problems import install_problem_handlers
 from gridpilot.service.selection import ActiveSelector
+from gridpilot.service.sessions import InProcessSessionStore
 from gridpilot.service.settings import Settings
 from gridpilot.service.state import MapCache, ServiceState
 from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
@@ -73,6 +74,7 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
         telemetry=telemetry,
         maps=MapCache(settings.map_cache_size),
         warm_report=warm_report,
+        replanning=InProcessSessionStore(settings.max_sessions, settings.session_ttl_s),
     )
 
 
@@ -117,4 +119,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(routes.health.router)
     app.include_router(routes.benchmarks.router)
     app.include_router(routes.calibrations.router)
+    app.include_router(routes.patches.router)
+    app.include_router(routes.sessions.router)
     return app

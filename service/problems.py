@@ -27,6 +27,7 @@ from gridpilot.plugins.errors import (
     GridTooLargeError,
     InputError,
     OutOfBoundsError,
+    PatchOutOfBoundsError,
     PlannerFault,
     PluginLoadError,
     UnknownPlannerError,
@@ -41,6 +42,10 @@ __all__ = [
     "MapNotFoundError",
     "PlannerNotFoundError",
     "ServiceUnavailableError",
+    "SessionGridTooLargeError",
+    "SessionLimitError",
+    "SessionLostError",
+    "SessionNotFoundError",
     "TimeLimitError",
     "UnsupportedMediaTypeError",
     "WorkerLostError",
@@ -98,6 +103,49 @@ class WorkerLostError(ServiceUnavailableError):
     """The planning worker died while serving the request; it is being replaced."""
 
 
+class SessionNotFoundError(InputError):
+    """No replanning session has this id (never opened, deleted, or idle past its TTL)."""
+
+    def __init__(self, session_id: str):
+        super().__init__(
+            f"no replanning session has id {session_id!r} (sessions expire when idle); "
+            "open one with POST /v1/sessions"
+        )
+
+
+class SessionLostError(GridpilotError):
+    """The session's search state is gone (its planner failed mid-replan); never a guess."""
+
+    def __init__(self, session_id: str, why: str):
+        super().__init__(
+            f"replanning session {session_id!r} was lost ({why}); delete it and open a new one"
+        )
+
+
+class SessionLimitError(ServiceUnavailableError):
+    """Every replanning session slot is taken."""
+
+    def __init__(self, limit: int):
+        super().__init__(
+            f"all {limit} replanning sessions are open; delete one (DELETE /v1/sessions/{{id}}) "
+            "or retry when idle ones expire"
+        )
+        self.limit = limit
+
+
+class SessionGridTooLargeError(GridTooLargeError):
+    """The grid is over the cells-per-session setting."""
+
+    def __init__(self, cells: int, limit: int):
+        InputError.__init__(
+            self,
+            f"grid has {cells} cells, over the limit of {limit} for a replanning session; "
+            "plan it with POST /v1/plan or raise the max-session-cells setting",
+        )
+        self.cells = cells
+        self.limit = limit
+
+
 #: ``{ErrorClass: (status, code)}``; lookup follows the class's MRO.
 PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     GridpilotError: (500, "internal_error"),
@@ -122,6 +170,11 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     PlannerNotFoundError: (404, "planner_not_found"),
     ServiceUnavailableError: (503, "unavailable"),
     WorkerLostError: (503, "worker_lost"),
+    PatchOutOfBoundsError: (422, "patch_out_of_bounds"),
+    SessionNotFoundError: (404, "session_not_found"),
+    SessionLostError: (410, "session_lost"),
+    SessionLimitError: (503, "too_many_sessions"),
+    SessionGridTooLargeError: (422, "session_grid_too_large"),
     RequestValidationError: (422, "validation_error"),
 }
 
@@ -129,6 +182,7 @@ _TITLES = {
     400: "Bad request",
     404: "Not found",
     405: "Method not allowed",
+    410: "Gone",
     413: "Content too large",
     415: "Unsupported media type",
     422: "Unprocessable content",
@@ -183,7 +237,7 @@ def _extras(exc: BaseException) -> dict[str, Any]:
         return {"installed": exc.installed}
     if isinstance(exc, UnsupportedMovementError):
         return {"supported": exc.supported}
-    if isinstance(exc, BodyTooLargeError | TimeLimitError):
+    if isinstance(exc, BodyTooLargeError | TimeLimitError | SessionLimitError):
         return {"limit": exc.limit}
     return {}
 

@@ -55,6 +55,13 @@ class Settings(BaseSettings):
     map_cache_size: int = Field(
         32, ge=0, description="Stored maps kept decoded in memory (ids are content hashes)."
     )
+    max_sessions: int = Field(64, ge=0, description="Replanning sessions open at once.")
+    session_ttl_s: float = Field(
+        600.0, gt=0, description="A replanning session idle this long is closed (seconds)."
+    )
+    max_session_cells: int = Field(
+        1_048_576, ge=1, description="Largest grid a replanning session accepts, in cells."
+    )
     extra_planners: tuple[str, ...] = Field(
         (),
         description=(

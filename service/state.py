@@ -13,6 +13,7 @@ from gridpilot.plugins.grid import Grid
 from gridpilot.plugins.registry import Registry
 from gridpilot.selector import PaperSelector, Selector
 from gridpilot.service.pool import WorkerPool
+from gridpilot.service.sessions import InProcessSessionStore, SessionStore
 from gridpilot.service.settings import Settings
 from gridpilot.service.telemetry import Telemetry
 
@@ -62,3 +63,5 @@ class ServiceState:
     selector: Selector = field(default_factory=PaperSelector)
     maps: MapCache = field(default_factory=lambda: MapCache(32))
     warm_report: dict[str, str] = field(default_factory=dict)
+    #: Replanning sessions (``/v1/sessions``), kept where their planners run.
+    replanning: SessionStore = field(default_factory=lambda: InProcessSessionStore(64, 600.0))

@@ -1,5 +1,23 @@
 """One router module per resource."""
 
-from gridpilot.service.routes import benchmarks, calibrations, health, maps, plan, planners
+from gridpilot.service.routes import (
+    benchmarks,
+    calibrations,
+    health,
+    maps,
+    patches,
+    plan,
+    planners,
+    sessions,
+)
 
-__all__ = ["benchmarks", "calibrations", "health", "maps", "plan", "planners"]
+__all__ = [
+    "benchmarks",
+    "calibrations",
+    "health",
+    "maps",
+    "patches",
+    "plan",
+    "planners",
+    "sessions",
+]

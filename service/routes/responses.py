@@ -10,7 +10,8 @@ from gridpilot.service.schemas import Problem
 __all__ = ["problems"]
 
 _DESCRIPTIONS = {
-    404: "Not found (map_not_found, planner_not_found).",
+    404: "Not found (map_not_found, planner_not_found, session_not_found).",
+    410: "The replanning session's search state was lost (session_lost).",
     413: "Body over the size limit (body_too_large).",
     415: "Unsupported content type (unsupported_media_type).",
     422: (
