@@ -15,7 +15,14 @@ from gridpilot.plugins.errors import GridFormatError, PatchOutOfBoundsError
 from gridpilot.plugins.grid import Grid
 from gridpilot.plugins.patches import Patch, apply_patches, parse_patch_rows
 from gridpilot.plugins.registry import default_registry
-from gridpilot.plugins.scen2 import Paste, Query, is_scen2, parse_patch_file, read_scen2, write_scen2
+from gridpilot.plugins.scen2 import (
+    Paste,
+    Query,
+    is_scen2,
+    parse_patch_file,
+    read_scen2,
+    write_scen2,
+)
 
 OPTIMAL = sorted(
     info.name
@@ -119,7 +126,7 @@ def test_patch_file_errors_name_the_line(patch: str, message: str) -> None:
 
 def test_missing_patch_file_is_named(tmp_path: Path) -> None:
     (tmp_path / "s.scen").write_text(_GOOD)
-    with pytest.raises(GridFormatError, match="patch file .*p.patch.* does not exist"):
+    with pytest.raises(GridFormatError, match=r"patch file .*p\.patch.* does not exist"):
         read_scen2(tmp_path / "s.scen")
 
 
@@ -159,8 +166,10 @@ def test_a_wrong_reference_is_a_disagreement() -> None:
     commands = list(scenario.commands)
     i = next(i for i, c in enumerate(commands) if isinstance(c, Query) and c.costs[0])
     q = commands[i]
-    assert isinstance(q, Query)
-    commands[i] = Query(q.line, q.snapshot, q.start, q.goal, (q.costs[0] + 1.0, None), q.tolerances)
+    assert isinstance(q, Query) and q.costs[0] is not None
+    commands[i] = Query(
+        q.line, q.snapshot, q.start, q.goal, (q.costs[0] + 1.0, None), q.tolerances
+    )
     wrong = type(scenario)(
         scenario.width, scenario.height, scenario.cost_models, scenario.patch_file,
         scenario.patches, tuple(commands),

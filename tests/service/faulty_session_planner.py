@@ -30,7 +30,10 @@ class _FailingSession:
         return self._problem
 
     def replan(
-        self, changes: Sequence[CellChange] = (), start: Cell | None = None, budget: Budget = Budget()
+        self,
+        changes: Sequence[CellChange] = (),
+        start: Cell | None = None,
+        budget: Budget = Budget(),  # noqa: B008 (frozen)
     ) -> PlanResult:
         self._calls += 1
         if self._calls > 1:

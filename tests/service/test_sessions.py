@@ -119,7 +119,9 @@ _STEP = st.tuples(
     "planner", ["astar", "dijkstra", "jps", "dstar", "dstar_lite", "lpastar", "arastar",
                 "lrtastar", "rtaastar"],
 )  # fmt: skip
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(
     seed=st.integers(0, 2**16),
     density=st.floats(0.0, 0.35),

@@ -19,7 +19,9 @@ from gridpilot.plugins.scen2 import DynamicScenario, Paste, Query
 __all__ = ["random_scenario"]
 
 
-def _reference(grid: Grid, start: tuple[int, int], goal: tuple[int, int]) -> tuple[float | None, ...]:
+def _reference(
+    grid: Grid, start: tuple[int, int], goal: tuple[int, int]
+) -> tuple[float | None, ...]:
     out: list[float | None] = []
     for movement in (Movement.OCTILE, Movement.FOUR):
         if not (grid.is_free(start) and grid.is_free(goal)):
