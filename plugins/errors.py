@@ -11,6 +11,7 @@
     │   │   ├── BlockedEndpointError  on a blocked cell
     │   │   └── EndpointChangeError  a session's cell change would block or free the start or goal
     │   ├── UnsupportedChangeError  a session cannot apply this kind of change (LPA*: moved start)
+    │   ├── BadEpisodeError         a navigation episode's settings or events file are unusable
     │   ├── BadParametersError      planner parameters fail their model
     │   ├── UnsupportedMovementError  the planner does not handle this movement model
     │   └── UnknownPlannerError     no installed planner has that name
@@ -27,6 +28,7 @@ from collections.abc import Sequence
 from typing import Any
 
 __all__ = [
+    "BadEpisodeError",
     "BadParametersError",
     "BlockedEndpointError",
     "BudgetExceededError",
@@ -129,6 +131,10 @@ class UnsupportedChangeError(InputError):
     def __init__(self, planner: str, message: str):
         super().__init__(f"planner {planner!r}: {message}")
         self.planner = planner
+
+
+class BadEpisodeError(InputError):
+    """A navigation episode cannot run as asked (events file, change on the goal, ...)."""
 
 
 class BadParametersError(InputError):

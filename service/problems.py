@@ -17,6 +17,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from gridpilot.plugins.errors import (
+    BadEpisodeError,
     BadParametersError,
     BlockedEndpointError,
     BudgetExceededError,
@@ -108,6 +109,7 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     OutOfBoundsError: (422, "out_of_bounds"),
     BlockedEndpointError: (422, "blocked_endpoint"),
     EndpointChangeError: (422, "endpoint_change"),
+    BadEpisodeError: (422, "bad_episode"),
     UnsupportedChangeError: (422, "unsupported_change"),
     BadParametersError: (422, "bad_params"),
     UnknownPlannerError: (422, "unknown_planner"),

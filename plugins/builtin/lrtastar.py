@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.contract import Budget, Family, PlanResult, Problem
 from gridpilot.plugins.kernels.realtime import LEARN_DIJKSTRA, LookaheadParams, plan_realtime
+from gridpilot.plugins.kernels.realtime_agent import SteppingPlanner
 
 __all__ = ["LRTAStarPlanner"]
 
 
-class LRTAStarPlanner(Planner):
+class LRTAStarPlanner(SteppingPlanner):
     """Real-time search: A* lookahead, Dijkstra update of h over the closed states.
 
     Each iteration runs A* from the agent's cell for at most ``lookahead``
@@ -30,6 +31,7 @@ class LRTAStarPlanner(Planner):
     name: ClassVar[str] = "lrtastar"
     version: ClassVar[str] = "1.0.0"
     family: ClassVar[Family] = Family.REAL_TIME
+    rule: ClassVar[int] = LEARN_DIJKSTRA
     description: ClassVar[str] = "LSS-LRTA*: real-time search, A* lookahead, Dijkstra learning"
 
     class Params(LookaheadParams):

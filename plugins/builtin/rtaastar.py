@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
+from gridpilot.plugins.contract import Budget, Family, PlanResult, Problem
 from gridpilot.plugins.kernels.realtime import LEARN_RTAA, LookaheadParams, plan_realtime
+from gridpilot.plugins.kernels.realtime_agent import SteppingPlanner
 
 __all__ = ["RTAAStarPlanner"]
 
 
-class RTAAStarPlanner(Planner):
+class RTAAStarPlanner(SteppingPlanner):
     """Real-time search: A* lookahead, then ``h(s) := f(s_best) - g(s)`` on closed states.
 
     Each iteration runs A* from the agent's cell for at most ``lookahead``
@@ -30,6 +31,7 @@ class RTAAStarPlanner(Planner):
     name: ClassVar[str] = "rtaastar"
     version: ClassVar[str] = "1.0.0"
     family: ClassVar[Family] = Family.REAL_TIME
+    rule: ClassVar[int] = LEARN_RTAA
     description: ClassVar[str] = "RTAA*: real-time adaptive A*, A* lookahead, f-based learning"
 
     class Params(LookaheadParams):
