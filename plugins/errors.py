@@ -12,6 +12,7 @@
     │   │   └── EndpointChangeError  a session's cell change would block or free the start or goal
     │   ├── UnsupportedChangeError  a session cannot apply this kind of change (LPA*: moved start)
     │   ├── PatchOutOfBoundsError   a map patch does not fit inside the map
+    │   ├── BadEpisodeError         a navigation episode's settings or events file are unusable
     │   ├── BadParametersError      planner parameters fail their model
     │   ├── UnsupportedMovementError  the planner does not handle this movement model
     │   └── UnknownPlannerError     no installed planner has that name
@@ -28,6 +29,7 @@ from collections.abc import Sequence
 from typing import Any
 
 __all__ = [
+    "BadEpisodeError",
     "BadParametersError",
     "BlockedEndpointError",
     "BudgetExceededError",
@@ -144,6 +146,10 @@ class PatchOutOfBoundsError(InputError):
         )
         self.corner = corner
         self.size = size
+
+
+class BadEpisodeError(InputError):
+    """A navigation episode cannot run as asked (events file, change on the goal, ...)."""
 
 
 class BadParametersError(InputError):
