@@ -121,4 +121,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(routes.calibrations.router)
     app.include_router(routes.patches.router)
     app.include_router(routes.sessions.router)
+    app.include_router(routes.navigate.router)
     return app

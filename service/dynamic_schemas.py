@@ -3,16 +3,21 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from gridpilot.service.schemas import MapOut, MapRef, Point, Selection
+from gridpilot.plugins.dynamic import EpisodeSpec
+from gridpilot.service.schemas import MapOut, MapRef, PlanRequest, Point, Selection
 
 __all__ = [
     "CellChangeIn",
+    "EpisodeMetricsOut",
     "MapPatchIn",
     "MapPatchOut",
+    "MoveOut",
+    "NavigateRequest",
+    "NavigateResponse",
     "ReplanMetrics",
     "ReplanOut",
     "ReplanRequest",
@@ -127,3 +132,76 @@ class SessionInfo(_Model):
     created_at: datetime = Field(description="When it was opened.")
     idle_s: float = Field(description="Seconds since it was last used.")
     ttl_s: float = Field(description="It closes after this many idle seconds.")
+
+
+_NAV_EXAMPLES: list[Any] = [
+    {"grid": {"rows": ["......", ".####.", "......"]}, "start": {"x": 0, "y": 0},
+     "goal": {"x": 5, "y": 2}, "planner": "dstar_lite",
+     "episode": {"kind": "unknown", "sensor_radius": 2}},
+]  # fmt: skip
+
+
+class NavigateRequest(PlanRequest):
+    """A whole navigation episode: the ``/v1/plan`` body and the ``episode`` settings.
+
+    ``time_limit_ms`` limits the whole episode (default and ceiling as for plans);
+    ``max_expansions`` limits each planner call.
+    """
+
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": _NAV_EXAMPLES})
+
+    episode: EpisodeSpec = Field(
+        default_factory=EpisodeSpec,
+        description="Kind (unknown, changes, events), sensor, change process and limits.",
+    )
+    measure_memory: bool = Field(
+        False,
+        description="Also run the episode again under tracemalloc for peak_memory_kb "
+        "(within the same time limit again).",
+    )
+
+
+class MoveOut(_Model):
+    """One step of an episode."""
+
+    move: int = Field(description="Step number, 0 first.")
+    cell: tuple[int, int] = Field(description="[x, y] where the agent stood at this step.")
+    observed: list[tuple[int, int, bool]] = Field(
+        description="[x, y, blocked] of the cells whose belief changed when it sensed here."
+    )
+    world_changes: list[tuple[int, int, bool]] = Field(
+        description="[x, y, blocked] of the true-world changes just before this step."
+    )
+    replanned: bool = Field(description="Whether the planner planned at this step.")
+    planning_ms: float = Field(description="Planning time spent at this step.")
+    expansions: int = Field(description="States expanded at this step.")
+
+
+class EpisodeMetricsOut(_Model):
+    """An episode's figures; null where a figure does not exist or was not asked for."""
+
+    moves: int = Field(description="Moves taken (waits included).")
+    traversed_cost: float = Field(description="Cost of the trajectory.")
+    optimal_cost: float | None = Field(description="Omniscient optimum on the initial map.")
+    cost_ratio: float | None = Field(description="traversed_cost / optimal_cost, when reached.")
+    total_planning_ms: float = Field(description="Planning time over the whole episode.")
+    max_move_planning_ms: float = Field(description="Longest planning time of one move.")
+    p95_move_planning_ms: float = Field(description="95th percentile of move planning time.")
+    replans: int = Field(description="Steps at which the planner planned.")
+    expansions: int = Field(description="States expanded over the episode.")
+    peak_memory_kb: float | None = Field(description="Peak KB (own run; measure_memory).")
+
+
+class NavigateResponse(_Model):
+    """A whole episode: how it ended, the trajectory, every step, and the metrics."""
+
+    status: Literal["reached", "unreachable", "gave_up", "budget_exhausted"] = Field(
+        description="reached; unreachable (proved, for good); gave_up (waited, world may "
+        "change); budget_exhausted (max_moves or the time limit)."
+    )
+    planner: str = Field(description="The planner the agent used.")
+    selection: Selection = Field(description="How the planner was chosen.")
+    trajectory: list[tuple[int, int]] = Field(description="[x, y] one cell a move, start first.")
+    moves: list[MoveOut] = Field(description="Every step, in order.")
+    metrics: EpisodeMetricsOut = Field(description="The episode's figures.")
+    map: MapRef | None = Field(None, description="The stored map used, for map_id requests.")

@@ -29,12 +29,12 @@ from gridpilot.service.schemas import PlanRequest
 from gridpilot.service.sessions import OpenSession
 from gridpilot.service.state import ServiceState
 
-__all__ = ["router"]
+__all__ = ["router", "time_limit"]
 
 router = APIRouter(prefix="/v1/sessions", tags=["sessions"])
 
 
-def _limit(state: ServiceState, time_limit_ms: float | None) -> float:
+def time_limit(state: ServiceState, time_limit_ms: float | None) -> float:
     # The default and the ceiling of a plan request (service.planning's rule).
     settings = state.settings
     if time_limit_ms is None:
@@ -87,7 +87,7 @@ def _replan(
 async def open_session(body: PlanRequest, state: StateDep) -> JSONResponse:
     """Takes the ``/v1/plan`` body; answers 201 with the session ``id`` and the first
     plan. Sessions close when deleted or idle past the server's TTL."""
-    ms = _limit(state, body.time_limit_ms)
+    ms = time_limit(state, body.time_limit_ms)
     problem, _, ref = await planning.resolve_problem(state, body)
     if problem.grid.cells > state.settings.max_session_cells:
         raise SessionGridTooLargeError(problem.grid.cells, state.settings.max_session_cells)
@@ -122,7 +122,7 @@ async def replan(session_id: str, body: ReplanRequest, state: StateDep) -> dict[
     metrics; ``reused_state`` is true when the planner repaired its search, false when
     it planned from scratch. Input errors (a change on the start or goal, a blocked
     start, a cell outside the grid) change nothing."""
-    ms = _limit(state, body.time_limit_ms)
+    ms = time_limit(state, body.time_limit_ms)
     session = state.replanning.get(session_id)
     changes = [CellChange((c.x, c.y), c.blocked) for c in body.changes]
     start = (body.start.x, body.start.y) if body.start is not None else None

@@ -1,0 +1,63 @@
+"""``POST /v1/navigate``: a whole navigation episode in the service.
+
+The episode is :func:`~gridpilot.plugins.dynamic.run_episode`, the loop the CLI and
+the benchmarks run, so the reply is its ``to_json()`` (trajectory, every step's
+observations, world changes and planning, the metrics) plus how the planner was
+chosen. It runs under the limits of a plan: the grid limits, and the request's time
+limit (default and ceiling as for plans) for the whole episode, in the thread pool
+off the event loop.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+from fastapi.responses import JSONResponse
+from starlette.concurrency import run_in_threadpool
+
+from gridpilot.plugins.contract import Budget, Planner, Problem
+from gridpilot.plugins.dynamic import run_episode
+from gridpilot.selector.planning import selection_json
+from gridpilot.service import planning
+from gridpilot.service.deps import StateDep
+from gridpilot.service.dynamic_schemas import NavigateRequest, NavigateResponse
+from gridpilot.service.routes.responses import problems
+from gridpilot.service.routes.sessions import time_limit
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/v1", tags=["navigate"])
+
+
+def _episode(
+    planner: Planner, problem: Problem, body: NavigateRequest, params: Any, budget: Budget
+) -> dict[str, Any]:
+    result = run_episode(
+        planner, problem, body.episode, params=params, budget=budget, memory=body.measure_memory
+    )
+    return result.to_json()
+
+
+@router.post(
+    "/navigate",
+    response_model=NavigateResponse,
+    summary="Run a whole navigation episode",
+    responses=problems(404, 413, 422, 500, 503),
+)
+async def navigate(body: NavigateRequest, state: StateDep) -> JSONResponse:
+    """The agent walks from start to goal while it discovers the map (``unknown``)
+    or the map changes (``changes``, ``events``), replanning as its planner's
+    family does; the reply holds the trajectory, every step and the metrics. The
+    grid is the true world; the time limit covers the whole episode."""
+    ms = time_limit(state, body.time_limit_ms)
+    problem, _, ref = await planning.resolve_problem(state, body)
+    name, decision = planning.select(state, body, problem)
+    planner = state.registry.get(name)
+    params = planner.parse_params(body.params)
+    budget = Budget(time_limit_ms=ms, max_expansions=body.max_expansions)
+    reply = await run_in_threadpool(_episode, planner, problem, body, params, budget)
+    reply["selection"] = selection_json(decision)
+    reply["map"] = ref.model_dump() if ref is not None else None
+    # Shaped by the episode's to_json already: skip a second validation of every move.
+    return JSONResponse(reply)
