@@ -96,7 +96,7 @@ class Driver:
 
 
 def _cells(result_path: Any) -> list[Cell]:
-    return [(int(x), int(y)) for x, y in result_path]
+    return [(x, y) for x, y in result_path.tolist()]
 
 
 class OneShotDriver(Driver):

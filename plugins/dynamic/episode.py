@@ -45,6 +45,7 @@ __all__ = ["EpisodeMetrics", "EpisodeResult", "EpisodeStatus", "MoveRecord", "ru
 
 _DEFAULT_SPEC = EpisodeSpec()
 _NO_LIMITS = Budget()
+_WARMUP_GRID = Grid(np.array([[0, 0, 0, 0, 0], [0, 0, 1, 0, 0], [0, 0, 0, 0, 0]], dtype=bool))
 
 
 class EpisodeStatus(StrEnum):
@@ -163,6 +164,7 @@ def run_episode(
     budget: Budget = _NO_LIMITS,
     memory: bool = False,
     optimum: bool = True,
+    warmup: bool = True,
 ) -> EpisodeResult:
     """Run one navigation episode of ``planner`` on ``problem.grid`` (the truth).
 
@@ -183,6 +185,9 @@ def run_episode(
         its own: tracing slows the timed one down).
     optimum
         Compute ``optimal_cost`` (an A* on the initial true map, untimed).
+    warmup
+        First run an untimed episode on a tiny map, so that JIT compilation (or
+        loading numba's cache) stays out of the first move's planning time.
 
     Raises
     ------
@@ -194,6 +199,12 @@ def run_episode(
     problem.check()
     if params is None:
         params = planner.parse_params({})
+    if warmup:
+        # An obstacle in view, so that the change-handling kernels are compiled too.
+        tiny = Problem(_WARMUP_GRID, (0, 1), (4, 1), problem.movement, problem.heuristic)
+        for kind in (EpisodeKind.UNKNOWN, EpisodeKind.CHANGES):
+            spec_ = EpisodeSpec(kind=kind, sensor_radius=1, changes={"cells": 1, "every": 1})
+            _run(planner, params, tiny, spec_, None, budget)
     result = _run(planner, params, problem, spec, prior, budget)
     peak = None
     if memory:

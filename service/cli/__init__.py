@@ -18,7 +18,7 @@ from gridpilot.plugins.errors import GridpilotError
 __all__ = ["main"]
 
 #: Modules under ``service.cli`` that add commands, in help order.
-COMMAND_MODULES = ("planning", "serve", "bench", "db", "calibrate")
+COMMAND_MODULES = ("planning", "navigate", "serve", "bench", "db", "calibrate")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -49,8 +49,12 @@ def check_episode(
     *,
     movement: Movement = Movement.OCTILE,
     changing: bool = False,
+    best: float | None = None,
 ) -> None:
-    """Assert everything the module docstring says about ``reply`` (a ``to_json()``)."""
+    """Assert everything the module docstring says about ``reply`` (a ``to_json()``).
+
+    ``best`` is the oracle's optimum on ``blocked`` when the caller has it already.
+    """
     world = np.array(blocked, dtype=bool, copy=True)
     trajectory = [tuple(c) for c in reply["trajectory"]]
     moves = reply["moves"]
