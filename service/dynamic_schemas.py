@@ -8,6 +8,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from gridpilot.plugins.dynamic import EpisodeSpec
+from gridpilot.selector.dynamic import DynamicPriority
 from gridpilot.service.schemas import MapOut, MapRef, PlanRequest, Point, Selection
 
 __all__ = [
@@ -18,6 +19,7 @@ __all__ = [
     "MoveOut",
     "NavigateRequest",
     "NavigateResponse",
+    "NavigationSelection",
     "ReplanMetrics",
     "ReplanOut",
     "ReplanRequest",
@@ -150,6 +152,10 @@ class NavigateRequest(PlanRequest):
 
     model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": _NAV_EXAMPLES})
 
+    # Navigation has its own priorities (reaction_time, total_planning_time, path_cost).
+    priority: DynamicPriority | None = Field(  # type: ignore[assignment]
+        None, description="Let the dynamic selector pick the planner best at this; or planner."
+    )
     episode: EpisodeSpec = Field(
         default_factory=EpisodeSpec,
         description="Kind (unknown, changes, events), sensor, change process and limits.",
@@ -192,6 +198,14 @@ class EpisodeMetricsOut(_Model):
     peak_memory_kb: float | None = Field(description="Peak KB (own run; measure_memory).")
 
 
+class NavigationSelection(Selection):
+    """How the planner of an episode was chosen."""
+
+    priority: DynamicPriority | None = Field(  # type: ignore[assignment]
+        None, description="The dynamic priority served."
+    )
+
+
 class NavigateResponse(_Model):
     """A whole episode: how it ended, the trajectory, every step, and the metrics."""
 
@@ -200,7 +214,7 @@ class NavigateResponse(_Model):
         "change); budget_exhausted (max_moves or the time limit)."
     )
     planner: str = Field(description="The planner the agent used.")
-    selection: Selection = Field(description="How the planner was chosen.")
+    selection: NavigationSelection = Field(description="How the planner was chosen.")
     trajectory: list[tuple[int, int]] = Field(description="[x, y] one cell a move, start first.")
     moves: list[MoveOut] = Field(description="Every step, in order.")
     metrics: EpisodeMetricsOut = Field(description="The episode's figures.")

@@ -47,10 +47,10 @@ class ChangeRate(_Model):
 class Event(_Model):
     """A scripted change: cell ``(x, y)`` becomes ``blocked`` just before step ``move``."""
 
-    move: int = pydantic.Field(ge=0)
-    x: int = pydantic.Field(ge=0)
-    y: int = pydantic.Field(ge=0)
-    blocked: bool
+    move: int = pydantic.Field(ge=0, description="the step just before which it happens")
+    x: int = pydantic.Field(ge=0, description="column of the cell")
+    y: int = pydantic.Field(ge=0, description="row of the cell")
+    blocked: bool = pydantic.Field(description="true: the cell becomes blocked; false: free")
 
 
 class EpisodeSpec(_Model):
@@ -79,15 +79,21 @@ class EpisodeSpec(_Model):
         reachable again before it gives up.
     """
 
-    kind: EpisodeKind = EpisodeKind.UNKNOWN
-    sensor_radius: int = pydantic.Field(3, ge=1, le=1000)
-    sensor: Sensor = Sensor.CHEBYSHEV
-    changes: ChangeRate = ChangeRate()
-    events: tuple[Event, ...] = ()
-    seed: int = 0
-    max_moves: int = pydantic.Field(10_000, ge=1, le=10_000_000)
-    replan_every_move: bool = False
-    wait_moves: int = pydantic.Field(0, ge=0, le=1_000_000)
+    kind: EpisodeKind = pydantic.Field(EpisodeKind.UNKNOWN, description="the kind of episode")
+    sensor_radius: int = pydantic.Field(3, ge=1, le=1000, description="sensor range in cells")
+    sensor: Sensor = pydantic.Field(Sensor.CHEBYSHEV, description="which cells it observes")
+    changes: ChangeRate = pydantic.Field(ChangeRate(), description="a changes episode's rate")
+    events: tuple[Event, ...] = pydantic.Field((), description="an events episode's events")
+    seed: int = pydantic.Field(0, description="seeds the change process")
+    max_moves: int = pydantic.Field(
+        10_000, ge=1, le=10_000_000, description="moves after which it ends budget_exhausted"
+    )
+    replan_every_move: bool = pydantic.Field(
+        False, description="one-shot planners plan from scratch at every move"
+    )
+    wait_moves: int = pydantic.Field(
+        0, ge=0, le=1_000_000, description="moves to wait for a blocked goal before giving up"
+    )
 
 
 _BLOCKED = {"blocked": True, "1": True, "true": True, "free": False, "0": False, "false": False}

@@ -1,11 +1,12 @@
 """``POST /v1/navigate``: a whole navigation episode in the service.
 
-The episode is :func:`~gridpilot.plugins.dynamic.run_episode`, the loop the CLI and
-the benchmarks run, so the reply is its ``to_json()`` (trajectory, every step's
-observations, world changes and planning, the metrics) plus how the planner was
-chosen. It runs under the limits of a plan: the grid limits, and the request's time
-limit (default and ceiling as for plans) for the whole episode, in the thread pool
-off the event loop.
+The episode is :func:`~gridpilot.selector.navigation.navigate_problem`, what
+``gridpilot navigate`` runs, so the reply is its ``to_json()``: how the planner was
+chosen (a name, or the dynamic selector for ``reaction_time``,
+``total_planning_time`` or ``path_cost``), the trajectory, every step's
+observations, world changes and planning, and the metrics. It runs under the
+limits of a plan: the grid limits, and the request's time limit (default and
+ceiling as for plans) for the whole episode, in the thread pool off the event loop.
 """
 
 from __future__ import annotations
@@ -16,27 +17,32 @@ from fastapi import APIRouter
 from fastapi.responses import JSONResponse
 from starlette.concurrency import run_in_threadpool
 
-from gridpilot.plugins.contract import Budget, Planner, Problem
-from gridpilot.plugins.dynamic import run_episode
-from gridpilot.selector.planning import selection_json
+from gridpilot.plugins.contract import Budget, Problem
+from gridpilot.selector.navigation import navigate_problem
 from gridpilot.service import planning
 from gridpilot.service.deps import StateDep
 from gridpilot.service.dynamic_schemas import NavigateRequest, NavigateResponse
 from gridpilot.service.routes.responses import problems
 from gridpilot.service.routes.sessions import time_limit
+from gridpilot.service.state import ServiceState
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/v1", tags=["navigate"])
 
 
-def _episode(
-    planner: Planner, problem: Problem, body: NavigateRequest, params: Any, budget: Budget
-) -> dict[str, Any]:
-    result = run_episode(
-        planner, problem, body.episode, params=params, budget=budget, memory=body.measure_memory
+def _navigate(state: ServiceState, problem: Problem, body: NavigateRequest, ms: float) -> Any:
+    report = navigate_problem(
+        state.registry,
+        problem,
+        body.episode,
+        planner=body.planner,
+        priority=None if body.priority is None else str(body.priority),
+        params=body.params,
+        budget=Budget(time_limit_ms=ms, max_expansions=body.max_expansions),
+        memory=body.measure_memory,
     )
-    return result.to_json()
+    return report.to_json()
 
 
 @router.post(
@@ -52,12 +58,7 @@ async def navigate(body: NavigateRequest, state: StateDep) -> JSONResponse:
     grid is the true world; the time limit covers the whole episode."""
     ms = time_limit(state, body.time_limit_ms)
     problem, _, ref = await planning.resolve_problem(state, body)
-    name, decision = planning.select(state, body, problem)
-    planner = state.registry.get(name)
-    params = planner.parse_params(body.params)
-    budget = Budget(time_limit_ms=ms, max_expansions=body.max_expansions)
-    reply = await run_in_threadpool(_episode, planner, problem, body, params, budget)
-    reply["selection"] = selection_json(decision)
+    reply = await run_in_threadpool(_navigate, state, problem, body, ms)
     reply["map"] = ref.model_dump() if ref is not None else None
     # Shaped by the episode's to_json already: skip a second validation of every move.
     return JSONResponse(reply)

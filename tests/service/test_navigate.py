@@ -87,14 +87,17 @@ def test_reply_is_the_episode_loop_s(client: InProcess) -> None:
     assert set(reply) == set(local) | {"selection", "map"}
 
 
-def test_unreachable_goal_and_priority(client: InProcess) -> None:
+def test_unreachable_goal_and_dynamic_priority(client: InProcess) -> None:
     walled = ["...#....", "...#....", "...#....", "...#....", "...#...."]
     body = _body("astar", {"kind": "unknown", "sensor_radius": 1}, walled)
     del body["planner"]
-    body["priority"] = "path_cost"
+    body["priority"] = "reaction_time"
     reply = client.post("/v1/navigate", json=body).json()
     assert reply["status"] == "unreachable"
     assert reply["selection"]["method"] == "selector"
+    assert reply["selection"]["priority"] == "reaction_time"
+    body["priority"] = "memory"  # a static priority: not one of navigation's
+    assert_problem(client.post("/v1/navigate", json=body), 422, "validation_error")
     assert math.isinf(oracle.cost(grid_from_rows(walled).blocked, START, GOAL))
 
 
