@@ -176,3 +176,15 @@ def test_a_wrong_reference_is_a_disagreement() -> None:
     )  # fmt: skip
     chosen = default_registry().get("astar")
     assert replay(wrong, chosen, chosen.Params(), Budget()).summary()["disagree"] == 1
+
+
+@pytest.mark.parametrize("planner", ["astar", "dstar_lite", "lpastar"])
+def test_doors_on_a_base_map(planner: str) -> None:
+    rng = np.random.default_rng(7)
+    base = Grid(rng.random((20, 30)) < 0.25)
+    scenario = random_scenario(11, base=base, runs=5)
+    first = scenario.commands[0]
+    assert isinstance(first, Paste) and np.array_equal(scenario.patches[first.patch], base.blocked)
+    chosen = default_registry().get(planner)
+    summary = replay(scenario, chosen, chosen.Params(), Budget()).summary()
+    assert summary["disagree"] == 0 and summary["run"] > 0
