@@ -148,11 +148,10 @@ class Replanner:
             self.lost = True
             raise
         except Exception as exc:
-            # A plugin's own exception: its search state is unknown from here on.
+            # A plugin's own exception: its search state is unknown from here on. Its
+            # message may hold anything (paths, secrets): the reply names the type only.
             self.lost = True
-            raise PlannerFault(
-                self.planner.name, f"replan raised {type(exc).__name__}: {exc}"
-            ) from exc
+            raise PlannerFault(self.planner.name, f"replan raised {type(exc).__name__}") from exc
         ms = (time.perf_counter_ns() - t0) / 1e6
         try:
             cost = validate_path(problem, result, planner=self.planner.name)
