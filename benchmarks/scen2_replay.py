@@ -86,7 +86,7 @@ class _Replayer:
         patched = apply_patches(self.grid, [self.sc.paste(c)])
         self.grid = patched.grid
         told = False
-        if self.keeper is not None and patched.changes:
+        if self.keeper is not None and len(patched.cells):
             try:
                 self.keeper.replan(patched.changes, budget=self.budget)
                 told = True
@@ -95,7 +95,7 @@ class _Replayer:
         ms = (time.perf_counter_ns() - t0) / 1e6
         self.out.pastes.append(
             {"line": c.line, "snapshot": c.snapshot, "patch": c.patch, "x": c.x, "y": c.y,
-             "changed": len(patched.changes), "told_session": told, "absorb_ms": ms}
+             "changed": len(patched.cells), "told_session": told, "absorb_ms": ms}
         )  # fmt: skip
 
     def query(self, c: Query) -> None:

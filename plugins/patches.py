@@ -59,10 +59,29 @@ class Patch:
 
 @dataclass(frozen=True, slots=True)
 class Patched:
-    """The grid after the patches, and the cells that changed, in row-major order."""
+    """The grid after the patches, and the cells that changed, in row-major order.
+
+    ``cells`` is a ``(k, 2)`` array of ``(x, y)`` and ``blocked`` their new states;
+    :attr:`changes` builds the :class:`CellChange` values only when asked (a whole
+    map pasted at once changes tens of thousands of cells).
+    """
 
     grid: Grid
-    changes: tuple[CellChange, ...]
+    cells: NDArray[np.int64]
+    blocked: NDArray[np.bool_]
+
+    @property
+    def changes(self) -> tuple[CellChange, ...]:
+        return tuple(
+            CellChange((int(x), int(y)), bool(b))
+            for (x, y), b in zip(self.cells.tolist(), self.blocked.tolist(), strict=True)
+        )
+
+    def to_json(self) -> list[list[int | bool]]:
+        """``[[x, y, blocked], ...]``."""
+        return [
+            [x, y, b] for (x, y), b in zip(self.cells.tolist(), self.blocked.tolist(), strict=True)
+        ]
 
 
 def apply_patches(grid: Grid, patches: Sequence[Patch]) -> Patched:
@@ -80,9 +99,7 @@ def apply_patches(grid: Grid, patches: Sequence[Patch]) -> Patched:
         w, h = patch.size
         array[patch.y : patch.y + h, patch.x : patch.x + w] = patch.blocked
     ys, xs = np.nonzero(array != grid.blocked)
+    cells = np.stack([xs, ys], axis=1).astype(np.int64)
     if len(xs) == 0:
-        return Patched(grid, ())
-    changes = tuple(
-        CellChange((int(x), int(y)), bool(array[y, x])) for x, y in zip(xs, ys, strict=True)
-    )
-    return Patched(Grid(array), changes)
+        return Patched(grid, cells, np.zeros(0, dtype=np.bool_))
+    return Patched(Grid(array), cells, array[ys, xs])

@@ -81,8 +81,8 @@ async def patch_map(
     reply = {
         "map": MapOut.model_validate(out).model_dump(mode="json"),
         "parent": map_id,
-        "changed": [[c.cell[0], c.cell[1], c.blocked] for c in patched.changes],
-        "changed_count": len(patched.changes),
+        "changed": patched.to_json(),
+        "changed_count": len(patched.cells),
     }
     return JSONResponse(
         reply, status_code=201 if created else 200, headers={"Location": f"/v1/maps/{out['id']}"}
