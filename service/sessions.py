@@ -37,6 +37,7 @@ class OpenSession:
     replanner: Replanner
     decision: Decision | None
     map_ref: MapRef | None
+    max_expansions: int | None = None  #: the expansion limit of each replan
     id: str = field(default_factory=lambda: secrets.token_urlsafe(16))
     created_at: datetime = field(default_factory=lambda: datetime.now(UTC))
     last_used: float = field(default_factory=time.monotonic)

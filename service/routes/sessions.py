@@ -72,7 +72,8 @@ def _replan(
 ) -> tuple[Replan, int]:
     with session.lock:
         before = session.replanner.problem.grid.blocked
-        replan = session.replanner.replan(changes, start, Budget(time_limit_ms=ms))
+        budget = Budget(time_limit_ms=ms, max_expansions=session.max_expansions)
+        replan = session.replanner.replan(changes, start, budget)
         changed = int((replan.problem.grid.blocked != before).sum())
         return replan, changed
 
@@ -86,7 +87,9 @@ def _replan(
 )
 async def open_session(body: PlanRequest, state: StateDep) -> JSONResponse:
     """Takes the ``/v1/plan`` body; answers 201 with the session ``id`` and the first
-    plan. Sessions close when deleted or idle past the server's TTL."""
+    plan. ``max_expansions`` holds for every replan of the session; memory is not
+    measured (``measure_memory`` is ignored). Sessions close when deleted or idle past
+    the server's TTL."""
     ms = time_limit(state, body.time_limit_ms)
     problem, _, ref = await planning.resolve_problem(state, body)
     if problem.grid.cells > state.settings.max_session_cells:
@@ -94,7 +97,7 @@ async def open_session(body: PlanRequest, state: StateDep) -> JSONResponse:
     name, decision = planning.select(state, body, problem)
     planner = state.registry.get(name)
     params = planner.parse_params(body.params)
-    session = OpenSession(Replanner(planner, problem, params), decision, ref)
+    session = OpenSession(Replanner(planner, problem, params), decision, ref, body.max_expansions)
     state.replanning.add(session)  # refuses (503) before any search when every slot is taken
     try:
         replan, _ = await run_in_threadpool(_replan, session, [], None, ms)

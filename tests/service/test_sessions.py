@@ -214,3 +214,13 @@ def _dummy_replanner() -> Any:
 
     astar = default_registry().get("astar")
     return Replanner(astar, Problem(Grid.empty(3, 3), (0, 0), (2, 2)), astar.Params())
+
+
+def test_expansion_limit_holds_for_every_replan(client: InProcess) -> None:
+    body = {"grid": {"rows": ROWS}, "start": {"x": 0, "y": 0}, "goal": {"x": 5, "y": 3},
+            "planner": "astar", "max_expansions": 1}  # fmt: skip
+    opened = client.post("/v1/sessions", json=body).json()
+    assert opened["status"] == "budget_exhausted" and opened["path"] == []
+    again = client.post(f"/v1/sessions/{opened['id']}/replan", json={}).json()
+    assert again["status"] == "budget_exhausted" and again["metrics"]["path_cost"] is None
+    client.delete(f"/v1/sessions/{opened['id']}")
