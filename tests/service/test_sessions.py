@@ -8,6 +8,7 @@ import time
 from collections.abc import Iterator
 from typing import Any
 
+import httpx
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -224,3 +225,22 @@ def test_expansion_limit_holds_for_every_replan(client: InProcess) -> None:
     again = client.post(f"/v1/sessions/{opened['id']}/replan", json={}).json()
     assert again["status"] == "budget_exhausted" and again["metrics"]["path_cost"] is None
     client.delete(f"/v1/sessions/{opened['id']}")
+
+
+def test_sessions_in_a_served_process(server: str) -> None:
+    with httpx.Client(base_url=server, timeout=120) as http:
+        body = {"grid": {"rows": ROWS}, "start": {"x": 0, "y": 0}, "goal": {"x": 5, "y": 3},
+                "planner": "dstar_lite"}  # fmt: skip
+        opened = http.post("/v1/sessions", json=body)
+        assert opened.status_code == 201, opened.text
+        sid = opened.json()["id"]
+        moved = http.post(
+            f"/v1/sessions/{sid}/replan",
+            json={"changes": [{"x": 2, "y": 2, "blocked": True}], "start": {"x": 0, "y": 2}},
+        ).json()
+        grid = Grid.from_array(np.array([[c == "#" for c in r] for r in ROWS])).with_cells(
+            {(2, 2): True}
+        )
+        assert moved["metrics"]["reused_state"] is True
+        _check_step("incremental", moved, grid, (0, 2), (5, 3))
+        assert http.delete(f"/v1/sessions/{sid}").status_code == 204
