@@ -42,9 +42,10 @@ class ADStarSession:
     """AD* search state over a private copy of the grid; the start may move.
 
     Each :meth:`replan` applies the moved start and the cell changes and runs passes
-    with epsilon falling from ``initial_epsilon`` (after cell changes, the paper's
-    "increase epsilon" on significant change; otherwise from where the last call
-    stopped) to ``final_epsilon``, each pass reusing the last (see
+    with epsilon falling to ``final_epsilon``, each pass reusing the last, starting
+    from ``initial_epsilon`` after a change that blocks the current path (the
+    paper's "increase epsilon" on significant change) and otherwise from where the
+    last call stopped (see
     :mod:`gridpilot.plugins.kernels.adstar`). Every pass's path is a
     :class:`~gridpilot.plugins.contract.Solution` of the result; when the budget ends
     after one pass the best path so far is returned, with its bound.
@@ -72,6 +73,7 @@ class ADStarSession:
         self._trace = np.empty(n, dtype=np.int64)
         self._scratch = np.empty(max_affected_vertices(space.offsets), dtype=np.int64)
         self._epsilon = params.initial_epsilon
+        self._on_path: set[int] = set()
         self._pass = 1
         self._searches = 0
         goal = space.goal
@@ -127,7 +129,9 @@ class ADStarSession:
         for change in real:
             sp.set_blocked((int(change.cell[0]), int(change.cell[1])), bool(change.blocked))
             self._grid = None
-        if real:
+        if any(c.blocked and sp.index(c.cell) in self._on_path for c in real):
+            # The paper leaves "significant change" to the user: here, a change that
+            # blocks the current path. Then epsilon restarts, to answer soon.
             self._epsilon = self._params.initial_epsilon
         for change in real:
             x = sp.index((int(change.cell[0]), int(change.cell[1])))
@@ -166,9 +170,19 @@ class ADStarSession:
                 status = Status.NO_PATH
                 break
             n = int(k.trace(self._bp, target, sp.goal, self._trace))
-            if n < 0:
+            if n < 0 and eps <= self._params.final_epsilon:
                 raise PlannerFault(self._planner, "the back-pointer chain does not reach the goal")
+            if n < 0:
+                # After cell changes an inflated pass can end with a back-pointer loop
+                # through cells still waiting in INCONS (seen on 256x256 unknown
+                # terrain); its bound holds for g(start) but has no path to show, so
+                # the pass publishes nothing and the next, less inflated one goes on.
+                self._epsilon = max(
+                    eps - self._params.epsilon_decrement, self._params.final_epsilon
+                )
+                continue
             flat = self._trace[:n]
+            self._on_path = set(flat.tolist())
             path = np.stack([flat % sp.wp - 1, flat // sp.wp - 1], axis=1)
             d = np.abs(np.diff(path, axis=0))
             diag = int(np.count_nonzero(d[:, 0] & d[:, 1]))

@@ -14,7 +14,7 @@
   the belief when an observation invalidates the remaining path (or at every move,
   with ``replan_every_move``).
 
-Each driver times only its planner's calls (``perf_counter_ns``); building the
+Each driver times only its planner's calls (with the loop's clock); building the
 belief's grid for a one-shot planner is the loop's work, not the planner's.
 """
 
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import itertools
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -74,6 +74,8 @@ class Driver:
         self.planner, self.params, self.goal = planner, params, goal
         self.movement, self.heuristic = movement, heuristic
         self.path: tuple[Cell, ...] = ()
+        #: The clock planning is timed with (``perf_counter_ns`` unless the loop says).
+        self.clock: Callable[[], int] = time.perf_counter_ns
 
     def _problem(self, belief: Belief, agent: Cell) -> Problem:
         return Problem(belief.grid(), agent, self.goal, self.movement, self.heuristic)
@@ -111,9 +113,9 @@ class OneShotDriver(Driver):
             if not path_broken(rest, changes, self.movement):
                 return self._follow(agent)
         problem = self._problem(belief, agent)
-        t0 = time.perf_counter_ns()
+        t0 = self.clock()
         result = self.planner.plan(problem, self.params, budget)
-        ns = time.perf_counter_ns() - t0
+        ns = self.clock() - t0
         return self._fresh(result.status, _cells(result.path), ns, result.expansions)
 
 
@@ -138,7 +140,7 @@ class SessionDriver(Driver):
                 # A moved LPA* agent re-roots only when it must (the new session is
                 # built on the belief of that moment, so nothing is lost by waiting).
                 return self._follow(agent)
-        t0 = time.perf_counter_ns()
+        t0 = self.clock()
         if self._session is None or (self._fixed and agent != self._root):
             self._session = self.planner.open_session(self._problem(belief, agent), self.params)
             self._root = agent
@@ -147,7 +149,7 @@ class SessionDriver(Driver):
             result = self._session.replan(changes, budget=budget)
         else:
             result = self._session.replan(changes, agent, budget)
-        ns = time.perf_counter_ns() - t0
+        ns = self.clock() - t0
         return self._fresh(result.status, _cells(result.path), ns, result.expansions)
 
 
@@ -163,7 +165,7 @@ class SteppingDriver(Driver):
         *, every_move: bool,
     ) -> Decision:  # fmt: skip
         assert isinstance(self.planner, SteppingPlanner)
-        t0 = time.perf_counter_ns()
+        t0 = self.clock()
         if self._agent is None:
             self._agent = self.planner.open_agent(self._problem(belief, agent), self.params)
         else:
@@ -171,9 +173,9 @@ class SteppingDriver(Driver):
             rest = self.path[self.path.index(agent) :] if agent in self.path else ()
             if len(rest) > 1 and not path_broken(rest, changes, self.movement):
                 self.path = rest
-                return Decision(Status.FOUND, rest, False, time.perf_counter_ns() - t0, 0)
+                return Decision(Status.FOUND, rest, False, self.clock() - t0, 0)
         step = self._agent.lookahead(agent)
-        ns = time.perf_counter_ns() - t0
+        ns = self.clock() - t0
         if step.no_path:
             return self._fresh(Status.NO_PATH, (), ns, step.expansions)
         return self._fresh(Status.FOUND, [agent, *step.moves], ns, step.expansions)

@@ -23,6 +23,7 @@ Per-move figures cover every step, 0 ms where the agent only followed its plan.
 
 from __future__ import annotations
 
+import gc
 import itertools
 import math
 import time
@@ -165,6 +166,7 @@ def run_episode(
     memory: bool = False,
     optimum: bool = True,
     warmup: bool = True,
+    cpu_time: bool = False,
 ) -> EpisodeResult:
     """Run one navigation episode of ``planner`` on ``problem.grid`` (the truth).
 
@@ -185,6 +187,10 @@ def run_episode(
         its own: tracing slows the timed one down).
     optimum
         Compute ``optimal_cost`` (an A* on the initial true map, untimed).
+    cpu_time
+        Time planning with this thread's CPU time (``thread_time_ns``) instead of
+        wall time: on a shared machine, preemption by other processes then stays
+        out of the per-move figures (the benchmark's choice).
     warmup
         First run an untimed episode on a tiny map, so that JIT compilation (or
         loading numba's cache) stays out of the first move's planning time.
@@ -205,12 +211,20 @@ def run_episode(
         for kind in (EpisodeKind.UNKNOWN, EpisodeKind.CHANGES):
             spec_ = EpisodeSpec(kind=kind, sensor_radius=1, changes={"cells": 1, "every": 1})
             _run(planner, params, tiny, spec_, None, budget)
-    result = _run(planner, params, problem, spec, prior, budget)
+    # Collector pauses of the loop's own allocations would land in whichever
+    # planning call they interrupt: the timed run goes without the cyclic collector.
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        result = _run(planner, params, problem, spec, prior, budget, cpu_time)
+    finally:
+        if enabled:
+            gc.enable()
     peak = None
     if memory:
         tracemalloc.start()
         try:
-            again = _run(planner, params, problem, spec, prior, budget)
+            again = _run(planner, params, problem, spec, prior, budget, cpu_time)
             peak = tracemalloc.get_traced_memory()[1] / 1024
         finally:
             tracemalloc.stop()
@@ -247,7 +261,7 @@ class _Run:
 
 def _run(
     planner: Planner, params: Any, problem: Problem, spec: EpisodeSpec, prior: Grid | None,
-    budget: Budget,
+    budget: Budget, cpu_time: bool = False,
 ) -> _Run:  # fmt: skip
     world = World(problem.grid)
     goal, movement = problem.goal, problem.movement
@@ -268,6 +282,8 @@ def _run(
         else:
             process = EventScript(spec.events, world, goal)
     driver = driver_for(planner, params, goal, movement, problem.heuristic)
+    if cpu_time:
+        driver.clock = time.thread_time_ns
     deadline = budget.deadline_ns()
     agent = problem.start
     trajectory: list[Cell] = [agent]

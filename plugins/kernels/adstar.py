@@ -12,7 +12,8 @@ so a cost increase is never hidden by the inflation. A pass
 (:func:`improve_path`, the paper's ComputeOrImprovePath) expands while the smallest
 key is below ``key(start)`` or ``start`` is inconsistent; an over-consistent
 expansion sets ``g = rhs`` and closes the cell for the pass, and a closed cell that
-becomes inconsistent again waits in INCONS. Between passes :func:`rekey` moves
+becomes over-consistent again waits in INCONS (an under-consistent one is queued at
+once: see :func:`update_state`). Between passes :func:`rekey` moves
 INCONS into OPEN, opens CLOSED and recomputes every key for the new epsilon and the
 agent's current cell (the paper re-keys OPEN every iteration; this is what lets the
 start move without D* Lite's ``km``). Following ``bp`` from the start gives a path
@@ -79,7 +80,10 @@ def update_state(
         bp[s] = arg
     size = counters[SIZE]
     if costs_differ(g[s], rhs[s]):
-        if closed[s] != pass_id:
+        # Only an over-consistent closed cell waits in INCONS (ARA*'s deferral, which
+        # keeps the bound); an under-consistent one holds a raised cost that must
+        # spread now, or g(start) and the back-pointers can rest on a stale g.
+        if closed[s] != pass_id or g[s] < rhs[s]:
             key1, key2 = key_of(g, rhs, s, start, eps, wp, hkind)
             size = heap_push(k1, k2, items, pos, size, s, key1, key2, pos[s])
             counters[GENERATED] += 1
@@ -134,6 +138,7 @@ def improve_path(
                              k1, k2, items, pos, counters)  # fmt: skip
         else:
             g[s] = np.inf
+            closed[s] = 0  # reopened: once over-consistent it may be expanded again
             update_state(free, offsets, costs, side_a, side_b, wp, hkind, goal, start,
                          eps, pass_id, s, g, rhs, bp, closed, incons_flag, incons,
                          k1, k2, items, pos, counters)  # fmt: skip
