@@ -1,0 +1,180 @@
+"""Tables and the issue's targets from episode rows, and the two measurements the
+rows cannot give: AD*'s first solution against D* Lite's optimal plan, and the
+fixed cost of one incremental replan call (the floor of the total-time target).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections import defaultdict
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from gridpilot.plugins.contract import Budget, Problem
+from gridpilot.plugins.registry import Registry
+
+__all__ = ["adstar_first_solution", "replan_call_floor", "setting_table", "targets"]
+
+
+def _label(setting: Mapping[str, Any]) -> str:
+    size, dens = setting.get("size"), setting.get("density")
+    where = setting.get("map") or f"random {size}² d={dens}"
+    if setting["kind"] == "unknown":
+        return f"{where} r={setting['radius']}"
+    return f"{where} k={setting['k']}/5"
+
+
+def setting_table(rows: Iterable[Mapping[str, Any]], by: Sequence[str]) -> list[dict[str, Any]]:
+    """Per planner and setting (the ``by`` keys of ``setting``): medians and worst."""
+    groups: dict[tuple[Any, ...], list[Mapping[str, Any]]] = defaultdict(list)
+    for row in rows:
+        groups[(row["planner"], *(row["setting"].get(k) for k in by))].append(row)
+    table = []
+    for key, members in sorted(groups.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
+        reached = [r for r in members if r["status"] == "reached"]
+        ratios = [r["cost_ratio"] for r in reached if r["cost_ratio"] is not None]
+        table.append(
+            {
+                "planner": key[0],
+                **dict(zip(by, key[1:], strict=True)),
+                "episodes": len(members),
+                "reached": len(reached),
+                "total_ms": statistics.median(r["total_planning_ms"] for r in members),
+                "max_move_ms": statistics.median(r["max_move_planning_ms"] for r in members),
+                "worst_max_move_ms": max(r["max_move_planning_ms"] for r in members),
+                "max_later_move_ms": statistics.median(r["max_later_move_ms"] for r in members),
+                "cost_ratio": statistics.median(ratios) if ratios else None,
+            }
+        )
+    return table
+
+
+def _paired(rows: Iterable[Mapping[str, Any]], a: str, b: str, metric: str) -> list[float]:
+    by_case: dict[str, dict[str, float]] = defaultdict(dict)
+    for row in rows:
+        by_case[row["case_key"]][row["planner"]] = float(row[metric])
+    return [v[a] / v[b] for v in by_case.values() if a in v and b in v and v[b] > 0 and v[a] > 0]
+
+
+def _target_rows(rows: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    out = []
+    for row in rows:
+        s = row["setting"]
+        if s["kind"] != "unknown":
+            continue
+        if (s.get("map") is None and s["size"] == 256 and s["density"] == 0.25) or (
+            s.get("map") is not None and s["size"] == 512
+        ):
+            out.append(row)
+    return out
+
+
+def targets(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The issue's targets on unknown terrain (random 256² d=0.25 and 512² maps, r 1-7)."""
+    chosen = _target_rows(rows)
+    out = []
+    for planner in ("dstar_lite", "dstar"):
+        ratios = _paired(chosen, "astar", planner, "total_planning_ms")
+        med = statistics.median(ratios) if ratios else float("nan")
+        out.append(
+            {
+                "target": f"{planner} total planning time >= 10x less than repeated A*",
+                "measured": f"median A*/{planner} = {med:.2f}x over {len(ratios)} cases",
+                "met": bool(ratios) and med >= 10.0,
+            }
+        )
+    for metric, what in (
+        ("max_move_planning_ms", "every move"),
+        ("max_later_move_ms", "moves after the first"),
+    ):
+        ratios = _paired(chosen, "astar", "dstar_lite", metric)
+        med = statistics.median(ratios) if ratios else float("nan")
+        out.append(
+            {
+                "target": f"dstar_lite max move time <= 1/5 of repeated A*'s ({what})",
+                "measured": f"median A*/dstar_lite = {med:.2f}x over {len(ratios)} cases",
+                "met": bool(ratios) and med >= 5.0,
+            }
+        )
+    for planner in ("rtaastar", "lrtastar"):
+        mine = [r for r in chosen if r["planner"] == planner]
+        if not mine:
+            continue
+        worst_all = max(r["max_move_planning_ms"] for r in mine)
+        worst_later = max(r["max_later_move_ms"] for r in mine)
+        med_later = statistics.median(r["max_later_move_ms"] for r in mine)
+        out.append(
+            {
+                "target": f"{planner} (lookahead 250) max move time <= 0.2 ms",
+                "measured": (
+                    f"moves after the first: median {med_later:.3f} ms, worst "
+                    f"{worst_later:.3f} ms; with the first (agent set-up): worst "
+                    f"{worst_all:.3f} ms"
+                ),
+                "met": worst_later <= 0.2,
+            }
+        )
+    return out
+
+
+def _cpu_ms(fn: Any) -> tuple[float, Any]:
+    t0 = time.thread_time_ns()
+    out = fn()
+    return (time.thread_time_ns() - t0) / 1e6, out
+
+
+def adstar_first_solution(
+    registry: Registry, problems: Sequence[Problem], repeats: int = 3
+) -> dict[str, Any]:
+    """AD*'s first solution against D* Lite's (optimal) plan, interleaved runs."""
+    ad, lite = registry.get("adstar"), registry.get("dstar_lite")
+    ad_p, lite_p = ad.parse_params({}), lite.parse_params({})
+    ratios, optimal = [], True
+    per = []
+    for problem in problems:
+        ad.plan(problem, ad_p, Budget())  # warm-up
+        lite.plan(problem, lite_p, Budget())
+        firsts, lites = [], []
+        for _ in range(repeats):
+            t_ad, res = _cpu_ms(lambda p=problem: ad.plan(p, ad_p, Budget()))
+            first = res.solutions[0]
+            # The solution's own clock is wall time; scale to the CPU time of the run.
+            firsts.append(first.elapsed_ms * t_ad / max(res.solutions[-1].elapsed_ms, 1e-9))
+            t_lite, ref = _cpu_ms(lambda p=problem: lite.plan(p, lite_p, Budget()))
+            lites.append(t_lite)
+            final_cost = res.solutions[-1].cost
+            d = np.abs(np.diff(ref.path, axis=0))
+            ref_cost = float(len(d) - np.count_nonzero(d[:, 0] & d[:, 1])) + 2**0.5 * float(
+                np.count_nonzero(d[:, 0] & d[:, 1])
+            )
+            optimal &= abs(final_cost - ref_cost) <= 1e-6 * max(1.0, ref_cost)
+        f, lt = statistics.median(firsts), statistics.median(lites)
+        ratios.append(lt / f if f > 0 else float("inf"))
+        per.append((f, lt))
+    med = statistics.median(ratios) if ratios else float("nan")
+    return {
+        "target": "adstar first solution >= 3x sooner than dstar_lite's optimal one (512² maps), "
+        "final solution optimal",
+        "measured": f"median dstar_lite/adstar-first = {med:.2f}x over {len(ratios)} maps; "
+        f"final solutions optimal: {optimal}; per map (first ms, dstar_lite ms): "
+        + ", ".join(f"({a:.2f}, {b:.2f})" for a, b in per),
+        "met": bool(ratios) and med >= 3.0 and optimal,
+    }
+
+
+def replan_call_floor(registry: Registry, problem: Problem, calls: int = 300) -> dict[str, float]:
+    """CPU time of one D* Lite / D* replan with nothing to repair (the per-move floor)."""
+    out = {}
+    for name in ("dstar_lite", "dstar"):
+        planner = registry.get(name)
+        session = planner.open_session(problem, planner.parse_params({}))
+        session.replan()
+        times = []
+        for _ in range(calls):
+            t, _res = _cpu_ms(lambda session=session: session.replan())
+            times.append(t)
+        out[name] = statistics.median(times)
+    return out
