@@ -19,6 +19,7 @@ from gridpilot.benchmarks import oracle
 from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.grid import Grid
 from gridpilot.plugins.harness import path_cost
+from gridpilot.plugins.registry import default_registry
 from gridpilot.service.app import create_app
 from gridpilot.service.sessions import InProcessSessionStore, OpenSession
 
@@ -116,10 +117,7 @@ _STEP = st.tuples(
 )
 
 
-@pytest.mark.parametrize(
-    "planner", ["astar", "dijkstra", "jps", "dstar", "dstar_lite", "lpastar", "arastar",
-                "lrtastar", "rtaastar"],
-)  # fmt: skip
+@pytest.mark.parametrize("planner", sorted(info.name for info in default_registry()))
 @settings(
     max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
@@ -210,7 +208,6 @@ def test_store_expires_by_its_clock() -> None:
 
 
 def _dummy_replanner() -> Any:
-    from gridpilot.plugins.registry import default_registry
     from gridpilot.plugins.replanner import Replanner
 
     astar = default_registry().get("astar")
