@@ -21,9 +21,10 @@ __all__ = ["install_problem_schema", "problems"]
 _DESCRIPTIONS = {
     404: (
         "Not found (not_found, map_not_found, planner_not_found, sweep_not_found, "
-        "instance_not_found, calibration_not_found)."
+        "instance_not_found, calibration_not_found, session_not_found)."
     ),
     405: "Method not allowed (method_not_allowed).",
+    410: "The replanning session's search state was lost (session_lost).",
     413: "Body over the size limit (body_too_large).",
     415: "Unsupported content type (unsupported_media_type).",
     422: (
@@ -31,13 +32,17 @@ _DESCRIPTIONS = {
         "out_of_bounds, blocked_endpoint, unknown_planner (installed), bad_params (errors), "
         "time_limit_too_large, unsupported_movement (supported), endpoint_change, "
         "unsupported_change, bad_endpoint, bad_input, bad_query, calibration_input, "
-        "unsupported_heuristic, no_instances, unknown_parameter, empty_sweep."
+        "unsupported_heuristic, no_instances, unknown_parameter, empty_sweep, "
+        "patch_out_of_bounds, session_grid_too_large, bad_episode."
     ),
     500: (
         "A planner, plugin or stored record is faulty (planner_fault, plugin_load_failed, "
         "calibration_unreadable, internal_error)."
     ),
-    503: "Not ready, stopping, all workers busy, or a worker died (unavailable, worker_lost).",
+    503: (
+        "Not ready, stopping, all workers busy, a worker died, or every session slot taken "
+        "(unavailable, worker_lost, too_many_sessions)."
+    ),
     504: "The planner overran its time limit and was stopped (budget_exceeded).",
 }
 
