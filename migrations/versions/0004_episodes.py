@@ -1,7 +1,7 @@
 """episodes: navigation episodes of the dynamic sweeps
 
-Revision ID: 0003_episodes
-Revises: 0002
+Revision ID: 0004_episodes
+Revises: 0003_results_view
 Create Date: 2026-12-17
 """
 
@@ -12,8 +12,8 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
-revision: str = "0003_episodes"
-down_revision: str | None = "0002"
+revision: str = "0004_episodes"
+down_revision: str | None = "0003_results_view"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
