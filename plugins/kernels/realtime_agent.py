@@ -28,6 +28,7 @@ from gridpilot.plugins.capabilities import ParamRole, param_roles
 from gridpilot.plugins.contract import CellChange, Planner, Problem
 from gridpilot.plugins.grid import Cell
 from gridpilot.plugins.kernels import realtime as rt
+from gridpilot.plugins.kernels.slicing import EXPANSIONS, new_counters
 from gridpilot.plugins.kernels.space import SearchSpace
 
 __all__ = ["LookaheadStep", "RealtimeAgent", "SteppingPlanner"]
@@ -78,7 +79,7 @@ class RealtimeAgent:
         self._closed = np.empty(min(n, lookahead), dtype=np.int32)
         self._saved = np.empty(min(n, lookahead), dtype=np.float64)
         self._trajectory = np.empty(min(lookahead, n) + 2, dtype=np.int64)
-        self._counters = np.zeros(rt.N_COUNTERS, dtype=np.int64)
+        self._counters = new_counters(3)  # shared slots, then AGENT, TRAJ_LEN, ITER_EXPANSIONS
         self._mark = np.zeros(n, dtype=np.uint8)
         self._queue = np.empty(n, dtype=np.int32)
         self._flood = np.zeros(6, dtype=np.int64)
@@ -122,7 +123,7 @@ class RealtimeAgent:
         c = self._counters
         c[rt.AGENT] = agent
         c[rt.TRAJ_LEN] = 0
-        before = int(c[rt.EXPANSIONS])
+        before = int(c[EXPANSIONS])
         code = rt._iterate(
             space.free, space.offsets, space.costs, space.side_a, space.side_b,
             space.wp, space.goal, space.hkind, self._rule, self._lookahead,
@@ -130,7 +131,7 @@ class RealtimeAgent:
             self._pos, self._touched, self._closed, self._saved, self._trajectory, c,
             self._mark, self._queue, self._flood, max(1, self._lookahead // 4),
         )  # fmt: skip
-        expansions = int(c[rt.EXPANSIONS]) - before
+        expansions = int(c[EXPANSIONS]) - before
         self.expansions += expansions
         if code == rt._NO_PATH:
             return LookaheadStep([], expansions, no_path=True)
