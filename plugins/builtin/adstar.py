@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Sequence
 from typing import ClassVar, Self
@@ -141,6 +142,14 @@ class ADStarSession:
                 self._update(int(self._scratch[i]))
         c = self._counters
         before = int(c[k.EXPANSIONS])
+        # run_in_slices reads counters[EXPANSIONS], which runs on across the session's
+        # replans: this replan's expansion cap is moved by what came before it.
+        capped = dataclasses.replace(
+            budget,
+            max_expansions=None
+            if budget.max_expansions is None
+            else before + budget.max_expansions,
+        )
         solutions: list[Solution] = []
         path = EMPTY_PATH
         status = Status.FOUND
@@ -161,7 +170,7 @@ class ADStarSession:
                     )
                 )  # fmt: skip
 
-            code = run_in_slices(step, lambda: int(c[k.EXPANSIONS]) - before, budget, deadline)
+            code = run_in_slices(step, c, capped, deadline)
             if code == BUDGET:
                 if not solutions:
                     status = Status.BUDGET_EXHAUSTED
@@ -250,7 +259,7 @@ class ADStarPlanner(Planner):
     class Params(Planner.Params):
         initial_epsilon: float = pydantic.Field(
             2.5, ge=1.0, le=1000.0, description="weight of the first pass",
-            json_schema_extra=role(ParamRole.INITIAL_EPSILON),
+            json_schema_extra=role(ParamRole.WEIGHT),
         )  # fmt: skip
         epsilon_decrement: float = pydantic.Field(
             0.5, gt=0.0, le=1000.0, description="epsilon falls by this much between passes"
