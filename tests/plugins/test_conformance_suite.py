@@ -546,7 +546,7 @@ def _spin_releasing(n: int) -> float:
     return total
 
 
-@njit
+@njit(nogil=False)
 def _spin_holding(n: int) -> float:
     total = 0.0
     for i in range(n):
