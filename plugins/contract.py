@@ -7,6 +7,7 @@ A planner is a :class:`Planner` subclass registered under the entry-point group
 from __future__ import annotations
 
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -171,7 +172,7 @@ class PlannerParams(pydantic.BaseModel):
 P = TypeVar("P", bound=PlannerParams, default=Any)
 
 
-class Planner(Generic[P]):
+class Planner(ABC, Generic[P]):
     """Base of every planner, generic in its Params model: ``Planner[MyParams]``.
 
     Subclasses set the class attributes (``Params = MyParams`` among them) and
@@ -209,9 +210,9 @@ class Planner(Generic[P]):
         self.capabilities.check(self.name, problem.movement, problem.heuristic)
         problem.check()
 
+    @abstractmethod
     def plan(self, problem: Problem, params: P, budget: Budget) -> PlanResult:
         """Solve ``problem``; must call :meth:`check_problem` before any search."""
-        raise NotImplementedError
 
     def open_session(self, problem: Problem, params: P) -> PlannerSession:
         """Start a session; planners whose ``capabilities.session`` is not ``none`` do."""

@@ -107,13 +107,11 @@ def _check_contract(name: str, obj: object) -> Planner:
         )
     if not (isinstance(cls.Params, type) and issubclass(cls.Params, pydantic.BaseModel)):
         raise TypeError("Planner.Params must be a pydantic model")
-    if cls.plan is Planner.plan:
-        raise TypeError("the planner does not implement plan()")
     if not isinstance(cls.capabilities, Capabilities):
         raise TypeError("Planner.capabilities must be a plugins.capabilities.Capabilities")
     param_roles(cls.Params)  # ValueError names an unknown or doubly claimed role
     cls.Params()  # defaults must validate
-    return cls()
+    return cls()  # TypeError names an abstract plan() left unimplemented
 
 
 def _load_one(ep: EntryPoint) -> Planner:
