@@ -38,7 +38,7 @@ I64 = NDArray[np.int64]
 U8 = NDArray[np.uint8]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def improve_path(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64,
     wp: int, goal: int, hkind: int, epsilon: float, pass_id: int,
@@ -90,7 +90,7 @@ def improve_path(
     return FOUND
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def rekey(
     wp: int, goal: int, hkind: int, epsilon: float,
     g: F64, incons_flag: U8, incons: I32, n_incons: I64,
@@ -119,7 +119,7 @@ def rekey(
     n_incons[0] = 0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def lower_bound(
     wp: int, goal: int, hkind: int, g: F64, incons: I32, n_incons: I64, items: I32, heap_size: I64
 ) -> float:

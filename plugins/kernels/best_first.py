@@ -46,7 +46,7 @@ I64 = NDArray[np.int64]
 F64 = NDArray[np.float64]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _best_first_kernel(
     free: U8, wp: int, mode: int, goal: int, hkind: int, weight: float,
     dxs: I64, dys: I64, sides: I64, g: F64, parent: I32,

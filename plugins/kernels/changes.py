@@ -40,7 +40,7 @@ def max_affected_vertices(offsets: I64) -> int:
     return 1 + 3 * int(offsets.shape[0])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def affected_vertices(offsets: I64, side_a: I64, side_b: I64, x: int, out: I64) -> int:
     """Every vertex with an edge whose legality reads cell ``x``; returns the count.
 

@@ -97,7 +97,7 @@ _COUNTERS = 4  # expansions, generated, peak open, touched (states ever made non
 # -- compiled core ---------------------------------------------------------------------
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _cost(free: U8, costs: F64, side_a: I64, side_b: I64, p: int, k: int, q: int) -> float:
     if free[p] == 0 or free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
         return INF
@@ -105,19 +105,19 @@ def _cost(free: U8, costs: F64, side_a: I64, side_b: I64, p: int, k: int, q: int
     return c
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _g(p: int, robot: int, wp: int, hkind: int) -> float:
     return heuristic(p, robot, wp, hkind) * FOCUS_SHRINK
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _clearly_less(f1: float, k1: float, f2: float, k2: float) -> bool:
     # (f1, k1) < (f2, k2) lexicographically, with f values within COST_EPS counted as a tie:
     # sums of the same costs in another order differ by rounding, never by COST_EPS.
     return f1 < f2 - COST_EPS or (f1 <= f2 + COST_EPS and k1 < k2 - COST_EPS)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _insert(
     x: int, h_new: float, wp: int, hkind: int, robot: int, focus_id: int, d_curr: float,
     h: F64, kk: F64, tag: U8, r: I32, k1: F64, k2: F64, items: I32, pos: I32, size: int,
@@ -149,7 +149,7 @@ def _insert(
     return size
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _process(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
     robot: int, focus_id: int, d_curr: float, h: F64, kk: F64, tag: U8, b: I32, r: I32,
@@ -277,7 +277,7 @@ def _process(
                         )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _modify_cell(
     free: U8, offsets: I64, side_a: I64, side_b: I64, wp: int, hkind: int, robot: int,
     focus_id: int, d_curr: float, h: F64, kk: F64, tag: U8, r: I32, k1: F64, k2: F64,
@@ -301,7 +301,7 @@ def _modify_cell(
     heap_size[0] = size
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _trace(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, h: F64, b: I32,
     robot: int, goal: int, out: I64,

@@ -12,7 +12,7 @@ from gridpilot.plugins.kernels.space import SearchSpace
 __all__ = ["component_size", "reachable"]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _flood(
     free: NDArray[np.uint8], offsets: NDArray[np.int64], side_a: NDArray[np.int64],
     side_b: NDArray[np.int64], start: int, goal: int, seen: NDArray[np.uint8],

@@ -60,7 +60,7 @@ def heap_arrays(capacity: int, n_items: int) -> tuple[F64, F64, I32, I32]:
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _place_up(
     k1: F64, k2: F64, items: I32, pos: I32, i: int, item: int, key1: float, key2: float
 ) -> None:
@@ -83,7 +83,7 @@ def _place_up(
     pos[item] = i + 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _place_down(
     k1: F64, k2: F64, items: I32, pos: I32, i: int, size: int, item: int, key1: float, key2: float
 ) -> None:
@@ -114,7 +114,7 @@ def _place_down(
     pos[item] = i + 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def heap_push(
     k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float,
     pos_item: int,
@@ -135,7 +135,7 @@ def heap_push(
     return heap_lower(k1, k2, items, pos, size, item, key1, key2, pos_item)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def heap_lower(
     k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int, key1: float, key2: float,
     pos_item: int,
@@ -155,7 +155,7 @@ def heap_lower(
     return size
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def heap_pop(k1: F64, k2: F64, items: I32, pos: I32, size: int) -> tuple[int, int]:
     """Remove the minimum; returns ``(item, new_size)``. ``size`` must be positive."""
     top = items[0]
@@ -167,7 +167,7 @@ def heap_pop(k1: F64, k2: F64, items: I32, pos: I32, size: int) -> tuple[int, in
     return top, size
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def heap_remove(k1: F64, k2: F64, items: I32, pos: I32, size: int, item: int) -> int:
     """Remove ``item`` if present; returns the new size."""
     i = pos[item] - 1

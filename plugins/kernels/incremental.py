@@ -123,7 +123,7 @@ INF = np.inf
 FRESH = -1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _moves_from(free: U8, p: int, n_moves: int) -> int:
     # A blocked cell keeps its g/rhs slots but has no edges at all, in or out. (The
     # move tests are written out in each loop: an inlined helper for them, returning
@@ -132,7 +132,7 @@ def _moves_from(free: U8, p: int, n_moves: int) -> int:
     return n_moves if free[p] != 0 else 0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _init(stamp: I32, g: F64, rhs: F64, pos: I32, s: int) -> None:
     # The state arrays are not initialised in O(cells) (np.empty: on a large map the
     # pages are only mapped when first written); a cell is set to g = rhs = inf, off
@@ -145,12 +145,12 @@ def _init(stamp: I32, g: F64, rhs: F64, pos: I32, s: int) -> None:
         stamp[s] = FRESH
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _g_of(stamp: I32, g: F64, s: int) -> float:
     return g[s] if stamp[s] != 0 else INF
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _best_neighbour(
     free: U8, offsets: I64, costs: F64, mode: int, sides: I64, g: F64, stamp: I32, s: int
 ) -> tuple[float, int]:
@@ -174,7 +174,7 @@ def _best_neighbour(
     return best, arg
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _touch(stamp: I32, mark: int, s: int) -> int:
     # Only for a cell already initialised (stamp != 0); 1 if search `mark` had not
     # touched it yet (the caller counts it, in a local: see compute_shortest_path).
@@ -184,7 +184,7 @@ def _touch(stamp: I32, mark: int, s: int) -> int:
     return 0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _update_vertex(
     g: F64, rhs: F64, k1: F64, k2: F64, items: I32, pos: I32, size: int, s: int,
     h: float, km: float, generated: int, peak: int,
@@ -208,7 +208,7 @@ def _update_vertex(
     return size, generated, peak
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def compute_shortest_path(
     free: U8, offsets: I64, costs: F64, mode: int, sides: I64, dxs: I64, dys: I64,
     wp: int, hkind: int, source: int, target: int, km: float, strict: int,
@@ -365,7 +365,7 @@ def compute_shortest_path(
     return FOUND if rhs[target] < INF else EXHAUSTED
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _refresh(
     free: U8, offsets: I64, costs: F64, mode: int, sides: I64, wp: int, hkind: int,
     source: int, target: int, km: float, g: F64, rhs: F64, k1: F64, k2: F64,
@@ -385,7 +385,7 @@ def _refresh(
     return size
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def apply_cell_change(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, mode: int, sides: I64,
     wp: int, hkind: int, source: int, target: int, km: float, g: F64, rhs: F64, k1: F64,
@@ -412,7 +412,7 @@ def apply_cell_change(
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def trace_path(
     free: U8, offsets: I64, costs: F64, mode: int, sides: I64, g: F64, stamp: I32,
     source: int, target: int, out: I64,

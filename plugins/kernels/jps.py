@@ -52,7 +52,7 @@ I64 = NDArray[np.int64]
 U8 = NDArray[np.uint8]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _jump_straight(free: U8, p: int, d: int, side: int, goal: int) -> tuple[int, int]:
     """Jump from ``p`` along offset ``d``; ``side`` is the perpendicular offset.
 
@@ -78,7 +78,7 @@ def _jump_straight(free: U8, p: int, d: int, side: int, goal: int) -> tuple[int,
         p = n
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _jump_diagonal(free: U8, p: int, dx: int, dyw: int, wp: int, goal: int) -> tuple[int, int]:
     """Jump from ``p`` along ``dx + dyw`` (``dx`` = +-1, ``dyw`` = +-wp)."""
     steps = 0
@@ -102,7 +102,7 @@ def _jump_diagonal(free: U8, p: int, dx: int, dyw: int, wp: int, goal: int) -> t
         p = n
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _sign(v: int) -> int:
     if v > 0:
         return 1
@@ -111,7 +111,7 @@ def _sign(v: int) -> int:
     return 0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _relax(
     ps: int, p: int, j: int, wp: int, goal: int, hkind: int,
     slot_of: I32, cell: I32, g: F64, parent: I32, k1: F64, k2: F64, items: I32, pos: I32,
@@ -145,7 +145,7 @@ def _relax(
     return size
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def jps_search(
     free: U8, wp: int, goal: int, hkind: int,
     slot_of: I32, cell: I32, g: F64, parent: I32, k1: F64, k2: F64, items: I32, pos: I32,
@@ -250,7 +250,7 @@ def jps_search(
     return code
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def count_jump_path(parent: I32, cell: I32, node: int, wp: int) -> int:
     """Cells on the interpolated path from the root to ``node``."""
     n = 1
@@ -262,7 +262,7 @@ def count_jump_path(parent: I32, cell: I32, node: int, wp: int) -> int:
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def fill_jump_path(parent: I32, cell: I32, node: int, wp: int, out: I64) -> None:
     """Write the interpolated path to ``node`` into ``out`` as ``(x, y)``, root first."""
     i = out.shape[0] - 1

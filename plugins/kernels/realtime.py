@@ -84,7 +84,7 @@ N_COUNTERS = 7
 F_HEAD_S, F_TAIL_S, F_HEAD_G, F_TAIL_G, F_VERDICT, F_VISITS = range(6)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _h(h: F64, q: int, goal: int, wp: int, hkind: int, counters: I64) -> float:
     # 0.0 means "never seen" (see the module docstring): fill in the heuristic.
     v: float = h[q]
@@ -95,7 +95,7 @@ def _h(h: F64, q: int, goal: int, wp: int, hkind: int, counters: I64) -> float:
     return v
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _flood_side(
     free: U8,
     offsets: I64,
@@ -150,7 +150,7 @@ def _flood_side(
     return verdict
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _learn_dijkstra(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, h: F64, state: U8,
     k1: F64, k2: F64, items: I32, pos: I32, size: int, touched: I32, n_touched: int,
@@ -190,7 +190,7 @@ def _learn_dijkstra(
     return size
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _iterate(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, goal: int,
     hkind: int, rule: int, limit: int, h: F64, g: F64, parent: I32, state: U8, k1: F64,

@@ -69,7 +69,7 @@ STEP_DY = np.array([0, 0, 1, -1, 1, -1, 1, -1], dtype=np.int64)
 STRAIGHT_SIDES = np.array([0, 0, 0, 0, 0b0101, 0b1001, 0b0110, 0b1010], dtype=np.int64)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def heuristic_xy(dx: int, dy: int, kind: int) -> float:
     """Distance estimate for a coordinate difference ``(dx, dy)`` (either sign).
 
@@ -87,13 +87,13 @@ def heuristic_xy(dx: int, dy: int, kind: int) -> float:
     return math.sqrt(ax * ax + ay * ay)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def heuristic(p: int, q: int, wp: int, kind: int) -> float:
     """Distance estimate between flat indices ``p`` and ``q``."""
     return heuristic_xy(p % wp - q % wp, p // wp - q // wp, kind)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def costs_differ(a: float, b: float) -> bool:
     """``a`` and ``b`` are different path costs: not equal within :data:`COST_EPS`.
 
@@ -103,7 +103,7 @@ def costs_differ(a: float, b: float) -> bool:
     return abs(a - b) > COST_EPS
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def count_path(parent: NDArray[np.int32], goal: int) -> int:
     """Cells on the parent chain from ``goal`` back to the root (``parent == -1``)."""
     n = 0
@@ -114,7 +114,7 @@ def count_path(parent: NDArray[np.int32], goal: int) -> int:
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def fill_path(parent: NDArray[np.int32], goal: int, wp: int, out: NDArray[np.int64]) -> None:
     """Write the chain ending at ``goal`` into ``out`` as ``(x, y)``, root first."""
     p = goal
