@@ -10,7 +10,7 @@ import numpy as np
 import pydantic
 from numpy.typing import NDArray
 
-from gridpilot.plugins.capabilities import ParamRole, role
+from gridpilot.plugins.capabilities import Capabilities, Execution, ParamRole, role
 from gridpilot.plugins.contract import (
     Budget,
     Family,
@@ -66,6 +66,7 @@ class ARAStarPlanner(Planner):
     description: ClassVar[str] = (
         "ARA*: anytime weighted A* with falling epsilon, reusing work between passes"
     )
+    capabilities: ClassVar[Capabilities] = Capabilities(execution=Execution.THREAD)
 
     class Params(Planner.Params):
         initial_epsilon: float = pydantic.Field(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+from gridpilot.plugins.capabilities import Capabilities, Execution
 from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
 from gridpilot.plugins.kernels.best_first import plan_best_first
 
@@ -22,6 +23,7 @@ class AStarPlanner(Planner):
     version: ClassVar[str] = "1.0.0"
     family: ClassVar[Family] = Family.OPTIMAL
     description: ClassVar[str] = "A*: optimal best-first search guided by the heuristic"
+    capabilities: ClassVar[Capabilities] = Capabilities(execution=Execution.THREAD)
 
     class Params(Planner.Params):
         pass

@@ -6,7 +6,7 @@ from typing import ClassVar
 
 import pydantic
 
-from gridpilot.plugins.capabilities import Capabilities, SessionKind
+from gridpilot.plugins.capabilities import Capabilities, Execution, SessionKind
 from gridpilot.plugins.contract import Budget, Family, Planner, PlannerSession, PlanResult, Problem
 from gridpilot.plugins.kernels.dstar import DStarSession
 
@@ -38,7 +38,9 @@ class DStarPlanner(Planner):
     description: ClassVar[str] = (
         "Focussed D*: incremental backward search, replans after cell changes and robot moves"
     )
-    capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.MOVING_START)
+    capabilities: ClassVar[Capabilities] = Capabilities(
+        execution=Execution.THREAD, session=SessionKind.MOVING_START
+    )
 
     class Params(Planner.Params):
         focussed: bool = pydantic.Field(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from gridpilot.plugins.capabilities import Capabilities, SessionKind
+from gridpilot.plugins.capabilities import Capabilities, Execution, SessionKind
 from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
 from gridpilot.plugins.kernels.incremental import IncrementalSession
 
@@ -31,7 +31,9 @@ class DStarLitePlanner(Planner):
     description: ClassVar[str] = (
         "D* Lite: incremental backward search, replans after cell changes and start moves"
     )
-    capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.MOVING_START)
+    capabilities: ClassVar[Capabilities] = Capabilities(
+        execution=Execution.THREAD, session=SessionKind.MOVING_START
+    )
 
     class Params(Planner.Params):
         pass

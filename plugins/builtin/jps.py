@@ -6,7 +6,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from gridpilot.plugins.capabilities import Capabilities
+from gridpilot.plugins.capabilities import Capabilities, Execution
 from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem, Status
 from gridpilot.plugins.errors import UnsupportedMovementError
 from gridpilot.plugins.grid import Movement
@@ -40,7 +40,9 @@ class JPSPlanner(Planner):
     family: ClassVar[Family] = Family.OPTIMAL
     description: ClassVar[str] = "JPS: jump point search, optimal A* without symmetric paths"
     #: The no-corner-cutting, 8-connected model only: the jump rules are its rules.
-    capabilities: ClassVar[Capabilities] = Capabilities(movements=frozenset({Movement.OCTILE}))
+    capabilities: ClassVar[Capabilities] = Capabilities(
+        execution=Execution.THREAD, movements=frozenset({Movement.OCTILE})
+    )
 
     class Params(Planner.Params):
         pass

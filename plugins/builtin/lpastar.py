@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from gridpilot.plugins.capabilities import Capabilities, SessionKind
+from gridpilot.plugins.capabilities import Capabilities, Execution, SessionKind
 from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
 from gridpilot.plugins.kernels.incremental import IncrementalSession
 
@@ -30,7 +30,9 @@ class LPAStarPlanner(Planner):
     version: ClassVar[str] = "1.0.0"
     family: ClassVar[Family] = Family.INCREMENTAL
     description: ClassVar[str] = "LPA*: incremental forward A*, replans after cell changes"
-    capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.FIXED_START)
+    capabilities: ClassVar[Capabilities] = Capabilities(
+        execution=Execution.THREAD, session=SessionKind.FIXED_START
+    )
 
     class Params(Planner.Params):
         pass

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+from gridpilot.plugins.capabilities import Capabilities, Execution
 from gridpilot.plugins.contract import Budget, Family, Planner, PlanResult, Problem
 from gridpilot.plugins.kernels.realtime import LEARN_RTAA, LookaheadParams, plan_realtime
 
@@ -31,6 +32,7 @@ class RTAAStarPlanner(Planner):
     version: ClassVar[str] = "1.0.0"
     family: ClassVar[Family] = Family.REAL_TIME
     description: ClassVar[str] = "RTAA*: real-time adaptive A*, A* lookahead, f-based learning"
+    capabilities: ClassVar[Capabilities] = Capabilities(execution=Execution.THREAD)
 
     class Params(LookaheadParams):
         pass
