@@ -29,7 +29,15 @@ from gridpilot.plugins.errors import PlannerFault
 from gridpilot.plugins.grid import SQRT2, Movement
 from gridpilot.plugins.kernels.flood import reachable
 
-__all__ = ["Metrics", "PlanOutcome", "measure", "path_cost", "plan_once", "validate_path"]
+__all__ = [
+    "Metrics",
+    "PlanOutcome",
+    "measure",
+    "path_cost",
+    "plan_once",
+    "plan_paper",
+    "validate_path",
+]
 
 _NO_LIMITS = Budget()  # frozen, so one shared default is safe
 
@@ -287,11 +295,30 @@ _PROTOCOL_ONLY = {
 
 @dataclass(frozen=True, slots=True)
 class PlanOutcome:
-    """One checked run of a planner: its status, path and JSON-ready metrics."""
+    """One checked run of a planner: its status, path, JSON-ready metrics, and how
+    each figure was obtained (``measured``: metric name -> method, in words)."""
 
     status: Status
     path: NDArray[np.int32]
     metrics: dict[str, Any]
+    measured: Mapping[str, str] = field(default_factory=dict)
+
+
+#: How :func:`plan_once` and :func:`plan_paper` obtain each figure, as replies state it.
+_CHECKED = "recomputed by the harness from the returned path (every move checked)"
+_COUNTED = "reported by the planner's own counters"
+ONE_RUN: Mapping[str, str] = {
+    "path_cost": _CHECKED,
+    "solving_time_ms": "wall time of the one plan() call that produced this path (no warm-up)",
+    "memory_kb": "not measured (ask measure_memory, or measure=paper)",
+    "expansions": _COUNTED,
+}
+_MEMORY_RUN = "peak allocation under tracemalloc in one further run of its own"
+PAPER_RUNS: Mapping[str, str] = {
+    **ONE_RUN,
+    "solving_time_ms": "median wall time of plan() over the repeats, after one warm-up call",
+    "memory_kb": _MEMORY_RUN,
+}
 
 
 def plan_once(
@@ -321,7 +348,46 @@ def plan_once(
         if isinstance(value, float) and not math.isfinite(value):
             metrics[key] = None
     path = np.ascontiguousarray(measured.result.path, dtype=np.int32)
-    return PlanOutcome(status, path, metrics)
+    how = dict(ONE_RUN)
+    if metrics.get("memory_kb") is not None:
+        how["memory_kb"] = _MEMORY_RUN
+    return PlanOutcome(status, path, metrics, how)
+
+
+def plan_paper(
+    planner: Planner,
+    problem: Problem,
+    params: Any,
+    budget: Budget = _NO_LIMITS,
+    *,
+    repeats: int = 5,
+) -> PlanOutcome:
+    """The paper's full protocol (warm-up, ``repeats`` timed runs, a memory run) as one
+    request's answer, every call within ``budget`` and all of them within its time limit.
+
+    The protocol stops early when the overall time limit has passed: the figures then
+    come from the runs made, and a timed run cut short reports ``budget_exhausted``.
+    """
+    overall = budget.deadline_ns()
+    inner = budget
+    if overall is not None:
+        deadline = overall  # bound once: the closure must not see a later rebinding
+        outer_cancel = budget.cancelled
+
+        def cancelled() -> bool:
+            if time.perf_counter_ns() >= deadline:
+                return True
+            return outer_cancel is not None and outer_cancel()
+
+        inner = Budget(budget.time_limit_ms, budget.max_expansions, cancelled)
+    measured = measure(planner, problem, params, inner, repeats=repeats, memory=True)
+    metrics = measured.metrics.as_dict()
+    metrics.pop("status")
+    for key, value in list(metrics.items()):
+        if isinstance(value, float) and not math.isfinite(value):
+            metrics[key] = None
+    path = np.ascontiguousarray(measured.result.path, dtype=np.int32)
+    return PlanOutcome(measured.metrics.status, path, metrics, dict(PAPER_RUNS))
 
 
 def _memory_of_same_outcome(

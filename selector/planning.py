@@ -9,7 +9,7 @@ drift apart.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -68,6 +68,8 @@ class PlanReport:
         The measured figures (``path_cost``, ``solving_time_ms``, ``memory_kb``, ...).
     decision
         The selector's decision, ``None`` when the caller named the planner.
+    measured
+        How each figure was obtained (metric name -> method, in words).
     """
 
     planner: str
@@ -75,23 +77,32 @@ class PlanReport:
     path: NDArray[np.int32]
     metrics: Mapping[str, Any]
     decision: Decision | None = None
+    measured: Mapping[str, str] = field(default_factory=dict)
 
     @classmethod
     def of(cls, planner: str, outcome: PlanOutcome, decision: Decision | None) -> PlanReport:
-        return cls(planner, outcome.status, outcome.path, outcome.metrics, decision)
+        return cls(
+            planner, outcome.status, outcome.path, outcome.metrics, decision, outcome.measured
+        )
 
     @property
     def path_cost(self) -> float | None:
         cost: float | None = self.metrics.get("path_cost")
         return cost
 
-    def to_json(self) -> dict[str, Any]:
-        """The JSON-ready reply (``status``, ``planner``, ``path``, ``metrics``, ``selection``)."""
+    def to_json(self, *, path_as_array: bool = False) -> dict[str, Any]:
+        """The JSON-ready reply (``status``, ``planner``, ``path``, ``metrics``,
+        ``measured``, ``selection``).
+
+        ``path_as_array`` keeps the path a numpy array, for an encoder that writes
+        arrays itself (orjson's ``OPT_SERIALIZE_NUMPY``): no per-cell Python objects.
+        """
         return {
             "status": str(self.status),
             "planner": self.planner,
-            "path": self.path.tolist(),
+            "path": self.path if path_as_array else self.path.tolist(),
             "metrics": dict(self.metrics),
+            "measured": dict(self.measured),
             "selection": selection_json(self.decision),
         }
 

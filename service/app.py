@@ -1,14 +1,17 @@
 """The FastAPI application factory.
 
 Nothing is built at import time: :func:`create_app` returns an app whose lifespan
-loads the registry, warms the kernels (here, which also fills numba's on-disk cache,
-and then in every worker), opens the database, applies or checks the migrations and
-starts the worker pool; it all stops when the app stops.
+loads the registry, opens the database, applies or checks the migrations, and then
+starts, in the background, the kernels' compilation (:mod:`gridpilot.service.warmup`)
+and the worker pool, so the port accepts connections within a second or two even on
+a first run; ``/readyz`` tells what is still compiling. It all stops with the app.
 """
 
 from __future__ import annotations
 
 import logging
+import os
+import threading
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
@@ -19,13 +22,15 @@ from gridpilot import plugins
 from gridpilot.benchmarks.db.base import make_engine, make_session_factory
 from gridpilot.benchmarks.db.migrate import head_revision, is_at_head, upgrade
 from gridpilot.service import routes
+from gridpilot.service.executor import PlanExecutor
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.problems import install_problem_handlers
 from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.settings import Settings
 from gridpilot.service.state import MapCache, ServiceState
 from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
-from gridpilot.service.worker import load_planners, warm_up
+from gridpilot.service.warmup import FIRST_COMPILE_S, Warmup, kernel_cache_is_cold
+from gridpilot.service.worker import load_planners
 
 __all__ = ["create_app"]
 
@@ -40,9 +45,15 @@ are `application/problem+json` (RFC 9457) with a machine `code`.
 """
 
 
+def _start_pool(pool: WorkerPool) -> None:
+    try:
+        pool.start()
+    except Exception:
+        log.exception("the worker pool failed to start; process planners are unavailable")
+
+
 def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
     registry = load_planners(settings.extra_planners)
-    warm_report = warm_up(registry) if settings.warm else {}
     engine = make_engine(settings.database_url)
     if settings.migrate:
         upgrade(engine)
@@ -54,14 +65,29 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
             head_revision(),
         )
     pool = WorkerPool(settings.workers, extra_planners=settings.extra_planners, warm=settings.warm)
-    try:
-        pool.start()
-    except BaseException:
-        pool.close()
-        engine.dispose()
-        raise
-    if pool.warm_report:
-        warm_report = pool.warm_report
+    warmup = Warmup(
+        registry,
+        enabled=settings.warm,
+        processes=os.cpu_count() or 1,
+        extra_planners=settings.extra_planners,
+    )
+    if warmup.enabled and kernel_cache_is_cold():
+        log.warning(
+            "compiling planner kernels, first run on this machine, about %d s; "
+            "/healthz answers now, /readyz tells the progress",
+            FIRST_COMPILE_S,
+        )
+    warmup.start()
+    threading.Thread(target=_start_pool, args=(pool,), name="gridpilot-pool", daemon=True).start()
+    executor = PlanExecutor(
+        registry,
+        threads=settings.plan_threads,
+        pool=pool,
+        warmup=warmup,
+        grace_ms=settings.kill_grace_ms,
+        queue_timeout_ms=settings.queue_timeout_ms,
+        paper_repeats=settings.paper_repeats,
+    )
     sessions = make_session_factory(engine)
     return ServiceState(
         settings=settings,
@@ -71,8 +97,9 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
         selector=ActiveSelector(sessions),
         pool=pool,
         telemetry=telemetry,
+        warmup=warmup,
+        executor=executor,
         maps=MapCache(settings.map_cache_size),
-        warm_report=warm_report,
     )
 
 
@@ -86,8 +113,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         state = await run_in_threadpool(_start, settings, telemetry)
         app.state.gridpilot = state
         log.info(
-            "gridpilot ready: %d planners, %d workers, database %s",
+            "gridpilot accepting connections: %d planners, %d threads, %d workers, database %s",
             len(state.registry.planners),
+            state.executor.threads,
             state.pool.size,
             state.engine.url.render_as_string(hide_password=True),
         )
@@ -95,6 +123,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             yield
         finally:
             app.state.gridpilot = None
+            state.warmup.close()
+            state.executor.close()
             await run_in_threadpool(state.pool.close)
             state.engine.dispose()
 
@@ -112,6 +142,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         telemetry=telemetry,
     )
     app.include_router(routes.plan.router)
+    app.include_router(routes.batch.router)
     app.include_router(routes.maps.router)
     app.include_router(routes.planners.router)
     app.include_router(routes.health.router)

@@ -12,14 +12,22 @@ from gridpilot.benchmarks.db.grids import get_grid, to_grid
 from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.formats import grid_from_rows
 from gridpilot.plugins.grid import Grid
-from gridpilot.selector import Decision
+from gridpilot.selector import Decision, PaperSelector, Selector
 from gridpilot.selector.planning import PlanReport
+from gridpilot.service.executor import PlanTask
 from gridpilot.service.problems import MapNotFoundError, TimeLimitError
 from gridpilot.service.schemas import BitsGrid, MapRef, PlanRequest, RowsGrid
 from gridpilot.service.state import ServiceState
-from gridpilot.service.worker import PlanJob, pack_grid
 
-__all__ = ["decode_grid", "load_map", "plan", "resolve_problem", "select"]
+__all__ = [
+    "decode_grid",
+    "load_map",
+    "plan",
+    "resolve_problem",
+    "select",
+    "selector_for",
+    "time_limit",
+]
 
 # Grids above this many cells are decoded off the event loop.
 _OFFLOAD_CELLS = 250_000
@@ -110,6 +118,11 @@ async def resolve_problem(
     return problem, packed, ref
 
 
+def selector_for(state: ServiceState, name: str) -> Selector:
+    """The selector a request names: ``default`` (the active one) or ``paper``."""
+    return PaperSelector() if name == "paper" else state.selector
+
+
 def select(
     state: ServiceState, request: PlanRequest, problem: Problem
 ) -> tuple[str, Decision | None]:
@@ -117,48 +130,40 @@ def select(
     if request.planner is not None:
         return request.planner, None
     assert request.priority is not None
-    decision = state.selector.select(problem, request.priority)
+    decision = selector_for(state, request.selector).select(problem, request.priority)
     return decision.planner, decision
 
 
-def _time_limit(state: ServiceState, request: PlanRequest) -> float:
+def time_limit(state: ServiceState, requested: float | None) -> float:
+    """The request's time limit, checked against the server's ceiling."""
     settings = state.settings
-    if request.time_limit_ms is None:
+    if requested is None:
         return min(settings.default_time_limit_ms, settings.max_time_limit_ms)
-    if request.time_limit_ms > settings.max_time_limit_ms:
-        raise TimeLimitError(request.time_limit_ms, settings.max_time_limit_ms)
-    return request.time_limit_ms
+    if requested > settings.max_time_limit_ms:
+        raise TimeLimitError(requested, settings.max_time_limit_ms)
+    return requested
 
 
 async def plan(state: ServiceState, request: PlanRequest) -> dict[str, Any]:
-    """Run the request; returns the JSON-ready reply (see ``PlanResponse``)."""
-    limit_ms = _time_limit(state, request)
-    problem, packed, ref = await resolve_problem(state, request)
+    """Run the request; returns the reply (see ``PlanResponse``), its path still an
+    array: encode it with :func:`gridpilot.service.encoding.json_response`."""
+    limit_ms = time_limit(state, request.time_limit_ms)
+    problem, packed, ref = await resolve_problem(state, request)  # checked here, once
     name, decision = select(state, request, problem)
     planner = state.registry.get(name)  # UnknownPlannerError lists the installed ones
     params = planner.parse_params(request.params)  # BadParametersError before any search
-    grid = problem.grid
-    job = PlanJob(
+    task = PlanTask(
         planner=name,
-        params=params.model_dump(mode="json"),
-        width=grid.width,
-        height=grid.height,
-        packed=packed if packed is not None else pack_grid(grid),
-        start=problem.start,
-        goal=problem.goal,
-        movement=str(problem.movement),
-        heuristic=str(problem.heuristic),
+        problem=problem,
+        params=params,
         time_limit_ms=limit_ms,
         max_expansions=request.max_expansions,
-        measure_memory=request.measure_memory,
+        measure=request.measure,
+        memory=request.measure_memory,
+        packed=packed,
     )
-    settings = state.settings
-    outcome = await state.pool.submit(
-        job,
-        timeout_s=(limit_ms + settings.kill_grace_ms) / 1000.0,
-        queue_timeout_s=settings.queue_timeout_ms / 1000.0,
-    )
+    outcome = await state.executor.run(task)
     state.telemetry.plans.labels(name, outcome.status).inc()
-    reply = PlanReport.of(name, outcome, decision).to_json()
+    reply = PlanReport.of(name, outcome, decision).to_json(path_as_array=True)
     reply["map"] = ref.model_dump() if ref is not None else None
     return reply

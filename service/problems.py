@@ -37,8 +37,10 @@ from gridpilot.plugins.errors import (
 __all__ = [
     "PROBLEMS",
     "PROBLEM_MEDIA_TYPE",
+    "BatchTooLargeError",
     "BodyTooLargeError",
     "MapNotFoundError",
+    "PlannerCompilingError",
     "PlannerNotFoundError",
     "ServiceUnavailableError",
     "TimeLimitError",
@@ -46,6 +48,7 @@ __all__ = [
     "WorkerLostError",
     "install_problem_handlers",
     "problem_body",
+    "problem_of",
     "problem_response",
 ]
 
@@ -98,6 +101,28 @@ class WorkerLostError(ServiceUnavailableError):
     """The planning worker died while serving the request; it is being replaced."""
 
 
+class PlannerCompilingError(ServiceUnavailableError):
+    """The planner's kernels are still compiling at start; retry after ``retry_after_s``."""
+
+    def __init__(self, planner: str, pending: int, total: int, retry_after_s: int):
+        super().__init__(
+            f"planner {planner!r} is still compiling (compiling {pending} of {total} planners, "
+            f"first start on this machine); retry in about {retry_after_s} s, or see /readyz"
+        )
+        self.planner = planner
+        self.retry_after_s = retry_after_s
+
+
+class BatchTooLargeError(InputError):
+    """A batch holds more queries than the server's ``max_batch_queries`` setting."""
+
+    def __init__(self, count: int, limit: int):
+        super().__init__(
+            f"the batch has {count} queries, over the server's limit of {limit}; split it"
+        )
+        self.limit = limit
+
+
 #: ``{ErrorClass: (status, code)}``; lookup follows the class's MRO.
 PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     GridpilotError: (500, "internal_error"),
@@ -122,6 +147,8 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     PlannerNotFoundError: (404, "planner_not_found"),
     ServiceUnavailableError: (503, "unavailable"),
     WorkerLostError: (503, "worker_lost"),
+    PlannerCompilingError: (503, "planner_compiling"),
+    BatchTooLargeError: (422, "batch_too_large"),
     RequestValidationError: (422, "validation_error"),
 }
 
@@ -183,7 +210,9 @@ def _extras(exc: BaseException) -> dict[str, Any]:
         return {"installed": exc.installed}
     if isinstance(exc, UnsupportedMovementError):
         return {"supported": exc.supported}
-    if isinstance(exc, BodyTooLargeError | TimeLimitError):
+    if isinstance(exc, PlannerCompilingError):
+        return {"planner": exc.planner}
+    if isinstance(exc, BodyTooLargeError | TimeLimitError | BatchTooLargeError):
         return {"limit": exc.limit}
     return {}
 
@@ -201,9 +230,16 @@ def _jsonable_errors(errors: Any) -> list[dict[str, Any]]:
     return out
 
 
+def problem_of(exc: BaseException) -> dict[str, Any]:
+    """The problem document for ``exc`` (as one item of a batch reports it)."""
+    status, code = lookup(exc)
+    return problem_body(status, code, str(exc), **_extras(exc))
+
+
 def error_response(exc: BaseException) -> JSONResponse:
     status, code = lookup(exc)
-    headers = {"Retry-After": "1"} if status == 503 else None
+    retry = exc.retry_after_s if isinstance(exc, PlannerCompilingError) else 1
+    headers = {"Retry-After": str(retry)} if status == 503 else None
     return problem_response(status, code, str(exc), headers=headers, **_extras(exc))
 
 

@@ -11,6 +11,10 @@ from gridpilot.plugins.grid import Heuristic, Movement
 from gridpilot.selector import Priority
 
 __all__ = [
+    "BatchQuery",
+    "BatchRequest",
+    "BatchResponse",
+    "BatchResult",
     "BitsGrid",
     "BrokenPluginOut",
     "CapabilitiesOut",
@@ -120,8 +124,23 @@ class PlanRequest(_Model):
         None, ge=1, le=2**62, description="Expansion limit of the search (none by default)."
     )
     measure_memory: bool = Field(
-        True,
-        description="Measure memory_kb in an extra run of its own (tracemalloc); false skips it.",
+        False,
+        description="Also measure memory_kb, in one further run of its own (tracemalloc).",
+    )
+    measure: Literal["once", "paper"] = Field(
+        "once",
+        description=(
+            "once: one run, its wall time (the reply's measured field says how each figure "
+            "was obtained); paper: the paper's protocol (warm-up, repeats, a memory run), "
+            "all within the time limit."
+        ),
+    )
+    selector: Literal["default", "paper"] = Field(
+        "default",
+        description=(
+            "With priority: default is the active calibration (or the shipped one); "
+            "paper is the paper's Algorithm 1, kept as a baseline."
+        ),
     )
 
     @model_validator(mode="after")
@@ -202,8 +221,68 @@ class PlanResponse(_Model):
         examples=[[[0, 0], [1, 0], [2, 0]]],
     )
     metrics: PlanMetrics = Field(description="Measured figures.")
+    measured: dict[str, str] = Field(
+        description="How each figure was obtained (metric name -> method, in words)."
+    )
     selection: Selection = Field(description="How the planner was chosen.")
     map: MapRef | None = Field(None, description="The stored map used, for map_id requests.")
+
+
+class BatchQuery(_Model):
+    """One query of a batch: a start and a goal on the batch's map."""
+
+    start: Point = Field(description="Start cell.")
+    goal: Point = Field(description="Goal cell.")
+
+
+class BatchRequest(_Model):
+    """Many queries on one stored map, one planner (named or picked per query)."""
+
+    queries: list[BatchQuery] = Field(
+        description="The queries, answered in order; at most the server's max_batch_queries."
+    )
+    planner: str | None = Field(None, description="Name of an installed planner; or priority.")
+    params: dict[str, Any] | None = Field(None, description="The planner's parameters.")
+    priority: Priority | None = Field(
+        None, description="Let the selector pick the planner for each query; or planner."
+    )
+    selector: Literal["default", "paper"] = Field("default", description="As in /v1/plan.")
+    movement: Movement = Field(Movement.OCTILE, description="As in /v1/plan.")
+    heuristic: Heuristic = Field(Heuristic.OCTILE, description="As in /v1/plan.")
+    time_limit_ms: float | None = Field(None, gt=0, description="Time limit of each query.")
+    max_expansions: int | None = Field(
+        None, ge=1, le=2**62, description="Expansion limit of each query."
+    )
+
+    @model_validator(mode="after")
+    def _one_of(self) -> Self:
+        if (self.planner is None) == (self.priority is None):
+            raise ValueError("give exactly one of planner or priority")
+        if self.params is not None and self.planner is None:
+            raise ValueError("params go with an explicit planner, not with priority")
+        return self
+
+
+class BatchResult(_Model):
+    """One query's answer: a plan reply, or a problem that concerns this query alone."""
+
+    status: Literal["found", "no_path", "budget_exhausted", "error"] = Field(
+        description="As in /v1/plan, or error (see problem)."
+    )
+    planner: str | None = Field(None, description="The planner that ran.")
+    path: list[tuple[int, int]] = Field([], description="[x, y] cells, start first.")
+    metrics: PlanMetrics | None = Field(None, description="Measured figures.")
+    problem: dict[str, Any] | None = Field(
+        None, description="For status error: the problem document (code, detail, ...)."
+    )
+
+
+class BatchResponse(_Model):
+    """One result per query, in the order of the request."""
+
+    results: list[BatchResult] = Field(description="One result per query, in order.")
+    measured: dict[str, str] = Field(description="How each figure was obtained.")
+    map: MapRef = Field(description="The stored map used.")
 
 
 class SelectResponse(_Model):
@@ -312,6 +391,10 @@ class Readiness(_Model):
 
     status: Literal["ready"] = Field(description="ready: every check passed.")
     checks: dict[str, str] = Field(description="Each check and what it found.")
+    ready_planners: list[str] = Field(description="Planners warm and usable now.")
+    compiling_planners: list[str] = Field(
+        description="Planners still compiling (a plan for one is a 503 with Retry-After)."
+    )
 
 
 class Problem(BaseModel):

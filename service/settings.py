@@ -16,6 +16,12 @@ def _default_workers() -> int:
     return max(1, min(4, os.cpu_count() or 1))
 
 
+def _default_threads() -> int:
+    # Threaded kernels release the GIL: one thread a core keeps every core busy, and
+    # a few more cover the Python around each plan (checks, encoding).
+    return max(2, min(16, 2 * (os.cpu_count() or 1)))
+
+
 class Settings(BaseSettings):
     """Limits and wiring of the plan service (``GRIDPILOT_`` environment prefix)."""
 
@@ -31,7 +37,22 @@ class Settings(BaseSettings):
         True, description="Apply the migrations at start (else only check they are at head)."
     )
     workers: int = Field(
-        default_factory=_default_workers, ge=1, le=64, description="Planning worker processes."
+        default_factory=_default_workers,
+        ge=1,
+        le=64,
+        description="Worker processes for planners that declare Execution.PROCESS.",
+    )
+    plan_threads: int = Field(
+        default_factory=_default_threads,
+        ge=1,
+        le=256,
+        description="Threads for planners that declare Execution.THREAD (in-process).",
+    )
+    max_batch_queries: int = Field(
+        10_000, ge=1, description="Most queries one POST /v1/maps/{id}/plans may hold."
+    )
+    paper_repeats: int = Field(
+        5, ge=1, le=100, description='Timed runs of a request with "measure": "paper".'
     )
     max_cells: int = Field(4_194_304, ge=1, description="Largest grid accepted, in cells.")
     max_body_bytes: int = Field(

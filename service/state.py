@@ -11,10 +11,13 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from gridpilot.plugins.grid import Grid
 from gridpilot.plugins.registry import Registry
-from gridpilot.selector import PaperSelector, Selector
+from gridpilot.selector import Selector
+from gridpilot.selector.planning import default_selector
+from gridpilot.service.executor import PlanExecutor
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.settings import Settings
 from gridpilot.service.telemetry import Telemetry
+from gridpilot.service.warmup import Warmup
 
 __all__ = ["MapCache", "ServiceState"]
 
@@ -51,7 +54,8 @@ class MapCache:
 
 @dataclass
 class ServiceState:
-    """The registry, database, worker pool, selector and metrics of a running app."""
+    """The registry, database, executor (threads and worker pool), compile state,
+    selector and metrics of a running app."""
 
     settings: Settings
     registry: Registry
@@ -59,6 +63,12 @@ class ServiceState:
     sessions: sessionmaker[Session]
     pool: WorkerPool
     telemetry: Telemetry
-    selector: Selector = field(default_factory=PaperSelector)
+    warmup: Warmup
+    executor: PlanExecutor
+    selector: Selector = field(default_factory=default_selector)
     maps: MapCache = field(default_factory=lambda: MapCache(32))
-    warm_report: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def warm_report(self) -> dict[str, str]:
+        """``{planner: "ok" | "compiling" | error}``."""
+        return self.warmup.report

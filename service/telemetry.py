@@ -46,6 +46,17 @@ class Telemetry:
         self.workers_alive = Gauge(
             "gridpilot_workers_alive", "Planning worker processes alive.", registry=self.registry
         )
+        self.pool_size = Gauge(
+            "gridpilot_executor_pool_size",
+            "Configured size of the planning pools, by kind (thread, process).",
+            ["kind"],
+            registry=self.registry,
+        )
+        self.compiling = Gauge(
+            "gridpilot_planners_compiling",
+            "Planners whose kernels are still compiling at start.",
+            registry=self.registry,
+        )
 
 
 class BodyLimitAndMetricsMiddleware:

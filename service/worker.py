@@ -19,19 +19,22 @@ from typing import Any
 
 import numpy as np
 
+from gridpilot.plugins.capabilities import Execution
 from gridpilot.plugins.contract import Budget, Planner, Problem
 from gridpilot.plugins.errors import GridpilotError, InputError
 from gridpilot.plugins.grid import Grid, Heuristic, Movement
-from gridpilot.plugins.harness import PlanOutcome, measure, plan_once
+from gridpilot.plugins.harness import PlanOutcome, measure, plan_once, plan_paper
 from gridpilot.plugins.registry import BrokenPlugin, PlannerInfo, Registry, load_registry
 
 __all__ = [
     "PlanJob",
     "PlanOutcome",
+    "execute",
     "load_planners",
     "pack_grid",
     "run_job",
     "unpack_grid",
+    "warm_planner",
     "warm_up",
     "worker_main",
 ]
@@ -53,6 +56,8 @@ class PlanJob:
     time_limit_ms: float
     max_expansions: int | None
     measure_memory: bool
+    measure: str = "once"  #: ``once`` (one run) or ``paper`` (the full protocol)
+    repeats: int = 5  #: timed runs of the paper protocol
 
 
 def pack_grid(grid: Grid) -> bytes:
@@ -103,35 +108,63 @@ def _warm_problems() -> list[Problem]:
     ]
 
 
-def warm_up(registry: Registry) -> dict[str, str]:
-    """Run every planner on tiny problems; ``{name: "ok" | error}``."""
-    report: dict[str, str] = {}
-    for info in registry:
-        try:
-            params = info.planner.Params()
-            warmed = 0
-            for problem in _warm_problems():
-                try:
-                    measure(
-                        info.planner, problem, params, Budget(time_limit_ms=60_000), warmup=False
-                    )
-                except InputError:
-                    continue  # e.g. a movement model this planner does not handle
-                warmed += 1
-            report[info.name] = "ok" if warmed else "no warm-up problem suits this planner"
-        except Exception as exc:
-            report[info.name] = f"{type(exc).__name__}: {exc}"
-    return report
+def warm_planner(planner: Planner) -> str:
+    """Run ``planner`` on tiny problems (compiling its kernels); ``"ok"`` or the error."""
+    try:
+        params = planner.Params()
+        warmed = 0
+        for problem in _warm_problems():
+            try:
+                measure(planner, problem, params, Budget(time_limit_ms=60_000), warmup=False)
+            except InputError:
+                continue  # e.g. a movement model this planner does not handle
+            warmed += 1
+        return "ok" if warmed else "no warm-up problem suits this planner"
+    except Exception as exc:
+        return f"{type(exc).__name__}: {exc}"
+
+
+def warm_up(registry: Registry, only: Execution | None = None) -> dict[str, str]:
+    """Warm every planner (or those whose declared execution is ``only``)."""
+    return {
+        info.name: warm_planner(info.planner)
+        for info in registry
+        if only is None or info.planner.capabilities.execution is only
+    }
+
+
+def execute(
+    planner: Planner,
+    problem: Problem,
+    params: Any,
+    budget: Budget,
+    *,
+    measure: str = "once",
+    memory: bool = False,
+    repeats: int = 5,
+) -> PlanOutcome:
+    """One checked run (:func:`plan_once`) or the paper's protocol (:func:`plan_paper`)."""
+    if measure == "paper":
+        return plan_paper(planner, problem, params, budget, repeats=repeats)
+    return plan_once(planner, problem, params, budget, memory=memory)
 
 
 def run_job(registry: Registry, job: PlanJob) -> PlanOutcome:
-    """Plan ``job`` within its time limit and measure it (one run, see :func:`plan_once`)."""
+    """Plan ``job`` within its time limit and measure it as it asks (:func:`execute`)."""
     planner = registry.get(job.planner)
     params = planner.parse_params(job.params)
     grid = unpack_grid(job.width, job.height, job.packed)
     problem = Problem(grid, job.start, job.goal, Movement(job.movement), Heuristic(job.heuristic))
     budget = Budget(time_limit_ms=job.time_limit_ms, max_expansions=job.max_expansions)
-    return plan_once(planner, problem, params, budget, memory=job.measure_memory)
+    return execute(
+        planner,
+        problem,
+        params,
+        budget,
+        measure=job.measure,
+        memory=job.measure_memory,
+        repeats=job.repeats,
+    )
 
 
 def worker_main(conn: Connection, extra_planners: Sequence[str], warm: bool) -> None:
@@ -139,7 +172,8 @@ def worker_main(conn: Connection, extra_planners: Sequence[str], warm: bool) -> 
     # Ctrl-C reaches the whole process group; the service stops its workers itself.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     registry = load_planners(extra_planners)
-    report = warm_up(registry) if warm else {}
+    # Threaded planners run in the service process: a worker warms only its own kind.
+    report = warm_up(registry, Execution.PROCESS) if warm else {}
     conn.send(("ready", os.getpid(), report))
     while True:
         try:

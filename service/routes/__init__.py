@@ -1,5 +1,5 @@
 """One router module per resource."""
 
-from gridpilot.service.routes import benchmarks, calibrations, health, maps, plan, planners
+from gridpilot.service.routes import batch, benchmarks, calibrations, health, maps, plan, planners
 
-__all__ = ["benchmarks", "calibrations", "health", "maps", "plan", "planners"]
+__all__ = ["batch", "benchmarks", "calibrations", "health", "maps", "plan", "planners"]

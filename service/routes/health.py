@@ -1,4 +1,4 @@
-"""Liveness, readiness and Prometheus metrics."""
+"""Liveness, readiness, Prometheus metrics, and the load benchmark's floor route."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from gridpilot.service.problems import problem_response
 from gridpilot.service.routes.responses import problems
 from gridpilot.service.schemas import Health, Readiness
 from gridpilot.service.state import ServiceState
+from gridpilot.service.warmup import COMPILING, READY
 
 __all__ = ["router"]
 
@@ -55,13 +56,22 @@ async def readyz(request: Request) -> Response:
     )
     if not state.registry.planners:
         failures.append("no planner is installed")
-    cold = {k: v for k, v in state.warm_report.items() if v != "ok"}
+    report = state.warm_report
+    compiling = [k for k, v in report.items() if v == COMPILING]
+    failed = sorted(k for k, v in report.items() if v not in (READY, COMPILING))
     if not state.settings.warm:
         checks["kernels"] = "not warmed at start (warm setting off): first plans compile"
-    elif cold:
-        checks["kernels"] = f"warm-up failed for {', '.join(sorted(cold))}"
+    elif compiling:
+        checks["kernels"] = state.warmup.summary() + f": {', '.join(compiling)}"
+        failures.append(state.warmup.summary())
+    elif failed:
+        checks["kernels"] = f"warm-up failed for {', '.join(failed)}"
     else:
         checks["kernels"] = "warm"
+    checks["executor"] = (
+        f"{state.executor.threads} threads for thread planners, "
+        f"{state.pool.size} worker processes for process planners"
+    )
     alive = state.pool.alive
     checks["workers"] = f"{alive} of {state.pool.size} alive"
     if alive == 0:
@@ -70,11 +80,20 @@ async def readyz(request: Request) -> Response:
     checks["database"] = detail
     if not ok:
         failures.append(detail)
+    ready = sorted(k for k, v in report.items() if v == READY)
     if failures:
         return problem_response(
-            503, "not_ready", "; ".join(failures), headers={"Retry-After": "1"}, checks=checks
+            503,
+            "not_ready",
+            "; ".join(failures),
+            headers={"Retry-After": "1"},
+            checks=checks,
+            ready_planners=ready,
+            compiling_planners=compiling,
         )
-    return JSONResponse({"status": "ready", "checks": checks})
+    return JSONResponse(
+        {"status": "ready", "checks": checks, "ready_planners": ready, "compiling_planners": []}
+    )
 
 
 @router.get(
@@ -90,4 +109,19 @@ async def metrics(request: Request) -> Response:
         return Response(b"", media_type=CONTENT_TYPE_LATEST)
     state.telemetry.worker_restarts.set(state.pool.restarts)
     state.telemetry.workers_alive.set(state.pool.alive)
+    state.telemetry.pool_size.labels("thread").set(state.executor.threads)
+    state.telemetry.pool_size.labels("process").set(state.pool.size)
+    state.telemetry.compiling.set(len(state.warmup.pending))
     return Response(generate_latest(state.telemetry.registry), media_type=CONTENT_TYPE_LATEST)
+
+
+#: About the size of a small plan's reply, so the floor is of the same size class.
+_FLOOR_BODY = b'{"status":"found","floor":"' + b"." * 560 + b'"}'
+
+
+@router.post("/v1/floor", include_in_schema=False)
+async def floor(request: Request) -> Response:
+    """The load benchmark's floor: reads the body, answers a constant of a small plan
+    reply's size; what a route of this app costs with no work in it."""
+    await request.body()
+    return Response(_FLOOR_BODY, media_type="application/json")

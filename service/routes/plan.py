@@ -5,11 +5,11 @@ from __future__ import annotations
 from typing import Any
 
 from fastapi import APIRouter
-from fastapi.responses import JSONResponse
 
 from gridpilot.selector.planning import selection_json
 from gridpilot.service import planning
 from gridpilot.service.deps import StateDep
+from gridpilot.service.encoding import OrjsonResponse
 from gridpilot.service.routes.responses import problems
 from gridpilot.service.schemas import PlanRequest, PlanResponse, SelectResponse
 
@@ -24,12 +24,13 @@ router = APIRouter(prefix="/v1", tags=["plan"])
     summary="Plan a path",
     responses=problems(404, 413, 422, 500, 503, 504),
 )
-async def plan(body: PlanRequest, state: StateDep) -> JSONResponse:
+async def plan(body: PlanRequest, state: StateDep) -> OrjsonResponse:
     """Plan from start to goal with the named planner, or the selector's pick for the
-    priority. Unreachable goals are a normal reply with ``status: no_path``."""
+    priority. Unreachable goals are a normal reply with ``status: no_path``. By default
+    the planner runs once; ``measured`` says how each figure was obtained."""
     reply = await planning.plan(state, body)
     # Shaped and checked by the service already: skip a second validation pass.
-    return JSONResponse(reply)
+    return OrjsonResponse(reply)
 
 
 @router.post(
@@ -39,7 +40,8 @@ async def plan(body: PlanRequest, state: StateDep) -> JSONResponse:
     responses=problems(404, 413, 422, 503),
 )
 async def select(body: PlanRequest, state: StateDep) -> dict[str, Any]:
-    """A dry run of the selection: the pick, the rule that fired, the features read."""
+    """A dry run of the selection: the pick, the selector that decided, the rule that
+    fired, the features read."""
     problem, _, _ = await planning.resolve_problem(state, body)
     name, decision = planning.select(state, body, problem)
     return {

@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import os
 import threading
+import time
 from collections.abc import Coroutine
 from pathlib import Path
 from typing import Any, TypeVar
@@ -43,6 +44,7 @@ class InProcess:
         self._thread.start()
         self._lifespan = app.router.lifespan_context(app)
         self._run(self._lifespan.__aenter__(), timeout=600)
+        wait_until_warm(app)
         self._client = httpx.AsyncClient(
             transport=httpx.ASGITransport(app=app), base_url="http://testserver", timeout=120
         )
@@ -68,6 +70,16 @@ class InProcess:
         self.loop.call_soon_threadsafe(self.loop.stop)
         self._thread.join(timeout=10)
         self.loop.close()
+
+
+def wait_until_warm(app: FastAPI, timeout: float = 600) -> None:
+    """Block until the app's planners are compiled and its worker pool is up (the
+    lifespan starts both in the background)."""
+    state = app.state.gridpilot
+    assert state.warmup.wait(timeout), "planners did not finish compiling"
+    deadline = time.monotonic() + timeout
+    while state.pool.alive < state.pool.size and time.monotonic() < deadline:
+        time.sleep(0.05)
 
 
 def make_settings(tmp: Path, **overrides: Any) -> Settings:

@@ -57,9 +57,27 @@ def test_plan_inline_rows(client: InProcess) -> None:
     assert metrics["path_cost"] == pytest.approx(13.0)  # along row 0, down column 9
     assert metrics["path_length"] == len(body["path"])
     assert metrics["expansions"] > 0 and metrics["solving_time_ms"] > 0
-    assert metrics["memory_kb"] is not None and metrics["memory_kb"] > 0
+    # One run by default: no memory figure, and the reply says how each one was had.
+    assert metrics["memory_kb"] is None
+    assert "one plan() call" in body["measured"]["solving_time_ms"]
+    assert "not measured" in body["measured"]["memory_kb"]
     assert body["selection"]["method"] == "explicit"
     assert body["map"] is None
+
+
+def test_plan_measures_memory_when_asked(client: InProcess) -> None:
+    body = client.post("/v1/plan", json=plan_body(measure_memory=True)).json()
+    assert body["metrics"]["memory_kb"] > 0
+    assert "tracemalloc" in body["measured"]["memory_kb"]
+
+
+def test_plan_paper_protocol(client: InProcess) -> None:
+    body = client.post("/v1/plan", json=plan_body(measure="paper")).json()
+    metrics = body["metrics"]
+    assert metrics["repeats"] == 5 and metrics["memory_kb"] > 0
+    assert metrics["solving_time_ms_min"] <= metrics["solving_time_ms"]
+    assert metrics["path_cost"] == pytest.approx(13.0)
+    assert "median" in body["measured"]["solving_time_ms"]
 
 
 def test_rows_and_bits_give_identical_answers(client: InProcess) -> None:

@@ -1,0 +1,199 @@
+"""Where a plan runs: a thread of the service process, or a worker process.
+
+A planner whose class declares ``Execution.THREAD`` (its kernels release the GIL
+and it polls its budget between slices) runs on a thread pool here, with no pipe
+hop; it is stopped by its cooperative budget. Every other planner runs in the
+worker pool (:mod:`gridpilot.service.pool`), whose hard kill is the backstop for
+code that ignores its budget. Callers use one method, whatever the mode::
+
+    outcome = await state.executor.run(task)
+
+A threaded plan that overruns ``time limit + grace`` is answered as
+:class:`BudgetExceededError` (504) at once; its thread cannot be killed and ends
+with its budget check, which the conformance suite holds THREAD planners to.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import time
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import pydantic
+
+from gridpilot.plugins.capabilities import Execution
+from gridpilot.plugins.contract import Budget, Problem
+from gridpilot.plugins.errors import BudgetExceededError, GridpilotError
+from gridpilot.plugins.harness import PlanOutcome
+from gridpilot.plugins.registry import Registry
+from gridpilot.service.pool import WorkerPool
+from gridpilot.service.problems import ServiceUnavailableError
+from gridpilot.service.warmup import Warmup
+from gridpilot.service.worker import PlanJob, execute, pack_grid
+
+__all__ = ["PlanExecutor", "PlanTask"]
+
+log = logging.getLogger("gridpilot.executor")
+
+
+@dataclass(frozen=True, slots=True)
+class PlanTask:
+    """One checked plan to run: the problem is checked, the params parsed, once."""
+
+    planner: str
+    problem: Problem
+    params: pydantic.BaseModel
+    time_limit_ms: float
+    max_expansions: int | None = None
+    measure: str = "once"  #: ``once`` or ``paper``
+    memory: bool = False  #: with ``once``: measure memory_kb in a further run
+    packed: bytes | None = None  #: the grid bit-packed, when already known
+
+    def budget(self) -> Budget:
+        return Budget(time_limit_ms=self.time_limit_ms, max_expansions=self.max_expansions)
+
+
+class PlanExecutor:
+    """Runs :class:`PlanTask` values on threads or worker processes (module docstring).
+
+    Parameters
+    ----------
+    threads
+        Size of the thread pool for THREAD planners.
+    pool
+        The worker processes for PROCESS planners.
+    warmup
+        Compile state: a planner still compiling is refused with a 503.
+    """
+
+    def __init__(
+        self,
+        registry: Registry,
+        *,
+        threads: int,
+        pool: WorkerPool,
+        warmup: Warmup,
+        grace_ms: float,
+        queue_timeout_ms: float,
+        paper_repeats: int = 5,
+    ) -> None:
+        self.registry = registry
+        self.threads = threads
+        self.pool = pool
+        self.warmup = warmup
+        self.grace_ms = grace_ms
+        self.queue_timeout_ms = queue_timeout_ms
+        self.paper_repeats = paper_repeats
+        self._threads = ThreadPoolExecutor(
+            max_workers=threads, thread_name_prefix="gridpilot-plan"
+        )
+
+    def mode(self, planner: str) -> Execution:
+        """Where ``planner`` runs, as its class declares."""
+        return self.registry.get(planner).capabilities.execution
+
+    def _run_here(self, task: PlanTask, queued_ns: int) -> PlanOutcome:
+        waited_ms = (time.perf_counter_ns() - queued_ns) / 1e6
+        if waited_ms > self.queue_timeout_ms:
+            raise ServiceUnavailableError(
+                f"every planning thread stayed busy for {waited_ms / 1000:.1f} s; retry later"
+            )
+        return execute(
+            self.registry.get(task.planner),
+            task.problem,
+            task.params,
+            task.budget(),
+            measure=task.measure,
+            memory=task.memory,
+            repeats=self.paper_repeats,
+        )
+
+    def _job(self, task: PlanTask) -> PlanJob:
+        grid = task.problem.grid
+        return PlanJob(
+            planner=task.planner,
+            params=task.params.model_dump(mode="json"),
+            width=grid.width,
+            height=grid.height,
+            packed=task.packed if task.packed is not None else pack_grid(grid),
+            start=task.problem.start,
+            goal=task.problem.goal,
+            movement=str(task.problem.movement),
+            heuristic=str(task.problem.heuristic),
+            time_limit_ms=task.time_limit_ms,
+            max_expansions=task.max_expansions,
+            measure_memory=task.memory,
+            measure=task.measure,
+            repeats=self.paper_repeats,
+        )
+
+    def _timeout_s(self, task: PlanTask) -> float:
+        # Every mode fits in the limit: plan_paper bounds its whole protocol by it, and
+        # plan_once's memory run gets what the timed run left.
+        return (task.time_limit_ms + self.grace_ms) / 1000.0
+
+    def run_sync(self, task: PlanTask) -> PlanOutcome:
+        """:meth:`run` for a caller already off the event loop (blocking)."""
+        self.warmup.check(task.planner)
+        if self.mode(task.planner) is Execution.THREAD:
+            return self._run_here(task, time.perf_counter_ns())
+        return self.pool.run(
+            self._job(task),
+            timeout_s=self._timeout_s(task),
+            queue_timeout_s=self.queue_timeout_ms / 1000.0,
+        )
+
+    async def run(self, task: PlanTask) -> PlanOutcome:
+        """Run ``task`` where its planner declares it may run; never on the event loop."""
+        self.warmup.check(task.planner)
+        if self.mode(task.planner) is not Execution.THREAD:
+            return await self.pool.submit(
+                self._job(task),
+                timeout_s=self._timeout_s(task),
+                queue_timeout_s=self.queue_timeout_ms / 1000.0,
+            )
+        loop = asyncio.get_running_loop()
+        future = loop.run_in_executor(self._threads, self._run_here, task, time.perf_counter_ns())
+        timeout = self._timeout_s(task) + self.queue_timeout_ms / 1000.0
+        try:
+            return await asyncio.wait_for(asyncio.shield(future), timeout)
+        except TimeoutError:
+            log.warning("planner %s overran %.3f s in a thread", task.planner, timeout)
+            raise BudgetExceededError(
+                f"planner {task.planner!r} did not stop at its time limit of "
+                f"{task.time_limit_ms:g} ms; the request was answered after {timeout:.3f} s"
+            ) from None
+
+    async def run_many(self, tasks: Sequence[PlanTask]) -> list[PlanOutcome | GridpilotError]:
+        """Run ``tasks`` in order, spread over the threads; a failing task fails alone."""
+        if not tasks:
+            return []
+        chunks = max(1, min(self.threads, len(tasks)))
+        size = -(-len(tasks) // chunks)
+        parts = [tasks[i : i + size] for i in range(0, len(tasks), size)]
+        loop = asyncio.get_running_loop()
+        futures = [loop.run_in_executor(self._threads, self._run_part, part) for part in parts]
+        results: list[PlanOutcome | GridpilotError] = []
+        for done in await asyncio.gather(*futures):
+            results.extend(done)
+        return results
+
+    def _run_part(self, tasks: Sequence[PlanTask]) -> list[PlanOutcome | GridpilotError]:
+        out: list[PlanOutcome | GridpilotError] = []
+        for task in tasks:
+            try:
+                out.append(self.run_sync(task))
+            except GridpilotError as exc:
+                out.append(exc)
+        return out
+
+    def close(self) -> None:
+        self._threads.shutdown(wait=False, cancel_futures=True)
+
+    def describe(self) -> dict[str, Any]:
+        """Pool sizes, for ``/metrics`` and ``/readyz``."""
+        return {"threads": self.threads, "processes": self.pool.size}
