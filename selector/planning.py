@@ -8,25 +8,64 @@ drift apart.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import functools
+import json
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from importlib import resources
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from gridpilot.plugins.contract import Budget, Problem, Status
-from gridpilot.plugins.errors import InputError
+from gridpilot.plugins.errors import GridpilotError, InputError
+from gridpilot.plugins.grid import Cell, Grid, Heuristic, Movement
 from gridpilot.plugins.harness import PlanOutcome, plan_once
 from gridpilot.plugins.registry import Registry
+from gridpilot.selector.calibrated import CalibratedSelector, CalibrationModel
 from gridpilot.selector.paper import Decision, PaperSelector, Priority, Selector
 
-__all__ = ["PlanReport", "default_selector", "plan_problem", "selection_json"]
+__all__ = [
+    "SHIPPED",
+    "PlanReport",
+    "default_selector",
+    "plan_batch",
+    "plan_problem",
+    "selection_json",
+    "selector_named",
+    "shipped_calibration",
+]
+
+
+#: Name of the shipped calibration, as replies state which selector decided.
+SHIPPED = "shipped-default"
+
+
+@functools.cache
+def shipped_calibration() -> CalibrationModel:
+    """The calibration that ships with the package (``default_calibration.json``),
+    fitted on the paper presets and the MovingAI sample maps; its provenance is in
+    the file next to the model."""
+    text = resources.files("gridpilot.selector").joinpath("default_calibration.json").read_text()
+    return CalibrationModel.from_json(json.loads(text)["model"])
 
 
 def default_selector() -> Selector:
-    """The selector used where no calibration is active."""
-    return PaperSelector()
+    """The selector used where no calibration is active: the shipped calibration.
+
+    The paper's Algorithm 1 stays available by name (:func:`selector_named`).
+    """
+    return CalibratedSelector(shipped_calibration(), SHIPPED)
+
+
+def selector_named(name: str) -> Selector:
+    """``"default"`` (the shipped calibration) or ``"paper"`` (the paper's rule)."""
+    if name == "paper":
+        return PaperSelector()
+    if name == "default":
+        return default_selector()
+    raise InputError(f"unknown selector {name!r}; choose default or paper")
 
 
 def selection_json(decision: Decision | None) -> dict[str, Any]:
@@ -136,3 +175,45 @@ def plan_problem(
     parsed = chosen.parse_params(dict(params or {}))
     outcome = plan_once(chosen, problem, parsed, budget or Budget(), memory=memory)
     return PlanReport.of(chosen.name, outcome, decision)
+
+
+def plan_batch(
+    registry: Registry,
+    grid: Grid,
+    queries: Sequence[tuple[Cell, Cell]],
+    *,
+    planner: str | None = None,
+    priority: Priority | str | None = None,
+    params: Mapping[str, Any] | None = None,
+    budget: Budget | None = None,
+    selector: Selector | None = None,
+    movement: Movement = Movement.OCTILE,
+    heuristic: Heuristic = Heuristic.OCTILE,
+) -> list[PlanReport | GridpilotError]:
+    """Many ``(start, goal)`` queries on one grid, in order: a report each, or the typed
+    error of a query that cannot be planned (it fails alone). Params are parsed once
+    per planner."""
+    if (planner is None) == (priority is None):
+        raise InputError("give exactly one of planner= (a name) or priority= (for the selector)")
+    chosen_selector = selector or default_selector()
+    parsed: dict[str, Any] = {}
+    out: list[PlanReport | GridpilotError] = []
+    for start, goal in queries:
+        problem = Problem(grid, start, goal, movement, heuristic)
+        try:
+            problem.check()
+            decision = None
+            name = planner
+            if priority is not None:
+                decision = chosen_selector.select(problem, Priority(priority))
+                name = decision.planner
+            assert name is not None
+            chosen = registry.get(name)
+            if name not in parsed:
+                parsed[name] = chosen.parse_params(dict(params or {}))
+            outcome = plan_once(chosen, problem, parsed[name], budget or Budget())
+        except GridpilotError as exc:
+            out.append(exc)
+            continue
+        out.append(PlanReport.of(name, outcome, decision))
+    return out

@@ -22,6 +22,7 @@ from gridpilot import plugins
 from gridpilot.benchmarks.db.base import make_engine, make_session_factory
 from gridpilot.benchmarks.db.migrate import head_revision, is_at_head, upgrade
 from gridpilot.service import routes
+from gridpilot.service.compile_note import FIRST_COMPILE_S, kernel_cache_is_cold
 from gridpilot.service.executor import PlanExecutor
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.problems import install_problem_handlers
@@ -29,7 +30,7 @@ from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.settings import Settings
 from gridpilot.service.state import MapCache, ServiceState
 from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
-from gridpilot.service.warmup import FIRST_COMPILE_S, Warmup, kernel_cache_is_cold
+from gridpilot.service.warmup import Warmup
 from gridpilot.service.worker import load_planners
 
 __all__ = ["create_app"]

@@ -1,15 +1,21 @@
-"""HTTP load benchmark of the plan service (httpx async client, loopback).
+"""HTTP load benchmark of the plan service, against a floor route of the same app.
 
-Prints p50/p95/p99 latency and throughput for three workloads: 100x100 inline A*
-plans, 100x100 priority plans through the selector, and 1000x1000 plans by map_id.
-Without ``--url`` it starts its own ``gridpilot serve`` on a free loopback port in a
-temporary directory. ``python -m gridpilot.service.loadbench --help``.
+Workloads, each measured in several rounds on one server and reported as medians of
+the rounds: the floor (``POST /v1/floor``, a constant body of a small plan reply's
+size), a 1x4 A* plan, 100x100 A* plans (random, density 0.25, start-goal distance
+about 70), batches of MovingAI scenarios (bucket <= 10) on a 512x512 sample map,
+and ``/healthz`` while four plans run to the server's maximum time limit.
+``--fresh-start`` also times a start with an empty numba cache. The load client is
+a minimal asyncio HTTP/1.1 client (pre-encoded requests on keep-alive connections),
+so the client costs little of the cores it shares with the server. A route the
+server lacks (an older version) is reported as such. ``--help`` for the options.
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import json
 import os
 import socket
 import statistics
@@ -17,175 +23,225 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import httpx
 import numpy as np
 
+from gridpilot.plugins.formats import read_movingai_map, read_scenarios
 from gridpilot.plugins.grid import Grid
 
-__all__ = ["Workload", "WorkloadResult", "main", "run_workloads"]
+__all__ = ["Row", "main"]
+
+#: The server's time-limit ceiling in the started server: the "long plans" run to it.
+MAX_TIME_LIMIT_MS = 1000
 
 
 @dataclass(frozen=True, slots=True)
-class WorkloadResult:
-    """Latencies (ms) and throughput of one workload."""
+class Row:
+    """Medians over rounds of one workload."""
 
     name: str
     requests: int
     errors: int
     p50_ms: float
-    p95_ms: float
     p99_ms: float
-    throughput_rps: float
-    solve_p50_ms: float = float("nan")  #: the planner's own solving_time_ms
+    rate: float  #: requests (or queries) per second
+    unit: str = "req/s"
     note: str = ""
 
 
-@dataclass(frozen=True, slots=True)
-class Workload:
-    """A name and a request body factory (called with the request's index)."""
+class Connection:
+    """One keep-alive HTTP/1.1 connection; ``request`` returns (status, body)."""
 
-    name: str
-    body: Callable[[int], dict[str, Any]]
+    def __init__(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        self.reader, self.writer = reader, writer
+
+    @classmethod
+    async def open(cls, host: str, port: int) -> Connection:
+        reader, writer = await asyncio.open_connection(host, port)
+        return cls(reader, writer)
+
+    async def request(self, raw: bytes) -> tuple[int, bytes]:
+        self.writer.write(raw)
+        head = await self.reader.readuntil(b"\r\n\r\n")
+        status = int(head[9:12])
+        length = 0
+        for line in head.split(b"\r\n"):
+            if line[:15].lower() == b"content-length:":
+                length = int(line[15:])
+        return status, await self.reader.readexactly(length)
+
+    def close(self) -> None:
+        self.writer.close()
 
 
-def _random_grid(side: int, density: float, seed: int) -> Grid:
-    rng = np.random.default_rng(seed)
-    return Grid(rng.random((side, side)) < density)
+def encode(method: str, path: str, body: Any = None) -> bytes:
+    """A pre-encoded request."""
+    data = b"" if body is None else json.dumps(body).encode()
+    head = f"{method} {path} HTTP/1.1\r\nHost: bench\r\nContent-Length: {len(data)}\r\n"
+    if body is not None:
+        head += "Content-Type: application/json\r\n"
+    return head.encode() + b"\r\n" + data
 
 
-def _endpoints(grid: Grid, count: int, seed: int) -> list[tuple[dict[str, int], dict[str, int]]]:
-    rng = np.random.default_rng(seed)
-    free = np.argwhere(~grid.blocked)  # (y, x)
-    picks = free[rng.integers(0, len(free), size=(count, 2))]
-    return [({"x": int(s[1]), "y": int(s[0])}, {"x": int(g[1]), "y": int(g[0])}) for s, g in picks]
-
-
-def _percentile(values: Sequence[float], q: float) -> float:
-    return float(np.percentile(np.asarray(values), q)) if values else float("nan")
-
-
-async def _run(
-    client: httpx.AsyncClient, workload: Workload, requests: int, concurrency: int
-) -> WorkloadResult:
+async def _load(
+    host: str, port: int, requests: Sequence[bytes], concurrency: int
+) -> tuple[list[float], int, float, list[bytes]]:
+    """Send ``requests`` over ``concurrency`` connections: latencies, errors, wall time and
+    the bodies of the failed requests."""
+    conns = [await Connection.open(host, port) for _ in range(concurrency)]
     latencies: list[float] = []
-    solving: list[float] = []
+    bodies: list[bytes] = []
     errors = 0
-    counter = iter(range(requests))
-    statuses: dict[int, int] = {}
+    work = iter(requests)
 
-    async def worker() -> None:
+    async def drive(conn: Connection) -> None:
         nonlocal errors
-        for i in counter:
-            body = workload.body(i)
-            started = time.perf_counter()
-            response = await client.post("/v1/plan", json=body)
-            latencies.append((time.perf_counter() - started) * 1000)
-            statuses[response.status_code] = statuses.get(response.status_code, 0) + 1
-            if response.status_code != 200:
+        for raw in work:
+            t0 = time.perf_counter()
+            status, body = await conn.request(raw)
+            latencies.append((time.perf_counter() - t0) * 1000)
+            if status != 200:
                 errors += 1
-            else:
-                solving.append(response.json()["metrics"]["solving_time_ms"])
+                bodies.append(body)
 
-    started = time.perf_counter()
-    await asyncio.gather(*(worker() for _ in range(concurrency)))
-    wall = time.perf_counter() - started
-    note = "" if not errors else f"statuses {dict(sorted(statuses.items()))}"
-    return WorkloadResult(
-        workload.name,
-        requests,
-        errors,
-        _percentile(latencies, 50),
-        _percentile(latencies, 95),
-        _percentile(latencies, 99),
-        requests / wall,
-        _percentile(solving, 50),
-        note,
-    )
+    t0 = time.perf_counter()
+    await asyncio.gather(*(drive(c) for c in conns))
+    wall = time.perf_counter() - t0
+    for c in conns:
+        c.close()
+    return latencies, errors, wall, bodies
 
 
-async def run_workloads(
-    url: str, *, requests: int, concurrency: int, big_requests: int, measure_memory: bool
-) -> list[WorkloadResult]:
-    """Warm up, then run the three workloads one after the other."""
-    small = _random_grid(100, 0.2, seed=1)
-    small_pairs = _endpoints(small, 512, seed=2)
-    rows = small.to_rows()
-    big = _random_grid(1000, 0.2, seed=3)
-    big_pairs = _endpoints(big, 256, seed=4)
-    limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
-    async with httpx.AsyncClient(base_url=url, timeout=120, limits=limits) as client:
-        stored = await client.post(
-            "/v1/maps", json={"width": 1000, "height": 1000, "bits": big.to_bits()}
-        )
-        stored.raise_for_status()
-        map_id = stored.json()["id"]
-        planners = {p["name"] for p in (await client.get("/v1/planners")).json()["planners"]}
-
-        def inline(i: int, **extra: Any) -> dict[str, Any]:
-            start, goal = small_pairs[i % len(small_pairs)]
-            return {
-                "grid": {"rows": rows},
-                "start": start,
-                "goal": goal,
-                "measure_memory": measure_memory,
-                **extra,
-            }
-
-        def by_map(i: int) -> dict[str, Any]:
-            start, goal = big_pairs[i % len(big_pairs)]
-            return {
-                "map_id": map_id,
-                "start": start,
-                "goal": goal,
-                "planner": "astar",
-                "measure_memory": measure_memory,
-            }
-
-        workloads = [
-            (Workload("100x100 inline astar", lambda i: inline(i, planner="astar")), requests),
-            (
-                Workload(
-                    "100x100 priority=solving_time", lambda i: inline(i, priority="solving_time")
-                ),
-                requests,
-            ),
-            (Workload("1000x1000 map_id astar", by_map), big_requests),
-        ]
-        results = []
-        for workload, count in workloads:
-            if "priority" in workload.name and not {"arastar", "rtaastar"} & planners:
-                results.append(
-                    WorkloadResult(
-                        workload.name,
-                        0,
-                        0,
-                        *(float("nan"),) * 4,
-                        note="arastar/rtaastar not installed",
-                    )
-                )
-                continue
-            await _run(client, workload, min(count, 50), concurrency)  # warm connections
-            results.append(await _run(client, workload, count, concurrency))
-        return results
+def _pct(values: Sequence[float], q: float) -> float:
+    return float(np.percentile(values, q)) if values else float("nan")
 
 
-def format_table(results: Sequence[WorkloadResult], concurrency: int) -> str:
-    header = (
-        f"{'workload':32} {'requests':>8} {'errors':>6} {'p50 ms':>8} {'p95 ms':>8} "
-        f"{'p99 ms':>8} {'req/s':>8} {'solve p50':>9}"
-    )
-    lines = [f"concurrency {concurrency}", header, "-" * len(header)]
-    for r in results:
+async def _rounds(
+    name: str, host: str, port: int, requests: Sequence[bytes], *, concurrency: int,
+    rounds: int, per_request: int = 1, unit: str = "req/s",
+) -> Row:  # fmt: skip
+    await _load(host, port, requests[: max(concurrency, len(requests) // 10)], concurrency)
+    p50, p99, rate, errors, note = [], [], [], 0, ""
+    for _ in range(rounds):
+        lat, err, wall, bodies = await _load(host, port, requests, concurrency)
+        p50.append(_pct(lat, 50))
+        p99.append(_pct(lat, 99))
+        rate.append(len(requests) * per_request / wall)
+        errors += err
+        if bodies and not note:
+            note = bodies[0][:120].decode(errors="replace")
+    med = statistics.median
+    return Row(name, len(requests), errors, med(p50), med(p99), med(rate), unit, note)
+
+
+def _random_problem(side: int, density: float, distance: float, seed: int) -> dict[str, Any]:
+    rng = np.random.default_rng(seed)
+    grid = Grid(rng.random((side, side)) < density)
+    free = np.argwhere(~grid.blocked)
+    while True:
+        (sy, sx), (gy, gx) = free[rng.integers(0, len(free), size=2)]
+        if abs(np.hypot(gx - sx, gy - sy) - distance) <= 3:
+            break
+    return {
+        "grid": {"rows": grid.to_rows()},
+        "start": {"x": int(sx), "y": int(sy)},
+        "goal": {"x": int(gx), "y": int(gy)},
+        "planner": "astar",
+    }
+
+
+def _sample_map(root: Path | None) -> Path | None:
+    if root is None:
+        return None
+    for path in sorted(root.rglob("*.map")):
+        scen = path.with_name(path.name + ".scen")
+        if scen.exists() and "512" in path.read_text()[:60] and "maze" not in path.name:
+            return path
+    return None
+
+
+async def _long_plans(host: str, port: int, rounds: int) -> Row:
+    # A 2048x2048 open grid whose goal is walled in: a search that floods about
+    # four million cells runs until the server's time-limit ceiling stops it.
+    side = 2048
+    blocked = np.zeros((side, side), dtype=bool)
+    blocked[side - 3, side - 3 :] = blocked[side - 3 :, side - 3] = True
+    bits = __import__("base64").b64encode(np.packbits(blocked).tobytes()).decode()
+    body = {
+        "grid": {"width": side, "height": side, "bits": bits},
+        "start": {"x": 0, "y": 0},
+        "goal": {"x": side - 1, "y": side - 1},
+        "planner": "dijkstra",
+        "time_limit_ms": MAX_TIME_LIMIT_MS,
+    }
+    raw = encode("POST", "/v1/plan", body)
+    health = [encode("GET", "/healthz")] * 400
+    p99s, p50s = [], []
+    for _ in range(rounds):
+        long = asyncio.gather(*(_load(host, port, [raw], 1) for _ in range(4)))
+        await asyncio.sleep(0.2)  # the four plans are running
+        lat, _, _, _ = await _load(host, port, health[:200], 1)
+        p50s.append(_pct(lat, 50))
+        p99s.append(_pct(lat, 99))
+        await long
+    return Row(
+        "/healthz during 4 long plans", 200, 0, statistics.median(p50s),
+        statistics.median(p99s), float("nan"), note=f"plans to {MAX_TIME_LIMIT_MS} ms",
+    )  # fmt: skip
+
+
+async def run(host: str, port: int, args: argparse.Namespace) -> list[Row]:
+    tiny = {"grid": {"rows": ["...."]}, "start": {"x": 0, "y": 0}, "goal": {"x": 3, "y": 0},
+            "planner": "astar"}  # fmt: skip
+    mid = [_random_problem(100, 0.25, 70.0, seed) for seed in range(16)]
+    rows = [
+        await _rounds("floor (POST /v1/floor)", host, port,
+                      [encode("POST", "/v1/floor", tiny)] * args.requests, concurrency=1,
+                      rounds=args.rounds),
+        await _rounds("1x4 astar plan", host, port, [encode("POST", "/v1/plan", tiny)] *
+                      args.requests, concurrency=1, rounds=args.rounds),
+        await _rounds("100x100 astar, c=4", host, port,
+                      [encode("POST", "/v1/plan", mid[i % 16]) for i in range(args.requests)],
+                      concurrency=4, rounds=args.rounds),
+    ]  # fmt: skip
+    sample = _sample_map(args.movingai)
+    if sample is None:
+        rows.append(Row("batch", 0, 0, *(float("nan"),) * 3, note="no MovingAI map (--movingai)"))
+    else:
+        grid = read_movingai_map(sample)
+        scens = [s for s in read_scenarios(sample.with_name(sample.name + ".scen"), grid)
+                 if s.bucket <= 10]  # fmt: skip
+        queries = [{"start": {"x": s.start[0], "y": s.start[1]},
+                    "goal": {"x": s.goal[0], "y": s.goal[1]}} for s in scens]  # fmt: skip
+        queries = (queries * (1 + 1000 // len(queries)))[:1000]
+        conn = await Connection.open(host, port)
+        bits = __import__("base64").b64encode(np.packbits(grid.blocked).tobytes()).decode()
+        up = {"width": grid.width, "height": grid.height, "bits": bits}
+        status, body = await conn.request(encode("POST", "/v1/maps", up))
+        conn.close()
+        assert status in (200, 201), body[:200]
+        map_id = json.loads(body)["id"]
+        raw = encode("POST", f"/v1/maps/{map_id}/plans", {"queries": queries, "planner": "astar"})
+        name = f"batch 1000 astar, {sample.stem}"
+        rows.append(await _rounds(name, host, port, [raw] * 5, concurrency=1,
+                                  rounds=args.rounds, per_request=1000, unit="q/s"))  # fmt: skip
+    rows.append(await _long_plans(host, port, args.rounds))
+    return rows
+
+
+def format_table(rows: Sequence[Row]) -> str:
+    head = f"{'workload':38} {'n':>5} {'err':>4} {'p50 ms':>8} {'p99 ms':>8} {'rate':>10}"
+    lines = [head, "-" * len(head)]
+    for r in rows:
         note = f"  {r.note}" if r.note else ""
-        lines.append(
-            f"{r.name:32} {r.requests:8d} {r.errors:6d} {r.p50_ms:8.2f} {r.p95_ms:8.2f} "
-            f"{r.p99_ms:8.2f} {r.throughput_rps:8.1f} {r.solve_p50_ms:9.2f}{note}"
-        )
+        lines.append(f"{r.name:38} {r.requests:5d} {r.errors:4d} {r.p50_ms:8.2f} "
+                     f"{r.p99_ms:8.2f} {r.rate:8.0f} {r.unit}{note}")  # fmt: skip
+    floor, tiny = rows[0], rows[1]
+    lines.append(f"1x4 plan p50 / floor p50: {tiny.p50_ms / floor.p50_ms:.2f}")
     return "\n".join(lines)
 
 
@@ -195,77 +251,93 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _start_server(workers: int, workdir: Path) -> tuple[subprocess.Popen[bytes], str]:
+def start_server(workdir: Path, env_extra: dict[str, str]) -> tuple[subprocess.Popen[bytes], int]:
+    """``gridpilot serve`` on a free loopback port in ``workdir`` (not waited for)."""
     port = _free_port()
     env = {k: v for k, v in os.environ.items() if k != "GRIDPILOT_DATABASE_URL"}
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "gridpilot.service.cli",
-            "serve",
-            "--port",
-            str(port),
-            "--workers",
-            str(workers),
-            "--log-level",
-            "warning",
-        ],
-        cwd=workdir,
-        env=env,
-    )
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 600
-    while time.monotonic() < deadline:
-        if process.poll() is not None:
-            raise RuntimeError(f"gridpilot serve exited with {process.returncode}")
+    env.update({"GRIDPILOT_MAX_TIME_LIMIT_MS": str(MAX_TIME_LIMIT_MS), **env_extra})
+    cmd = [sys.executable, "-m", "gridpilot.service.cli", "serve", "--port", str(port),
+           "--log-level", "warning"]  # fmt: skip
+    log = (workdir / "serve.log").open("wb")
+    return subprocess.Popen(cmd, cwd=workdir, env=env, stdout=log, stderr=log), port
+
+
+def _wait(port: int, path: str, timeout: float, body: Any = None) -> float | None:
+    """Seconds until ``path`` answers 200 (``None``: not within ``timeout``)."""
+    started = time.monotonic()
+    raw = encode("GET" if body is None else "POST", path, body)
+    while time.monotonic() - started < timeout:
         try:
-            if httpx.get(url + "/readyz", timeout=2).status_code == 200:
-                return process, url
-        except httpx.HTTPError:
+            with socket.create_connection(("127.0.0.1", port), timeout=2) as s:
+                s.sendall(raw)
+                if s.recv(16)[9:12] == b"200":
+                    return time.monotonic() - started
+        except OSError:
             pass
-        time.sleep(0.2)
-    process.kill()
-    raise RuntimeError("gridpilot serve did not become ready")
+        time.sleep(0.05)
+    return None
+
+
+def fresh_start(workdir: Path) -> str:
+    """Time ``gridpilot serve`` with an empty numba cache: /healthz, then an A* plan."""
+    cache = workdir / "numba-cache"
+    cache.mkdir()
+    started = time.monotonic()
+    process, port = start_server(workdir, {"NUMBA_CACHE_DIR": str(cache)})
+    try:
+        health = _wait(port, "/healthz", 120)
+        body = {"grid": {"rows": ["...."]}, "start": {"x": 0, "y": 0}, "goal": {"x": 3, "y": 0},
+                "planner": "astar"}  # fmt: skip
+        plan = _wait(port, "/v1/plan", 600, body)
+        ready = _wait(port, "/readyz", 900)
+    finally:
+        process.terminate()
+        process.wait(timeout=30)
+    total = time.monotonic() - started
+
+    def fmt(t: float | None) -> str:
+        return "not reached" if t is None else f"{t:.1f} s"
+
+    return (
+        f"fresh start (empty NUMBA_CACHE_DIR): /healthz after {fmt(health)}, first astar "
+        f"plan after {fmt(plan)}, /readyz 200 after {fmt(ready)} ({total:.0f} s in all)"
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m gridpilot.service.loadbench", description=__doc__
     )
-    parser.add_argument("--url", help="a running service (default: start one)")
-    parser.add_argument("--workers", type=int, default=2, help="workers of the started server")
-    parser.add_argument("--requests", type=int, default=2000, help="requests per 100x100 workload")
-    parser.add_argument("--big-requests", type=int, default=100, help="1000x1000 requests")
-    parser.add_argument("--concurrency", type=int, default=1, help="requests in flight")
-    parser.add_argument(
-        "--measure-memory", action="store_true", help="ask for memory_kb (an extra run each)"
-    )
+    parser.add_argument("--url", help="host:port of a running service (default: start one)")
+    parser.add_argument("--requests", type=int, default=2000, help="requests per round")
+    parser.add_argument("--rounds", type=int, default=3, help="rounds per workload")
+    parser.add_argument("--movingai", type=Path, default=os.environ.get("GRIDPILOT_MOVINGAI_DIR"),
+                        help="folder of MovingAI maps (for the batch workload)")  # fmt: skip
+    parser.add_argument("--fresh-start", action="store_true", help="also time a fresh start")
     args = parser.parse_args(argv)
-    process = None
     with tempfile.TemporaryDirectory(prefix="gridpilot-loadbench-") as tmp:
-        url = args.url
-        if url is None:
-            process, url = _start_server(args.workers, Path(tmp))
+        process = None
+        if args.url:
+            host, _, port_text = args.url.removeprefix("http://").partition(":")
+            port = int(port_text)
+        else:
+            host = "127.0.0.1"
+            process, port = start_server(Path(tmp), {})
+            if _wait(port, "/readyz", 1200) is None:
+                process.kill()
+                raise SystemExit("the server did not become ready")
         try:
-            results = asyncio.run(
-                run_workloads(
-                    url,
-                    requests=args.requests,
-                    concurrency=args.concurrency,
-                    big_requests=args.big_requests,
-                    measure_memory=args.measure_memory,
-                )
-            )
+            rows = asyncio.run(run(host, port, args))
         finally:
             if process is not None:
                 process.terminate()
                 process.wait(timeout=30)
-    print(format_table(results, args.concurrency))
-    print(
-        f"p50 median of the 100x100 rows: "
-        f"{statistics.median(r.p50_ms for r in results[:2] if r.requests):.2f} ms"
-    )
+        print(format_table(rows))
+        if args.fresh_start:
+            fresh = Path(tmp) / "fresh"
+            fresh.mkdir()
+            print(fresh_start(fresh))
+    print(f"load: {os.getloadavg()[0]:.1f} (1-min average), {os.cpu_count()} cores")
     return 0
 
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
-import os
 import threading
 import time
 from collections.abc import Sequence
@@ -26,30 +25,16 @@ from multiprocessing.queues import Queue
 from typing import Any
 
 from gridpilot.plugins.registry import Registry
+from gridpilot.service.compile_note import kernel_cache_is_cold
 from gridpilot.service.problems import PlannerCompilingError
 from gridpilot.service.worker import load_planners, warm_planner
 
-__all__ = ["COMPILING", "FIRST_COMPILE_S", "READY", "Warmup", "kernel_cache_is_cold"]
+__all__ = ["COMPILING", "READY", "Warmup"]
 
 log = logging.getLogger("gridpilot.warmup")
 
-#: Seconds a first compile of the built-ins takes on 2 shared cores (measured; the
-#: figure a first start announces).
-FIRST_COMPILE_S = 120
 READY = "ok"
 COMPILING = "compiling"
-
-
-def kernel_cache_is_cold() -> bool:
-    """Whether numba's on-disk cache lacks the A* kernel (a first run on this machine)."""
-    from gridpilot.plugins.kernels import best_first
-
-    kernel: Any = best_first._best_first_kernel
-    try:
-        index = kernel._cache._cache_file._index_path
-    except AttributeError:  # another numba layout: assume the cache may be cold
-        return True
-    return not os.path.exists(index)
 
 
 def _compile_in_child(extra: Sequence[str], names: Sequence[str], out: Queue[Any]) -> None:

@@ -183,10 +183,17 @@ def _cmd_planners(args: argparse.Namespace) -> int:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from gridpilot.plugins.contract import Problem
+    from gridpilot.plugins.errors import InputError
     from gridpilot.plugins.formats import load_grid_file
     from gridpilot.plugins.harness import measure
     from gridpilot.selector.planning import selection_json
+    from gridpilot.service.compile_note import announce_compile
 
+    announce_compile()
+    if args.batch is not None:
+        return _batch(args)
+    if args.start is None or args.goal is None:
+        raise InputError("give --start and --goal (or --batch FILE)")
     grid = load_grid_file(args.map, max_cells=args.max_cells)
     problem = Problem(
         grid, args.start, args.goal, Movement(args.movement), Heuristic(args.heuristic)
@@ -236,15 +243,28 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _selector(args: argparse.Namespace) -> Any:
+    """``--selector paper``: the paper's rule; else the active calibration in ``--db``,
+    else the shipped default calibration, as the service does."""
+    from gridpilot.benchmarks.calibration_store import active_selector
+    from gridpilot.selector.planning import selector_named
+
+    return selector_named("paper") if args.selector == "paper" else active_selector(url=args.db)
+
+
 def _decide(args: argparse.Namespace, problem: Any) -> Any:
-    """The selector's decision for ``--priority`` (``None`` when a planner is named):
-    the active calibration in ``--db``, else the paper's rule, as the service does."""
+    """The selector's decision for ``--priority`` (``None`` when a planner is named)."""
     if args.priority is None:
         return None
-    from gridpilot.benchmarks.calibration_store import active_selector
     from gridpilot.selector import Priority
 
-    return active_selector(url=args.db).select(problem, Priority(args.priority))
+    return _selector(args).select(problem, Priority(args.priority))
+
+
+def _batch(args: argparse.Namespace) -> int:
+    from gridpilot.service.cli.batch import run_batch
+
+    return run_batch(args, _selector(args) if args.priority else None)
 
 
 # --- gridpilot scen ---
@@ -301,10 +321,12 @@ def _cmd_scen(args: argparse.Namespace) -> int:
     from gridpilot.plugins.contract import Problem
     from gridpilot.plugins.errors import GridFormatError
     from gridpilot.plugins.formats import load_grid_file, read_scenarios, spread_over_buckets
+    from gridpilot.service.compile_note import announce_compile
 
     planner = _planner(args.planner)
     params = _params(planner, args.param)
     budget = _budget(args)
+    announce_compile()
     grid = load_grid_file(args.map, max_cells=args.max_cells)
     try:
         scenarios = read_scenarios(args.scen, grid)
@@ -380,15 +402,27 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
     p = subparsers.add_parser("plan", help="run one planner on one map and measure it")
     p.add_argument("--map", required=True, metavar="FILE", help="MovingAI .map or text rows")
-    p.add_argument("--start", required=True, type=parse_cell, metavar="X,Y")
-    p.add_argument("--goal", required=True, type=parse_cell, metavar="X,Y")
+    p.add_argument("--start", type=parse_cell, metavar="X,Y")
+    p.add_argument("--goal", type=parse_cell, metavar="X,Y")
+    p.add_argument(
+        "--batch",
+        metavar="FILE",
+        help='JSON {"queries": [{"start": {"x","y"}, "goal": {"x","y"}}, ...]}: plan each',
+    )
+    p.add_argument(
+        "--selector",
+        choices=("default", "paper"),
+        default="default",
+        help="with --priority: default (active calibration, else the shipped one) or paper "
+        "(the paper's Algorithm 1)",
+    )
     which = p.add_mutually_exclusive_group()
     which.add_argument("--planner", default=None, metavar="NAME", help="default: astar")
     which.add_argument(
         "--priority",
         choices=("path_cost", "memory", "solving_time"),
         default=None,
-        help="let the selector pick the planner (the active calibration, else the paper's rule)",
+        help="let the selector pick the planner (see --selector)",
     )
     p.add_argument(
         "--db",
