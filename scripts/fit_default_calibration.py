@@ -25,7 +25,7 @@ from gridpilot.benchmarks.db.base import make_engine, make_session_factory
 from gridpilot.plugins.contract import Family
 from gridpilot.plugins.registry import load_registry
 from gridpilot.selector import Priority
-from gridpilot.selector.calibrated import CalibrationModel, fit
+from gridpilot.selector.calibrated import CalibrationModel, fit, fit_tree
 
 
 def main() -> None:
@@ -38,7 +38,9 @@ def main() -> None:
     registry = load_registry()
     real_time = {i.name for i in registry if i.planner.family is Family.REAL_TIME}
     everyone = fit(observations, "tree")
-    planned = fit([o for o in observations if o.planner not in real_time], "tree")
+    # A leaf needs ten instances (three settings at three instances each): with fewer,
+    # an 8-instance A* leaf won the training fit and lost on every MovingAI map.
+    planned = fit_tree([o for o in observations if o.planner not in real_time], min_leaf=10)
     rules = dict(everyone.rules)
     rules[Priority.SOLVING_TIME] = planned.rules[Priority.SOLVING_TIME]
     model = CalibrationModel(
