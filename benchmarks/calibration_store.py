@@ -5,7 +5,7 @@ The selector layer (:mod:`gridpilot.selector`) knows no SQL; this module turns r
 functions, and stores a :class:`gridpilot.selector.calibrated.CalibrationModel` as JSON in the
 ``calibrations`` table with its provenance (method, sweeps, planner versions, when,
 evaluation scores). Exactly one calibration is active at a time, or none (then the
-service uses the paper's rule).
+service uses the shipped default calibration).
 
 Store functions take the session and keyword arguments; they flush, never commit.
 """
@@ -157,7 +157,7 @@ def activate_calibration(session: Session, *, calibration_id: int) -> Calibratio
 
 
 def get_active_calibration(session: Session) -> CalibrationRecord | None:
-    """The active calibration, or ``None`` (the paper's rule applies)."""
+    """The active calibration, or ``None`` (the shipped default calibration applies)."""
     return results.active_calibration(session)
 
 
@@ -173,8 +173,8 @@ def selector_for(record: CalibrationRecord) -> CalibratedSelector:
 
 def active_selector(*, url: str | None = None) -> Selector:
     """The selector the service would use on this database: its active calibration,
-    else the paper's rule. Never creates or migrates a database (a missing SQLite
-    file or a database without calibrations means the paper's rule)."""
+    else the shipped default. Never creates or migrates a database (a missing SQLite
+    file or a database without calibrations means the shipped default)."""
     url = url or default_database_url()
     parsed = make_url(url)
     on_disk = parsed.get_backend_name() == "sqlite" and parsed.database not in (

@@ -52,7 +52,9 @@ def main() -> None:
             problem = Problem(grid, sc.start, sc.goal)
             run: dict[str, float] = {}
             for info in registry:
-                m = measure(info.planner, problem, None, budget, repeats=args.repeats, memory=False)
+                m = measure(
+                    info.planner, problem, None, budget, repeats=args.repeats, memory=False
+                )
                 exhausted = m.metrics.status is Status.BUDGET_EXHAUSTED
                 run[info.name] = args.limit_ms if exhausted else m.metrics.solving_time_ms
                 times[info.name].append(run[info.name])

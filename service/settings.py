@@ -17,9 +17,9 @@ def _default_workers() -> int:
 
 
 def _default_threads() -> int:
-    # Threaded kernels release the GIL: one thread a core keeps every core busy, and
-    # a few more cover the Python around each plan (checks, encoding).
-    return max(2, min(16, 2 * (os.cpu_count() or 1)))
+    # Threaded kernels release the GIL: one thread a core keeps every core busy; more
+    # would only queue on the cores and starve the event loop (/healthz) of the GIL.
+    return max(2, min(16, os.cpu_count() or 1))
 
 
 class Settings(BaseSettings):

@@ -183,7 +183,6 @@ def _cmd_planners(args: argparse.Namespace) -> int:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from gridpilot.plugins.contract import Problem
-    from gridpilot.plugins.errors import InputError
     from gridpilot.plugins.formats import load_grid_file
     from gridpilot.plugins.harness import measure
     from gridpilot.selector.planning import selection_json
@@ -192,8 +191,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     announce_compile()
     if args.batch is not None:
         return _batch(args)
-    if args.start is None or args.goal is None:
-        raise InputError("give --start and --goal (or --batch FILE)")
+    missing = [f"--{k}" for k in ("start", "goal") if getattr(args, k) is None]
+    if missing:  # required unless --batch: argparse's own message and exit code
+        args.parser.error(f"the following arguments are required: {', '.join(missing)}")
     grid = load_grid_file(args.map, max_cells=args.max_cells)
     problem = Problem(
         grid, args.start, args.goal, Movement(args.movement), Heuristic(args.heuristic)
@@ -446,7 +446,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     _add_planner_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(handler=_cmd_plan)
+    p.set_defaults(handler=_cmd_plan, parser=p)
 
     p = subparsers.add_parser(
         "scen", help="check a planner against a MovingAI .scen file's optimal lengths"

@@ -26,6 +26,20 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(handler=serve)
 
 
+def _log_to_stderr(level: str) -> None:
+    # uvicorn configures only its own loggers: without this, the compile progress
+    # of a first start (gridpilot.warmup) would not reach the console.
+    import logging
+
+    logger = logging.getLogger("gridpilot")
+    if not logger.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter("%(levelname)s:     %(name)s: %(message)s"))
+        logger.addHandler(handler)
+        logger.propagate = False
+    logger.setLevel(level.upper())
+
+
 def serve(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -39,6 +53,7 @@ def serve(args: argparse.Namespace) -> int:
     if args.db is not None:
         overrides["database_url"] = args.db
     settings = Settings(**overrides)
+    _log_to_stderr(args.log_level)
     uvicorn.run(
         create_app(settings),
         host=settings.host,

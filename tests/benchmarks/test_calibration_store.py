@@ -101,13 +101,13 @@ def test_calibrate_without_results_says_so(session: Session) -> None:
 
 def test_active_selector_reads_the_database_without_creating_one(tmp_path: Path) -> None:
     missing = tmp_path / "absent.sqlite3"
-    assert active_selector(url=f"sqlite:///{missing}").name == "paper"
+    assert active_selector(url=f"sqlite:///{missing}").name == "shipped-default"
     assert not missing.exists()
     url = f"sqlite:///{tmp_path / 'db.sqlite3'}"
     engine = make_engine(url)
     upgrade(engine)
     with make_session_factory(engine).begin() as s:
-        assert active_selector(url=url).name == "paper"
+        assert active_selector(url=url).name == "shipped-default"
         sweep = add_sweep(s, times={"astar": 1.0, "dijkstra": 2.0})
         record = calibrate(s, sweep_ids=[sweep], evaluate=False, activate=True).record
     engine.dispose()

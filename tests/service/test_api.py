@@ -130,6 +130,7 @@ def test_select_follows_the_paper_rule(
         "start": {"x": 0, "y": 0},
         "goal": {"x": distance, "y": 0},
         "priority": priority,
+        "selector": "paper",
     }
     response = client.post("/v1/select", json=body)
     assert response.status_code == 200, response.text
@@ -145,7 +146,8 @@ def test_select_follows_the_paper_rule(
 
 
 def test_priority_plan_runs_the_selected_planner(client: InProcess) -> None:
-    response = client.post("/v1/plan", json=plan_body(planner=None, priority="solving_time"))
+    body = plan_body(planner=None, priority="solving_time", selector="paper")
+    response = client.post("/v1/plan", json=body)
     installed = {p["name"] for p in client.get("/v1/planners").json()["planners"]}
     if "arastar" not in installed:
         body = assert_problem(response, 422, "unknown_planner")
@@ -154,6 +156,13 @@ def test_priority_plan_runs_the_selected_planner(client: InProcess) -> None:
     assert response.status_code == 200, response.text
     assert response.json()["planner"] == "arastar"
     assert response.json()["selection"]["thresholds"] == {"D": 140.0}
+
+
+def test_priority_plan_by_default_uses_the_shipped_calibration(client: InProcess) -> None:
+    response = client.post("/v1/plan", json=plan_body(planner=None, priority="solving_time"))
+    assert response.status_code == 200, response.text
+    assert response.json()["selection"]["selector"] == "shipped-default"
+    assert response.json()["planner"] == "jps"  # its solving_time rule is one leaf
 
 
 def test_planners_listing(client: InProcess) -> None:

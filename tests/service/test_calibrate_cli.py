@@ -69,6 +69,9 @@ def test_plan_by_priority_uses_the_active_calibration(
     plan = ["plan", "--map", str(grid), "--start", "0,0", "--goal", "7,2", "--no-memory"]
     by_priority = [*plan, "--priority", "solving_time", "--db", url]
     assert main([*by_priority, "--json"]) == 0
+    shipped = json.loads(capsys.readouterr().out)
+    assert shipped["selection"]["selector"] == "shipped-default"
+    assert main([*by_priority, "--selector", "paper", "--json"]) == 0
     paper = json.loads(capsys.readouterr().out)
     assert paper["planner"] == "arastar" and paper["selection"]["selector"] == "paper"
 

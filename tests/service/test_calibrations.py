@@ -50,7 +50,7 @@ def test_pick_follows_the_active_calibration_and_survives_restart(
     client = InProcess(create_app(make_settings(tmp)))
     try:
         assert client.get("/v1/calibrations").json() == []
-        assert pick(client)["selection"]["selector"] == "paper"
+        assert pick(client)["selection"]["selector"] == "shipped-default"
 
         made = client.post(
             "/v1/calibrations", json={"sweeps": [astar_sweep], "activate": True, "evaluate": True}

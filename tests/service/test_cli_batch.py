@@ -47,7 +47,9 @@ def test_plan_batch_bad_file_exits_2(
     assert "batch query 0" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize(("selector", "name"), [("paper", "paper"), ("default", "shipped-default")])
+@pytest.mark.parametrize(
+    ("selector", "name"), [("paper", "paper"), ("default", "shipped-default")]
+)
 def test_plan_selector_is_named_in_the_reply(
     tmp_path: Path,
     rows_map: Path,
@@ -56,8 +58,8 @@ def test_plan_selector_is_named_in_the_reply(
     name: str,
 ) -> None:
     db = f"sqlite:///{tmp_path / 'none.sqlite3'}"  # absent: no calibration is active
-    args = ["plan", "--map", str(rows_map), "--start", "0,0", "--goal", "3,2",
-            "--priority", "solving_time", "--selector", selector, "--db", db, "--json"]  # fmt: skip
+    args = ["plan", "--map", str(rows_map), "--start", "0,0", "--goal", "3,2", "--json",
+            "--priority", "solving_time", "--selector", selector, "--db", db]  # fmt: skip
     assert main(args) == 0
     assert json.loads(capsys.readouterr().out)["selection"]["selector"] == name
 

@@ -137,7 +137,9 @@ def test_a_planner_still_compiling_is_a_503_with_retry_after(client: InProcess) 
     assert client.get("/readyz").json()["status"] == "ready"
 
 
-@pytest.mark.parametrize(("selector", "name"), [("paper", "paper"), ("default", "shipped-default")])
+@pytest.mark.parametrize(
+    ("selector", "name"), [("paper", "paper"), ("default", "shipped-default")]
+)
 def test_select_says_which_selector_decided(client: InProcess, selector: str, name: str) -> None:
     body, _ = _random_body(1)
     del body["planner"]
