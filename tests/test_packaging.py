@@ -126,7 +126,7 @@ def test_facade_loads_a_map_and_plans_by_priority(tmp_path: Path) -> None:
     assert str(result.status) == "found"
     assert tuple(result.path[0]) == (0, 0) and tuple(result.path[-1]) == (4, 2)
     reply = result.to_json()
-    assert set(reply) == {"status", "planner", "path", "metrics", "selection"}
+    assert set(reply) == {"status", "planner", "path", "metrics", "measured", "selection"}
     assert reply["selection"]["method"] == "selector" and reply["selection"]["rule"]
 
 
