@@ -51,8 +51,10 @@ __all__ = [
     "PROBLEMS",
     "PROBLEM_MEDIA_TYPE",
     "ROUTING_CODES",
+    "BatchTooLargeError",
     "BodyTooLargeError",
     "MapNotFoundError",
+    "PlannerCompilingError",
     "PlannerNotFoundError",
     "ServiceUnavailableError",
     "SessionGridTooLargeError",
@@ -65,6 +67,7 @@ __all__ = [
     "WorkerLostError",
     "install_problem_handlers",
     "problem_body",
+    "problem_of",
     "problem_response",
 ]
 
@@ -154,6 +157,24 @@ class SessionLimitError(ServiceUnavailableError):
         super().__init__(
             f"all {limit} replanning sessions are open; delete one (DELETE /v1/sessions/{{id}}) "
             "or retry when idle ones expire"
+class PlannerCompilingError(ServiceUnavailableError):
+    """The planner's kernels are still compiling at start; retry after ``retry_after_s``."""
+
+    def __init__(self, planner: str, pending: int, total: int, retry_after_s: int):
+        super().__init__(
+            f"planner {planner!r} is still compiling (compiling {pending} of {total} planners, "
+            f"first start on this machine); retry in about {retry_after_s} s, or see /readyz"
+        )
+        self.planner = planner
+        self.retry_after_s = retry_after_s
+
+
+class BatchTooLargeError(InputError):
+    """A batch holds more queries than the server's ``max_batch_queries`` setting."""
+
+    def __init__(self, count: int, limit: int):
+        super().__init__(
+            f"the batch has {count} queries, over the server's limit of {limit}; split it"
         )
         self.limit = limit
 
@@ -207,6 +228,8 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     SessionLostError: (410, "session_lost"),
     SessionLimitError: (503, "too_many_sessions"),
     SessionGridTooLargeError: (422, "session_grid_too_large"),
+    PlannerCompilingError: (503, "planner_compiling"),
+    BatchTooLargeError: (422, "batch_too_large"),
     RequestValidationError: (422, "validation_error"),
     EmptySweepError: (422, "empty_sweep"),
     CalibrationNotFoundError: (404, "calibration_not_found"),
@@ -275,7 +298,9 @@ def _extras(exc: BaseException) -> dict[str, Any]:
         return {"installed": exc.installed}
     if isinstance(exc, UnsupportedMovementError | UnsupportedHeuristicError):
         return {"supported": exc.supported}
-    if isinstance(exc, BodyTooLargeError | TimeLimitError | SessionLimitError):
+    if isinstance(exc, PlannerCompilingError):
+        return {"planner": exc.planner}
+    if isinstance(exc, BodyTooLargeError | TimeLimitError | SessionLimitError | BatchTooLargeError):
         return {"limit": exc.limit}
     return {}
 
@@ -293,9 +318,16 @@ def _jsonable_errors(errors: Any) -> list[dict[str, Any]]:
     return out
 
 
+def problem_of(exc: BaseException) -> dict[str, Any]:
+    """The problem document for ``exc`` (as one item of a batch reports it)."""
+    status, code = lookup(exc)
+    return problem_body(status, code, str(exc), **_extras(exc))
+
+
 def error_response(exc: BaseException) -> JSONResponse:
     status, code = lookup(exc)
-    headers = {"Retry-After": "1"} if status == 503 else None
+    retry = exc.retry_after_s if isinstance(exc, PlannerCompilingError) else 1
+    headers = {"Retry-After": str(retry)} if status == 503 else None
     return problem_response(status, code, str(exc), headers=headers, **_extras(exc))
 
 

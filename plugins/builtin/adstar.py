@@ -10,7 +10,7 @@ from typing import ClassVar, Self
 import numpy as np
 import pydantic
 
-from gridpilot.plugins.capabilities import Capabilities, ParamRole, SessionKind, role
+from gridpilot.plugins.capabilities import Capabilities, Execution, ParamRole, SessionKind, role
 from gridpilot.plugins.contract import (
     EMPTY_PATH,
     Budget,
@@ -254,7 +254,9 @@ class ADStarPlanner(Planner):
     description: ClassVar[str] = (
         "AD*: anytime dynamic A*, falling epsilon, replans after cell changes and start moves"
     )
-    capabilities: ClassVar[Capabilities] = Capabilities(session=SessionKind.MOVING_START)
+    capabilities: ClassVar[Capabilities] = Capabilities(
+        execution=Execution.THREAD, session=SessionKind.MOVING_START
+    )
 
     class Params(Planner.Params):
         initial_epsilon: float = pydantic.Field(

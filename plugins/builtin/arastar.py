@@ -6,7 +6,7 @@ from typing import ClassVar, Self
 
 import pydantic
 
-from gridpilot.plugins.capabilities import ParamRole, role
+from gridpilot.plugins.capabilities import Capabilities, Execution, ParamRole, role
 from gridpilot.plugins.contract import Budget, Family, Planner, PlannerParams, PlanResult, Problem
 from gridpilot.plugins.kernels.arastar import plan_arastar
 
@@ -72,6 +72,7 @@ class ARAStarPlanner(Planner[ARAStarParams]):
     description: ClassVar[str] = (
         "ARA*: anytime weighted A* with falling epsilon, reusing work between passes"
     )
+    capabilities: ClassVar[Capabilities] = Capabilities(execution=Execution.THREAD)
 
     Params = ARAStarParams
 

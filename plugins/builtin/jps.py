@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from gridpilot.plugins.capabilities import Capabilities
+from gridpilot.plugins.capabilities import Capabilities, Execution
 from gridpilot.plugins.contract import (
     Budget,
     Family,
@@ -41,7 +41,9 @@ class JPSPlanner(Planner[PlannerParams]):
     family: ClassVar[Family] = Family.OPTIMAL
     description: ClassVar[str] = "JPS: jump point search, optimal A* without symmetric paths"
     #: The no-corner-cutting, 8-connected model only: the jump rules are its rules.
-    capabilities: ClassVar[Capabilities] = Capabilities(movements=frozenset({Movement.OCTILE}))
+    capabilities: ClassVar[Capabilities] = Capabilities(
+        execution=Execution.THREAD, movements=frozenset({Movement.OCTILE})
+    )
 
     Params = PlannerParams
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+from gridpilot.plugins.capabilities import Capabilities, Execution
 from gridpilot.plugins.contract import Budget, Family, PlanResult, Problem
 from gridpilot.plugins.kernels.realtime import LEARN_RTAA, LookaheadParams, plan_realtime
 from gridpilot.plugins.kernels.realtime_agent import SteppingPlanner
@@ -33,6 +34,7 @@ class RTAAStarPlanner(SteppingPlanner):
     family: ClassVar[Family] = Family.REAL_TIME
     rule: ClassVar[int] = LEARN_RTAA
     description: ClassVar[str] = "RTAA*: real-time adaptive A*, A* lookahead, f-based learning"
+    capabilities: ClassVar[Capabilities] = Capabilities(execution=Execution.THREAD)
 
     Params = LookaheadParams
 

@@ -56,7 +56,7 @@ def key_of(
     return g[s] + h, g[s]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def update_state(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
     goal: int, start: int, eps: float, pass_id: int, s: int,
@@ -98,7 +98,7 @@ def update_state(
     counters[SIZE] = size
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def improve_path(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
     goal: int, start: int, eps: float, pass_id: int,
@@ -152,7 +152,7 @@ def improve_path(
     return FOUND if not costs_differ(g[start], rhs[start]) else EXHAUSTED
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def rekey(
     wp: int, hkind: int, start: int, eps: float, g: F64, rhs: F64, incons_flag: U8,
     incons: I32, k1: F64, k2: F64, items: I32, pos: I32, counters: I64,
@@ -186,7 +186,7 @@ def rekey(
     counters[SIZE] = size
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def trace(bp: I32, start: int, goal: int, out: I64) -> int:
     """The ``bp`` chain from ``start`` to ``goal`` into ``out``; its length, or -1 if broken."""
     n = 0

@@ -192,7 +192,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from gridpilot.plugins.formats import load_grid_file
     from gridpilot.plugins.harness import measure
     from gridpilot.selector.planning import selection_json
+    from gridpilot.service.compile_note import announce_compile
 
+    announce_compile()
+    if args.batch is not None:
+        return _batch(args)
+    missing = [f"--{k}" for k in ("start", "goal") if getattr(args, k) is None]
+    if missing:  # required unless --batch: argparse's own message and exit code
+        args.parser.error(f"the following arguments are required: {', '.join(missing)}")
     grid = load_grid_file(args.map, max_cells=args.max_cells)
     problem = Problem(
         grid, args.start, args.goal, Movement(args.movement), Heuristic(args.heuristic)
@@ -242,15 +249,28 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _selector(args: argparse.Namespace) -> Any:
+    """``--selector paper``: the paper's rule; else the active calibration in ``--db``,
+    else the shipped default calibration, as the service does."""
+    from gridpilot.benchmarks.calibration_store import active_selector
+    from gridpilot.selector.planning import selector_named
+
+    return selector_named("paper") if args.selector == "paper" else active_selector(url=args.db)
+
+
 def _decide(args: argparse.Namespace, problem: Any) -> Any:
-    """The selector's decision for ``--priority`` (``None`` when a planner is named):
-    the active calibration in ``--db``, else the paper's rule, as the service does."""
+    """The selector's decision for ``--priority`` (``None`` when a planner is named)."""
     if args.priority is None:
         return None
-    from gridpilot.benchmarks.calibration_store import active_selector
     from gridpilot.selector import Priority
 
-    return active_selector(url=args.db).select(problem, Priority(args.priority))
+    return _selector(args).select(problem, Priority(args.priority))
+
+
+def _batch(args: argparse.Namespace) -> int:
+    from gridpilot.service.cli.batch import run_batch
+
+    return run_batch(args, _selector(args) if args.priority else None)
 
 
 # --- gridpilot scen ---
@@ -260,9 +280,11 @@ def _cmd_scen(args: argparse.Namespace) -> int:
     from gridpilot.benchmarks.scen import check_scenarios, load_scen_pair
     from gridpilot.plugins.errors import GridFormatError
     from gridpilot.plugins.scen2 import is_scen2
+    from gridpilot.service.compile_note import announce_compile
 
     planner = _planner(args.planner)
     params = _params(planner, args.param)
+    announce_compile()
     if is_scen2(args.map):  # version 2: the file names its patches; no map argument
         from gridpilot.service.cli.scen2 import run_scen2
 
@@ -317,15 +339,27 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
     p = subparsers.add_parser("plan", help="run one planner on one map and measure it")
     p.add_argument("--map", required=True, metavar="FILE", help="MovingAI .map or text rows")
-    p.add_argument("--start", required=True, type=parse_cell, metavar="X,Y")
-    p.add_argument("--goal", required=True, type=parse_cell, metavar="X,Y")
+    p.add_argument("--start", type=parse_cell, metavar="X,Y")
+    p.add_argument("--goal", type=parse_cell, metavar="X,Y")
+    p.add_argument(
+        "--batch",
+        metavar="FILE",
+        help='JSON {"queries": [{"start": {"x","y"}, "goal": {"x","y"}}, ...]}: plan each',
+    )
+    p.add_argument(
+        "--selector",
+        choices=("default", "paper"),
+        default="default",
+        help="with --priority: default (active calibration, else the shipped one) or paper "
+        "(the paper's Algorithm 1)",
+    )
     which = p.add_mutually_exclusive_group()
     which.add_argument("--planner", default=None, metavar="NAME", help="default: astar")
     which.add_argument(
         "--priority",
         choices=("path_cost", "memory", "solving_time"),
         default=None,
-        help="let the selector pick the planner (the active calibration, else the paper's rule)",
+        help="let the selector pick the planner (see --selector)",
     )
     p.add_argument(
         "--db",
@@ -349,7 +383,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     _add_planner_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(handler=_cmd_plan)
+    p.set_defaults(handler=_cmd_plan, parser=p)
 
     p = subparsers.add_parser(
         "scen", help="check a planner against a MovingAI .scen file's optimal lengths"

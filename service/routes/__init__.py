@@ -1,6 +1,7 @@
 """One router module per resource."""
 
 from gridpilot.service.routes import (
+    batch,
     benchmarks,
     calibrations,
     health,
@@ -13,6 +14,7 @@ from gridpilot.service.routes import (
 )
 
 __all__ = [
+    "batch",
     "benchmarks",
     "calibrations",
     "health",
