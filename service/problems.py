@@ -157,6 +157,10 @@ class SessionLimitError(ServiceUnavailableError):
         super().__init__(
             f"all {limit} replanning sessions are open; delete one (DELETE /v1/sessions/{{id}}) "
             "or retry when idle ones expire"
+        )
+        self.limit = limit
+
+
 class PlannerCompilingError(ServiceUnavailableError):
     """The planner's kernels are still compiling at start; retry after ``retry_after_s``."""
 
@@ -300,7 +304,8 @@ def _extras(exc: BaseException) -> dict[str, Any]:
         return {"supported": exc.supported}
     if isinstance(exc, PlannerCompilingError):
         return {"planner": exc.planner}
-    if isinstance(exc, BodyTooLargeError | TimeLimitError | SessionLimitError | BatchTooLargeError):
+    limited = BodyTooLargeError | TimeLimitError | SessionLimitError | BatchTooLargeError
+    if isinstance(exc, limited):
         return {"limit": exc.limit}
     return {}
 
