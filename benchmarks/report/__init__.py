@@ -2,8 +2,9 @@
 
 :mod:`~.aggregate` groups a sweep's rows by setting and planner; :mod:`~.figures`
 draws one figure per metric; :mod:`~.table` renders Table 1 through the selector's
-renderer; :mod:`~.claims` is the claims language and :mod:`~.paper_claims` the
-paper's statements in it; :mod:`~.writer` puts them in a folder.
+renderer; :mod:`~.leaderboard` ranks the planners per setting; :mod:`~.claims` is the
+claims language and :mod:`~.paper_claims` the paper's statements in it;
+:mod:`~.writer` puts them in a folder.
 """
 
 from gridpilot.benchmarks.report.aggregate import (
@@ -14,6 +15,7 @@ from gridpilot.benchmarks.report.aggregate import (
     aggregate,
 )
 from gridpilot.benchmarks.report.claims import Claim, check_claims, claims_markdown
+from gridpilot.benchmarks.report.leaderboard import leaderboard, leaderboard_markdown
 from gridpilot.benchmarks.report.paper_claims import CLAIMS
 from gridpilot.benchmarks.report.table import table_markdown
 from gridpilot.benchmarks.report.writer import write_report
@@ -28,6 +30,8 @@ __all__ = [
     "aggregate",
     "check_claims",
     "claims_markdown",
+    "leaderboard",
+    "leaderboard_markdown",
     "table_markdown",
     "write_report",
 ]

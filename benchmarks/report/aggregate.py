@@ -85,6 +85,16 @@ class Aggregates:
         v = self.data.get(metric, {}).get(planner, {}).get(x)
         return None if v is None else v.mean
 
+    def selector_features(self, x: Any) -> dict[str, float]:
+        """A setting's mean features under the selector's names (what it decides from)."""
+        setting = self.per_setting.get(x, {})
+        return {
+            "width": setting.get("width", 0.0),
+            "height": setting.get("height", 0.0),
+            "density": setting.get("density", 0.0),
+            "sg_distance_euclidean": setting.get("sg_euclidean", 0.0),
+        }
+
 
 def _setting_values(sweep: dict[str, Any]) -> dict[str, Any]:
     value_of: dict[str, Any] = dict(sweep["config"].get("settings") or {})

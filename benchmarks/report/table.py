@@ -26,12 +26,7 @@ def _observations(agg: Aggregates) -> tuple[list[Observation], dict[str, dict[st
     for x in agg.xs:
         setting = agg.per_setting.get(x, {})
         instance = f"sweep {agg.sweep_id}, {agg.varied} {x}"
-        features = {
-            "width": setting.get("width", 0.0),
-            "height": setting.get("height", 0.0),
-            "density": setting.get("density", 0.0),
-            "sg_distance_euclidean": setting.get("sg_euclidean", 0.0),
-        }
+        features = agg.selector_features(x)
         extra[instance] = {
             k: int(setting[k]) for k in ("walls", "wall_length") if setting.get(k) is not None
         }

@@ -1,4 +1,5 @@
-"""Write a report folder: figures, ``table.md``, ``claims.md`` and a ``README.md`` index."""
+"""Write a report folder: figures, ``table.md``, ``leaderboard.md``, ``claims.md`` and a
+``README.md`` index."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from gridpilot.benchmarks.queries import get_sweep
 from gridpilot.benchmarks.report.aggregate import METRICS, Aggregates, aggregate
 from gridpilot.benchmarks.report.claims import check_claims, claims_markdown
 from gridpilot.benchmarks.report.figures import plot_metric
+from gridpilot.benchmarks.report.leaderboard import leaderboard_markdown
 from gridpilot.benchmarks.report.paper_claims import CLAIMS
 from gridpilot.benchmarks.report.table import table_markdown
 
@@ -76,6 +78,8 @@ def write_report(session: Session, sweep_ids: Sequence[int], out: Path) -> dict[
     claims = claims_markdown(checked)
     (out / "table.md").write_text(table + "\n", encoding="utf-8")
     (out / "claims.md").write_text(claims + "\n", encoding="utf-8")
+    board = "\n\n".join(leaderboard_markdown(a, "solving_time_ms") for a in aggs)
+    (out / "leaderboard.md").write_text(board + "\n", encoding="utf-8")
     lines = ["# Benchmark report", ""]
     total_s = 0.0
     for sweep_id in sweep_ids:
@@ -90,6 +94,7 @@ def write_report(session: Session, sweep_ids: Sequence[int], out: Path) -> dict[
         for metric, label in METRICS:
             lines.append(f"![{label} vs {agg.varied}]({names[agg.sweep_id]}-{metric}.svg)")
     lines += ["", "## Table (paper's Table 1 layout)", "", table, ""]
+    lines += ["## Leaderboard by solving time", "", board, ""]
     lines += ["## The paper's claims", "", claims, ""]
     (out / "README.md").write_text("\n".join(lines), encoding="utf-8")
     return {"figures": figures, "claims": checked, "out": str(out)}

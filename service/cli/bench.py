@@ -114,6 +114,19 @@ def register(subparsers: Any) -> None:
     p.set_defaults(handler=_results)
 
     p = sub.add_parser(
+        "leaderboard", help="per map or setting, the planners ranked by a metric, pick marked"
+    )
+    p.add_argument("--sweep", type=int, required=True, metavar="ID", help="the sweep")
+    p.add_argument(
+        "--metric",
+        choices=("solving_time_ms", "memory_kb", "path_cost"),
+        default="solving_time_ms",
+    )
+    p.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    _add_db(p)
+    p.set_defaults(handler=_leaderboard)
+
+    p = sub.add_parser(
         "report", help="figures, Table-1-style table and the paper's claims checked"
     )
     p.add_argument(
@@ -364,4 +377,21 @@ def _report(args: argparse.Namespace) -> int:
         f"paper claims: {held} hold, {failed} do not, "
         f"{len(out['claims']) - held - failed} not checked"
     )
+    return 0
+
+
+def _leaderboard(args: argparse.Namespace) -> int:
+    from gridpilot.benchmarks.report import aggregate, leaderboard
+
+    with _with_session(args.db) as session:
+        try:
+            agg = aggregate(session, args.sweep)
+        except LookupError as exc:
+            print(f"gridpilot: error: {exc}", file=sys.stderr)
+            return 2
+    rows = leaderboard(agg, args.metric)
+    if args.format == "table":
+        for r in rows:
+            r["pick"] = "*" if r["pick"] else ""
+    _emit(rows, args.format)
     return 0

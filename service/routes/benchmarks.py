@@ -114,6 +114,35 @@ def sweep(
 
 
 @router.get(
+    "/sweeps/{sweep_id}/leaderboard",
+    summary="Planners ranked per setting",
+    description=(
+        "For each map or setting of the sweep, its planners ranked by `metric` (mean over "
+        "solved runs, lower is better), with `pick` marking the paper rule's choice."
+    ),
+    responses=problems(404, 422, 503),
+    dependencies=[Depends(_only("metric"))],
+)
+def sweep_leaderboard(
+    sweep_id: Annotated[int, Path(ge=0, le=_MAX_ID, description="Sweep id.")],
+    session: SessionDep,
+    metric: Annotated[
+        Literal["solving_time_ms", "memory_kb", "path_cost"],
+        Query(description="Metric to rank by."),
+    ] = "solving_time_ms",
+) -> list[dict[str, Any]]:
+    from gridpilot.benchmarks.report import aggregate, leaderboard
+
+    if get_sweep(session, sweep_id=sweep_id) is None:
+        raise SweepNotFoundError(sweep_id)
+    try:
+        agg = aggregate(session, sweep_id)
+    except LookupError:
+        return []  # a sweep without results has nobody to rank
+    return leaderboard(agg, metric)
+
+
+@router.get(
     "/instances/{instance_id}",
     summary="One benchmark instance",
     description=(

@@ -121,3 +121,19 @@ def test_figures_for_maps_draw_no_lines_and_wide_ranges_go_log(
     assert ax.get_yscale() == "log" and ax.get_xlabel() == "Map"
     assert all(line.get_linestyle() == "None" for line in ax.get_lines())  # dots, no joins
     assert (tmp_path / "m-solving_time_ms.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_leaderboard_ranks_per_setting_and_marks_the_paper_pick() -> None:
+    from gridpilot.benchmarks.report import leaderboard
+
+    times = {"arastar": {"m": 3.0}, "rtaastar": {"m": 1.0}, "astar": {"m": 2.0}}
+    agg = _agg("x", "map", {"solving_time_ms": times})
+    agg.per_setting["m"] = {"sg_euclidean": 200.0}  # >= D: the paper picks RTAA*
+    rows = leaderboard(agg, "solving_time_ms")
+    assert [(r["rank"], r["planner"], r["pick"]) for r in rows] == [
+        (1, "rtaastar", True),
+        (2, "astar", False),
+        (3, "arastar", False),
+    ]
+    with pytest.raises(ValueError, match="unknown metric"):
+        leaderboard(agg, "speed")

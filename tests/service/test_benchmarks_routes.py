@@ -175,3 +175,11 @@ def test_missing_sweep_and_instance_are_404_with_codes(client: BenchClient) -> N
     assert client.get("/v1/benchmarks/sweeps/99").json()["code"] == "sweep_not_found"
     r = client.get("/v1/benchmarks/instances/nope")
     assert r.status_code == 404 and r.json()["code"] == "instance_not_found"
+
+
+def test_leaderboard_route(client: BenchClient) -> None:
+    rows = client.get("/v1/benchmarks/sweeps/1/leaderboard", params={"metric": "path_cost"})
+    assert rows.status_code == 200
+    first = rows.json()[0]
+    assert first["rank"] == 1 and "path_cost" in first and "pick" in first
+    assert client.get("/v1/benchmarks/sweeps/99/leaderboard").status_code == 404
