@@ -23,7 +23,7 @@ import json
 import logging
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
@@ -44,6 +44,7 @@ from gridpilot.benchmarks.db.results import (
 from gridpilot.benchmarks.errors import NoInstancesError
 from gridpilot.benchmarks.executors import DaskExecutor, Executor, LocalExecutor, Outcome, Task
 from gridpilot.benchmarks.generators import GenerationFailure, Instance
+from gridpilot.benchmarks.preset_files import preset_from_dict, preset_to_dict
 from gridpilot.benchmarks.presets import PAPER_PRESETS, Preset, folder_preset, get_preset
 from gridpilot.benchmarks.provenance import Progress, provenance
 from gridpilot.plugins.capabilities import param_roles
@@ -74,6 +75,7 @@ class SweepRequest:
 
     preset: str | None = None
     maps: str | None = None  #: a folder of maps instead of a preset
+    preset_spec: Mapping[str, Any] | None = None  #: a preset file's content, instead
     per_map: int | None = None  #: instances per map, with ``maps``
     planners: Sequence[str] | None = None
     instances: int | None = None
@@ -140,7 +142,9 @@ def make_executor(
 
 
 def _preset_of(config: dict[str, Any]) -> Preset:
-    """The preset a configuration runs: a named one, or a map folder's."""
+    """The preset a configuration runs: a named one, a preset file's, or a map folder's."""
+    if "preset_spec" in config:
+        return preset_from_dict(config["preset_spec"], source=config["preset"])
     if "maps" in config:
         return folder_preset(Path(config["maps"]["root"]), config["maps"]["per_map"])
     return get_preset(config["preset"])
@@ -180,7 +184,9 @@ def _new_config(
         # x-axis value of each setting, so reports need not consult the (changeable) preset
         "settings": {s.label: s.value for s in preset.settings},
     }
-    if request.maps is not None:
+    if request.preset_spec is not None:
+        config["preset_spec"] = preset_to_dict(preset)
+    elif request.maps is not None:
         root = preset.settings[0].params["root"]
         config["maps"] = {"root": root, "per_map": preset.instances_per_setting}
     return config, notes
@@ -195,7 +201,9 @@ def _settle_config(
         if found is None:
             raise LookupError(f"no sweep {request.resume} in this database")
         return found, dict(found.config), []
-    if request.maps is not None:
+    if request.preset_spec is not None:
+        preset = preset_from_dict(request.preset_spec)
+    elif request.maps is not None:
         preset = folder_preset(Path(request.maps), request.per_map or 10)
     elif request.preset is not None:
         preset = get_preset(request.preset)

@@ -55,6 +55,9 @@ def register(subparsers: Any) -> None:
         help="assumed plan() time for the estimate (default 1 ms)",
     )
     p.add_argument("--workers", type=int, default=2, help="workers for the estimate (default 2)")
+    p.add_argument(
+        "--show", metavar="NAME", help="print this preset as a TOML preset file (--preset-file)"
+    )
     # Every bench command takes --db; listing presets reads no database, so it is unused.
     _add_db(p)
     p.set_defaults(handler=_presets)
@@ -62,6 +65,11 @@ def register(subparsers: Any) -> None:
     p = sub.add_parser("run", help="run (or resume) a sweep")
     p.add_argument(
         "--preset", help="preset name, several comma-separated, or 'paper' for all five"
+    )
+    p.add_argument(
+        "--preset-file",
+        metavar="FILE",
+        help="a sweep described in TOML (see bench presets --show)",
     )
     p.add_argument(
         "--maps",
@@ -143,6 +151,16 @@ def _presets(args: argparse.Namespace) -> int:
     from gridpilot.benchmarks.presets import PAPER_PRESETS, estimate_seconds, presets
 
     items = presets()
+    if args.show is not None:
+        from gridpilot.benchmarks.preset_files import preset_to_toml
+        from gridpilot.benchmarks.presets import get_preset
+
+        try:
+            sys.stdout.write(preset_to_toml(get_preset(args.show)))
+        except KeyError as exc:
+            print(f"gridpilot: error: {exc.args[0]}", file=sys.stderr)
+            return 2
+        return 0
     if args.json:
         print(json.dumps({n: p.describe() for n, p in items.items()}, indent=2))
         return 0
@@ -187,10 +205,11 @@ def _run(args: argparse.Namespace) -> int:
 
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
     logging.getLogger("alembic").setLevel(logging.WARNING)
-    if sum(x is not None for x in (args.preset, args.maps, args.resume)) != 1:
+    sources = (args.preset, args.preset_file, args.maps, args.resume)
+    if sum(x is not None for x in sources) != 1:
         print(
-            "gridpilot: error: bench run needs one of --preset NAME, --maps DIR or "
-            "--resume SWEEP_ID",
+            "gridpilot: error: bench run needs one of --preset NAME, --preset-file FILE, "
+            "--maps DIR or --resume SWEEP_ID",
             file=sys.stderr,
         )
         return 2
@@ -205,7 +224,13 @@ def _run(args: argparse.Namespace) -> int:
             )
             return 2
     executor = make_executor(args.executor, workers=args.workers, scheduler=args.scheduler)
+    spec = None
+    if args.preset_file is not None:
+        from gridpilot.benchmarks.preset_files import preset_to_dict, read_preset_file
+
+        spec = preset_to_dict(read_preset_file(args.preset_file))
     request = SweepRequest(
+        preset_spec=spec,
         maps=args.maps,
         per_map=args.per_map,
         planners=_planner_names(args.planners),
