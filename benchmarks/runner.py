@@ -55,6 +55,7 @@ __all__ = [
     "SweepRequest",
     "SweepSummary",
     "make_executor",
+    "prepare_sweep",
     "resolve_params",
     "run_preset",
     "run_sweep",
@@ -82,6 +83,7 @@ class SweepRequest:
     repeats: int | None = None
     resume: int | None = None
     new: bool = False
+    origin: str | None = None  #: who started it (``http`` for a background job)
 
 
 @dataclass
@@ -377,6 +379,41 @@ def _finish(session: Session, sweep_id: int, planned: int) -> None:
     record.provenance = prov
 
 
+def _prepare(
+    factory: sessionmaker[Session],
+    request: SweepRequest,
+    registry: Registry,
+    executor: Executor,
+) -> tuple[int, Preset, list[Task], set[Any], list[dict[str, Any]]]:
+    """Settle the configuration, make the instances, open the record: what is to run."""
+    with factory() as session:
+        existing, config, notes = _settle_config(session, request, registry)
+    preset = _preset_of(config)
+    made, failures = _make_instances(preset, config["instances_per_setting"])
+    if not made:
+        raise NoInstancesError(preset.name, [f["reason"] for f in failures] or ["no settings"])
+    tasks = _tasks(made, config)
+    with factory.begin() as session:
+        record = _open_record(session, existing, config, notes, registry)
+        if request.origin is not None:
+            record.provenance = {**record.provenance, "origin": request.origin}
+        done = _start(session, record, made, tasks, failures, executor)
+        sweep_id = record.id
+    return sweep_id, preset, tasks, done, failures
+
+
+def prepare_sweep(
+    request: SweepRequest, *, engine: Engine, registry: Registry | None = None
+) -> int:
+    """Record a sweep and its instances without running anything; its id.
+
+    A background job then runs it with ``SweepRequest(resume=id)``.
+    """
+    factory = make_session_factory(engine)
+    executor = LocalExecutor(1)
+    return _prepare(factory, request, registry or default_registry(), executor)[0]
+
+
 def run_sweep(
     request: SweepRequest,
     *,
@@ -402,17 +439,7 @@ def run_sweep(
     executor = executor or LocalExecutor()
     factory = make_session_factory(engine)
     t0 = time.monotonic()
-    with factory() as session:
-        existing, config, notes = _settle_config(session, request, registry)
-    preset = _preset_of(config)
-    made, failures = _make_instances(preset, config["instances_per_setting"])
-    if not made:
-        raise NoInstancesError(preset.name, [f["reason"] for f in failures] or ["no settings"])
-    tasks = _tasks(made, config)
-    with factory.begin() as session:
-        record = _open_record(session, existing, config, notes, registry)
-        done = _start(session, record, made, tasks, failures, executor)
-        sweep_id = record.id
+    sweep_id, preset, tasks, done, failures = _prepare(factory, request, registry, executor)
     todo = [t for t in tasks if t.key not in done]
     summary = SweepSummary(
         sweep_id, preset.name, len(tasks), len(tasks) - len(todo), failures=failures

@@ -24,6 +24,7 @@ from gridpilot.service.problems import install_problem_handlers
 from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.settings import Settings
 from gridpilot.service.state import MapCache, ServiceState
+from gridpilot.service.sweep_jobs import SweepJobs
 from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
 from gridpilot.service.worker import load_planners, warm_up
 
@@ -85,6 +86,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         state = await run_in_threadpool(_start, settings, telemetry)
         app.state.gridpilot = state
+        app.state.sweep_jobs = SweepJobs(state.engine)
+        await run_in_threadpool(app.state.sweep_jobs.resume_interrupted)
         log.info(
             "gridpilot ready: %d planners, %d workers, database %s",
             len(state.registry.planners),
@@ -95,6 +98,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             yield
         finally:
             app.state.gridpilot = None
+            await run_in_threadpool(app.state.sweep_jobs.close)
             await run_in_threadpool(state.pool.close)
             state.engine.dispose()
 

@@ -23,10 +23,10 @@ from gridpilot.benchmarks.queries import (
 )
 from gridpilot.plugins.errors import InputError
 from gridpilot.service.deps import SessionDep
-from gridpilot.service.problems import UnknownQueryParameterError
+from gridpilot.service.problems import ServiceUnavailableError, UnknownQueryParameterError
 from gridpilot.service.routes.responses import problems
 
-__all__ = ["ResultPage", "SweepOut", "router"]
+__all__ = ["ResultPage", "SweepOut", "SweepStart", "router"]
 
 router = APIRouter(prefix="/v1/benchmarks", tags=["benchmarks"])
 
@@ -65,6 +65,26 @@ class SweepOut(BaseModel):
     provenance: dict[str, Any] | None = Field(
         default=None, description="Versions, CPU model and count, start and end time, notes."
     )
+    eta_s: float | None = Field(
+        default=None, description="Seconds left at the pace so far, while it runs."
+    )
+    job_running: bool | None = Field(
+        default=None, description="Whether this server's background job is running it."
+    )
+
+
+class SweepStart(BaseModel):
+    """A sweep to run in the background: a preset, or a preset file's content."""
+
+    model_config = {"extra": "forbid"}
+
+    preset: str | None = Field(default=None, description="A preset name (bench presets).")
+    preset_spec: dict[str, Any] | None = Field(
+        default=None, description="A preset file's content as JSON (bench presets --show)."
+    )
+    planners: list[str] | None = Field(default=None, description="Default: the preset's.")
+    instances: int | None = Field(default=None, ge=1, le=10_000, description="Per setting.")
+    repeats: int | None = Field(default=None, ge=1, le=10_000, description="Timed repeats.")
 
 
 class ResultPage(BaseModel):
@@ -105,11 +125,67 @@ def sweeps(
     responses=problems(404, 422, 503),
 )
 def sweep(
-    sweep_id: Annotated[int, Path(ge=0, le=_MAX_ID, description="Sweep id.")], session: SessionDep
+    sweep_id: Annotated[int, Path(ge=0, le=_MAX_ID, description="Sweep id.")],
+    session: SessionDep,
+    request: Request,
 ) -> dict[str, Any]:
     found = get_sweep(session, sweep_id=sweep_id)
     if found is None:
         raise SweepNotFoundError(sweep_id)
+    jobs = getattr(request.app.state, "sweep_jobs", None)
+    found["job_running"] = None if jobs is None else jobs.running(sweep_id)
+    found["eta_s"] = _eta_s(found)
+    return found
+
+
+def _eta_s(sweep: dict[str, Any]) -> float | None:
+    from datetime import UTC, datetime
+
+    if sweep["status"] != "running" or not sweep["done"] or not sweep["started_at"]:
+        return None
+    elapsed = (datetime.now(UTC) - datetime.fromisoformat(sweep["started_at"])).total_seconds()
+    return max(0.0, float(elapsed / sweep["done"] * (sweep["planned"] - sweep["done"])))
+
+
+def _start_sweep(jobs: Any, body: SweepStart) -> int:
+    from gridpilot.benchmarks.runner import SweepRequest
+
+    if (body.preset is None) == (body.preset_spec is None):
+        raise InputError("give exactly one of preset and preset_spec")
+    request = SweepRequest(
+        preset=body.preset,
+        preset_spec=body.preset_spec,
+        planners=body.planners,
+        instances=body.instances,
+        repeats=body.repeats,
+        new=True,
+    )
+    sweep_id: int = jobs.start(request)
+    return sweep_id
+
+
+@router.post(
+    "/sweeps",
+    response_model=SweepOut,
+    status_code=202,
+    summary="Start a sweep in the background",
+    description=(
+        "Records the sweep and its instances and runs it in a worker process; poll "
+        "`GET /v1/benchmarks/sweeps/{id}` for planned, done and eta_s. A server restart "
+        "resumes it."
+    ),
+    responses=problems(422, 503),
+)
+async def start_sweep(body: SweepStart, request: Request, session: SessionDep) -> dict[str, Any]:
+    from starlette.concurrency import run_in_threadpool
+
+    jobs = getattr(request.app.state, "sweep_jobs", None)
+    if jobs is None:
+        raise ServiceUnavailableError("background sweeps are not available in this app")
+    sweep_id = await run_in_threadpool(_start_sweep, jobs, body)
+    found = get_sweep(session, sweep_id=sweep_id)
+    assert found is not None
+    found["job_running"] = jobs.running(sweep_id)
     return found
 
 
