@@ -47,11 +47,13 @@ __all__ = [
     "GenerationFailure",
     "Instance",
     "components",
+    "map_features",
     "movingai_instances",
     "optimal_cost",
     "personalised_grid",
     "personalised_instance",
     "random_instance",
+    "sg_features",
 ]
 
 PERSONALISED_WIDTH = 31
@@ -133,7 +135,20 @@ def components(blocked: NDArray[np.bool_]) -> NDArray[np.int32]:
     return np.asarray(labels, dtype=np.int32)
 
 
-def _sg_features(start: Cell, goal: Cell) -> dict[str, float]:
+def map_features(grid: Grid) -> dict[str, Any]:
+    """The features of a map's instance that come from the grid alone (no walls)."""
+    return {
+        "width": grid.width,
+        "height": grid.height,
+        "cells": grid.cells,
+        "density": grid.density,
+        "walls": None,
+        "wall_length": None,
+    }
+
+
+def sg_features(start: Cell, goal: Cell) -> dict[str, float]:
+    """Euclidean and octile start-goal distance."""
     return {
         "sg_euclidean": Heuristic.EUCLIDEAN.distance(start, goal),
         "sg_octile": Heuristic.OCTILE.distance(start, goal),
@@ -221,7 +236,7 @@ def random_instance(
                 "height": size,
                 "cells": cells,
                 "density": n_blocked / cells,
-                **_sg_features(start, goal),
+                **sg_features(start, goal),
                 "walls": None,
                 "wall_length": None,
             }
@@ -275,7 +290,7 @@ def personalised_instance(walls: int, wall_length: int, *, with_optimal: bool = 
         "height": grid.height,
         "cells": grid.cells,
         "density": grid.density,
-        **_sg_features(start, goal),
+        **sg_features(start, goal),
         "walls": walls,
         "wall_length": wall_length,
     }
@@ -303,14 +318,7 @@ def movingai_instances(
     grid = read_movingai_map(map_path)
     scen = read_scenarios(map_path.with_name(map_path.name + ".scen"), grid)
     rel = map_path.relative_to(root).as_posix() if root is not None else map_path.name
-    base: dict[str, Any] = {
-        "width": grid.width,
-        "height": grid.height,
-        "cells": grid.cells,
-        "density": grid.density,
-        "walls": None,
-        "wall_length": None,
-    }
+    base = map_features(grid)
     for sc in spread_over_buckets(scen, per_map):
         if not (grid.is_free(sc.start) and grid.is_free(sc.goal)):
             # Legacy rows for other unit types put an endpoint on water or trees.
@@ -328,7 +336,7 @@ def movingai_instances(
             grid=grid,
             start=sc.start,
             goal=sc.goal,
-            features={**base, **_sg_features(sc.start, sc.goal), "bucket": sc.bucket},
+            features={**base, **sg_features(sc.start, sc.goal), "bucket": sc.bucket},
             optimal_cost=sc.optimal_length,
             group=f"movingai:{map_path.stem}",
         )

@@ -20,12 +20,14 @@ from gridpilot.benchmarks.generators import (
     GenerationFailure,
     Instance,
     components,
+    map_features,
     movingai_instances,
     optimal_cost,
+    sg_features,
 )
 from gridpilot.plugins.errors import GridpilotError
 from gridpilot.plugins.formats import load_grid_file
-from gridpilot.plugins.grid import Grid, Heuristic
+from gridpilot.plugins.grid import Grid
 
 __all__ = ["MAP_SUFFIXES", "folder_instances", "map_files"]
 
@@ -80,14 +82,7 @@ def folder_instances(
     if not pairs:
         yield GenerationFailure("folder", params, seed, f"map {rel} has no two connected cells")
         return
-    base = {
-        "width": grid.width,
-        "height": grid.height,
-        "cells": grid.cells,
-        "density": grid.density,
-        "walls": None,
-        "wall_length": None,
-    }
+    base = map_features(grid)
     for k, (start, goal) in enumerate(pairs):
         yield Instance(
             generator="folder",
@@ -96,11 +91,7 @@ def folder_instances(
             grid=grid,
             start=start,
             goal=goal,
-            features={
-                **base,
-                "sg_euclidean": Heuristic.EUCLIDEAN.distance(start, goal),
-                "sg_octile": Heuristic.OCTILE.distance(start, goal),
-            },
+            features={**base, **sg_features(start, goal)},
             optimal_cost=optimal_cost(grid, start, goal),
             group=f"folder:{Path(rel).stem}",
         )
