@@ -19,6 +19,7 @@ from typing import Any
 
 from sqlalchemy import select
 from sqlalchemy.engine import Engine
+from sqlalchemy.exc import DBAPIError
 
 from gridpilot.benchmarks.db.base import make_engine, make_session_factory
 from gridpilot.benchmarks.db.results import SweepRecord
@@ -90,9 +91,13 @@ class SweepJobs:
 
     def resume_interrupted(self) -> list[int]:
         """Start a job for every HTTP sweep left ``running`` by an earlier process."""
-        with make_session_factory(self.engine)() as session:
-            stmt = select(SweepRecord).where(SweepRecord.status == "running")
-            ids = [s.id for s in session.scalars(stmt) if s.provenance.get("origin") == ORIGIN]
+        try:
+            with make_session_factory(self.engine)() as session:
+                stmt = select(SweepRecord).where(SweepRecord.status == "running")
+                ids = [s.id for s in session.scalars(stmt) if s.provenance.get("origin") == ORIGIN]
+        except DBAPIError as exc:  # not migrated yet: /readyz says so; nothing to resume
+            log.warning("not resuming sweeps: %s", str(exc).splitlines()[0])
+            return []
         for sweep_id in ids[: self.max_jobs]:
             log.info("resuming sweep %s, interrupted by a restart", sweep_id)
             self._launch(sweep_id)
