@@ -4,8 +4,8 @@ The claim under test (the replan target): after a local change (a few cells near
 path) a replan costs at least 10x fewer expansions than planning from scratch, on
 256x256 and 512x512 maps.
 
-For every installed planner whose class implements ``open_session`` (found through
-the registry), on seeded random 256x256 and 512x512 grids (density 0.25) and on
+For every installed planner that declares a session kind (its capabilities, read
+through the registry), on seeded random 256x256 and 512x512 grids (density 0.25) and on
 MovingAI maps of those sizes (long ``.scen`` scenarios as start and goal), for
 several problems per grid and several seeded change *sites* per placement:
 

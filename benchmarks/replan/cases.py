@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from gridpilot.plugins.capabilities import SessionKind
 from gridpilot.plugins.contract import Planner, Problem
 from gridpilot.plugins.formats import read_movingai_map, read_scenarios
 from gridpilot.plugins.grid import Cell, Grid
@@ -80,11 +81,11 @@ class GridCase:
 
 
 def incremental_planners() -> list[Planner]:
-    """Installed planners whose class overrides :meth:`Planner.open_session`."""
+    """Installed planners that declare a session kind (they keep state between replans)."""
     return [
         info.planner
         for info in load_registry()
-        if type(info.planner).open_session is not Planner.open_session
+        if info.planner.capabilities.session is not SessionKind.NONE
     ]
 
 
