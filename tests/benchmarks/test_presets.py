@@ -95,7 +95,7 @@ def test_db_upgrade_command(tmp_path: object, capsys: pytest.CaptureFixture[str]
         (["--preset", "nope"], "unknown preset 'nope'"),
         (["--resume", "77"], "no sweep 77"),
         (["--preset", "smoke", "--planners", "zzz"], "unknown planner 'zzz'"),
-        ([], "needs --preset NAME or --resume SWEEP_ID"),
+        ([], "needs one of --preset NAME, --preset-file FILE, --maps DIR or --resume SWEEP_ID"),
     ],
     ids=["unknown-preset", "unknown-sweep", "unknown-planner", "nothing-to-run"],
 )
