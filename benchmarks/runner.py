@@ -23,7 +23,7 @@ import json
 import logging
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
@@ -44,6 +44,7 @@ from gridpilot.benchmarks.db.results import (
 from gridpilot.benchmarks.errors import NoInstancesError, SweepNotFoundError
 from gridpilot.benchmarks.executors import DaskExecutor, Executor, LocalExecutor, Outcome, Task
 from gridpilot.benchmarks.generators import GenerationFailure, Instance
+from gridpilot.benchmarks.preset_files import preset_from_dict, preset_to_dict
 from gridpilot.benchmarks.presets import PAPER_PRESETS, Preset, folder_preset, get_preset
 from gridpilot.benchmarks.provenance import Progress, provenance
 from gridpilot.plugins.capabilities import param_roles
@@ -54,6 +55,7 @@ __all__ = [
     "SweepRequest",
     "SweepSummary",
     "make_executor",
+    "prepare_sweep",
     "resolve_params",
     "run_preset",
     "run_sweep",
@@ -74,12 +76,14 @@ class SweepRequest:
 
     preset: str | None = None
     maps: str | None = None  #: a folder of maps instead of a preset
+    preset_spec: Mapping[str, Any] | None = None  #: a preset file's content, instead
     per_map: int | None = None  #: instances per map, with ``maps``
     planners: Sequence[str] | None = None
     instances: int | None = None
     repeats: int | None = None
     resume: int | None = None
     new: bool = False
+    origin: str | None = None  #: who started it (``http`` for a background job)
 
 
 @dataclass
@@ -140,7 +144,9 @@ def make_executor(
 
 
 def _preset_of(config: dict[str, Any]) -> Preset:
-    """The preset a configuration runs: a named one, or a map folder's."""
+    """The preset a configuration runs: a named one, a preset file's, or a map folder's."""
+    if "preset_spec" in config:
+        return preset_from_dict(config["preset_spec"], source=config["preset"])
     if "maps" in config:
         return folder_preset(Path(config["maps"]["root"]), config["maps"]["per_map"])
     return get_preset(config["preset"])
@@ -180,7 +186,9 @@ def _new_config(
         # x-axis value of each setting, so reports need not consult the (changeable) preset
         "settings": {s.label: s.value for s in preset.settings},
     }
-    if request.maps is not None:
+    if request.preset_spec is not None:
+        config["preset_spec"] = preset_to_dict(preset)
+    elif request.maps is not None:
         root = preset.settings[0].params["root"]
         config["maps"] = {"root": root, "per_map": preset.instances_per_setting}
     return config, notes
@@ -195,7 +203,9 @@ def _settle_config(
         if found is None:
             raise SweepNotFoundError(request.resume)
         return found, dict(found.config), []
-    if request.maps is not None:
+    if request.preset_spec is not None:
+        preset = preset_from_dict(request.preset_spec)
+    elif request.maps is not None:
         preset = folder_preset(Path(request.maps), request.per_map or 10)
     elif request.preset is not None:
         preset = get_preset(request.preset)
@@ -369,6 +379,41 @@ def _finish(session: Session, sweep_id: int, planned: int) -> None:
     record.provenance = prov
 
 
+def _prepare(
+    factory: sessionmaker[Session],
+    request: SweepRequest,
+    registry: Registry,
+    executor: Executor,
+) -> tuple[int, Preset, list[Task], set[Any], list[dict[str, Any]]]:
+    """Settle the configuration, make the instances, open the record: what is to run."""
+    with factory() as session:
+        existing, config, notes = _settle_config(session, request, registry)
+    preset = _preset_of(config)
+    made, failures = _make_instances(preset, config["instances_per_setting"])
+    if not made:
+        raise NoInstancesError(preset.name, [f["reason"] for f in failures] or ["no settings"])
+    tasks = _tasks(made, config)
+    with factory.begin() as session:
+        record = _open_record(session, existing, config, notes, registry)
+        if request.origin is not None:
+            record.provenance = {**record.provenance, "origin": request.origin}
+        done = _start(session, record, made, tasks, failures, executor)
+        sweep_id = record.id
+    return sweep_id, preset, tasks, done, failures
+
+
+def prepare_sweep(
+    request: SweepRequest, *, engine: Engine, registry: Registry | None = None
+) -> int:
+    """Record a sweep and its instances without running anything; its id.
+
+    A background job then runs it with ``SweepRequest(resume=id)``.
+    """
+    factory = make_session_factory(engine)
+    executor = LocalExecutor(1)
+    return _prepare(factory, request, registry or default_registry(), executor)[0]
+
+
 def run_sweep(
     request: SweepRequest,
     *,
@@ -394,17 +439,7 @@ def run_sweep(
     executor = executor or LocalExecutor()
     factory = make_session_factory(engine)
     t0 = time.monotonic()
-    with factory() as session:
-        existing, config, notes = _settle_config(session, request, registry)
-    preset = _preset_of(config)
-    made, failures = _make_instances(preset, config["instances_per_setting"])
-    if not made:
-        raise NoInstancesError(preset.name, [f["reason"] for f in failures] or ["no settings"])
-    tasks = _tasks(made, config)
-    with factory.begin() as session:
-        record = _open_record(session, existing, config, notes, registry)
-        done = _start(session, record, made, tasks, failures, executor)
-        sweep_id = record.id
+    sweep_id, preset, tasks, done, failures = _prepare(factory, request, registry, executor)
     todo = [t for t in tasks if t.key not in done]
     summary = SweepSummary(
         sweep_id, preset.name, len(tasks), len(tasks) - len(todo), failures=failures

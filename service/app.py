@@ -31,6 +31,7 @@ from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.sessions import InProcessSessionStore
 from gridpilot.service.settings import Settings
 from gridpilot.service.state import MapCache, ServiceState
+from gridpilot.service.sweep_jobs import SweepJobs
 from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
 from gridpilot.service.warmup import Warmup
 from gridpilot.service.worker import load_planners
@@ -116,6 +117,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         state = await run_in_threadpool(_start, settings, telemetry)
         app.state.gridpilot = state
+        app.state.sweep_jobs = SweepJobs(state.engine)
+        await run_in_threadpool(app.state.sweep_jobs.resume_interrupted)
         log.info(
             "gridpilot accepting connections: %d planners, %d threads, %d workers, database %s",
             len(state.registry.planners),
@@ -127,6 +130,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             yield
         finally:
             app.state.gridpilot = None
+            await run_in_threadpool(app.state.sweep_jobs.close)
             state.warmup.close()
             state.executor.close()
             await run_in_threadpool(state.pool.close)
