@@ -21,6 +21,7 @@ from gridpilot.benchmarks.queries import (
     parse_filter,
     result_rows,
 )
+from gridpilot.plugins.errors import InputError
 from gridpilot.service.deps import SessionDep
 from gridpilot.service.problems import ServiceUnavailableError, UnknownQueryParameterError
 from gridpilot.service.routes.responses import problems
