@@ -116,5 +116,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(routes.planners.router)
     app.include_router(routes.health.router)
     app.include_router(routes.benchmarks.router)
+    app.include_router(routes.episodes.router)
     app.include_router(routes.calibrations.router)
     return app

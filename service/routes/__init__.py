@@ -1,5 +1,13 @@
 """One router module per resource."""
 
-from gridpilot.service.routes import benchmarks, calibrations, health, maps, plan, planners
+from gridpilot.service.routes import (
+    benchmarks,
+    calibrations,
+    episodes,
+    health,
+    maps,
+    plan,
+    planners,
+)
 
-__all__ = ["benchmarks", "calibrations", "health", "maps", "plan", "planners"]
+__all__ = ["benchmarks", "calibrations", "episodes", "health", "maps", "plan", "planners"]
