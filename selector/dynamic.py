@@ -151,16 +151,94 @@ def fit_dynamic(rows: Iterable[Mapping[str, Any]], *, source: str) -> DynamicRul
     return DynamicRule(MappingProxyType(ranking), MappingProxyType(medians), source)
 
 
-# Fitted by `python -m gridpilot.benchmarks.dynamic fit` on the committed sweep; the
-# medians are in docs/dynamic/README.md.
+# Fitted by `python -m gridpilot.benchmarks.dynamic fit` on the committed sweep (the
+# unknown-terrain rows behind docs/dynamic/README.md; CPU milliseconds).
 DEFAULT_DYNAMIC_RULE = DynamicRule(
     ranking=MappingProxyType(
         {
-            DynamicPriority.REACTION_TIME: ("rtaastar", "lrtastar", "dstar_lite", "dstar"),
-            DynamicPriority.TOTAL_PLANNING_TIME: ("dstar_lite", "dstar", "rtaastar", "astar"),
-            DynamicPriority.PATH_COST: ("dstar_lite", "dstar", "astar", "lpastar"),
+            DynamicPriority.REACTION_TIME: (
+                "astar",
+                "jps",
+                "rtaastar",
+                "lrtastar",
+                "lpastar",
+                "arastar",
+                "dstar_lite",
+                "dstar",
+                "adstar",
+                "dijkstra",
+            ),
+            DynamicPriority.TOTAL_PLANNING_TIME: (
+                "rtaastar",
+                "lrtastar",
+                "jps",
+                "dstar_lite",
+                "dstar",
+                "astar",
+                "lpastar",
+                "arastar",
+                "adstar",
+                "dijkstra",
+            ),
+            DynamicPriority.PATH_COST: (
+                "adstar",
+                "astar",
+                "dijkstra",
+                "dstar",
+                "dstar_lite",
+                "jps",
+                "lpastar",
+                "lrtastar",
+                "rtaastar",
+                "arastar",
+            ),
         }
     ),
-    medians=MappingProxyType({p: MappingProxyType({}) for p in DynamicPriority}),
-    source="unfitted",
+    medians=MappingProxyType(
+        {
+            DynamicPriority.REACTION_TIME: MappingProxyType(
+                {
+                    "adstar": 5.3755,
+                    "arastar": 1.1206,
+                    "astar": 0.4178,
+                    "dijkstra": 8.5461,
+                    "dstar": 1.649,
+                    "dstar_lite": 1.2499,
+                    "jps": 0.4412,
+                    "lpastar": 0.9585,
+                    "lrtastar": 0.7258,
+                    "rtaastar": 0.6751,
+                }
+            ),
+            DynamicPriority.TOTAL_PLANNING_TIME: MappingProxyType(
+                {
+                    "adstar": 46.3271,
+                    "arastar": 27.7706,
+                    "astar": 12.2515,
+                    "dijkstra": 172.2903,
+                    "dstar": 11.1875,
+                    "dstar_lite": 10.6588,
+                    "jps": 10.1779,
+                    "lpastar": 24.6221,
+                    "lrtastar": 8.5504,
+                    "rtaastar": 8.3911,
+                }
+            ),
+            DynamicPriority.PATH_COST: MappingProxyType(
+                {
+                    "adstar": 1.0957,
+                    "arastar": 1.1081,
+                    "astar": 1.104,
+                    "dijkstra": 1.104,
+                    "dstar": 1.104,
+                    "dstar_lite": 1.104,
+                    "jps": 1.104,
+                    "lpastar": 1.104,
+                    "lrtastar": 1.104,
+                    "rtaastar": 1.104,
+                }
+            ),
+        }
+    ),
+    source="dynamic-unknown (reduced), 2026-12-17",
 )

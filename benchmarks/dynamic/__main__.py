@@ -113,7 +113,7 @@ def _print_table(table: list[dict[str, Any]], by: Sequence[str]) -> None:
 
 def _cmd_summary(args: argparse.Namespace) -> int:
     from gridpilot.benchmarks.dynamic.report import measure_extras
-    from gridpilot.benchmarks.dynamic.summary import setting_table, targets
+    from gridpilot.benchmarks.dynamic.summary import claims, setting_table, targets
 
     rows = _rows(args)
     unknown = [r for r in rows if r["setting"]["kind"] == "unknown"]
@@ -129,6 +129,9 @@ def _cmd_summary(args: argparse.Namespace) -> int:
     for t in [*targets(unknown), extras["adstar"]]:
         print(f"  [{'met' if t['met'] else 'NOT met'}] {t['target']}: {t['measured']}")
     print(f"  floor: one replan call with nothing to repair costs {extras['floor']}")
+    print("\nclaims")
+    for c in claims(rows):
+        print(f"  [{'holds' if c['holds'] else 'does NOT hold'}] {c['claim']}: {c['measured']}")
     return 0
 
 
@@ -143,7 +146,12 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def _cmd_fit(args: argparse.Namespace) -> int:
     from gridpilot.selector.dynamic import fit_dynamic
 
-    rows = [{**r, "instance": r["case_key"]} for r in _rows(args)]
+    # Unknown terrain only: its truth is the same for every planner, while the random
+    # toggles of a changing world follow each agent's own path (reaching is not
+    # comparable there).
+    rows = [
+        {**r, "instance": r["case_key"]} for r in _rows(args) if r["setting"]["kind"] == "unknown"
+    ]
     rule = fit_dynamic(rows, source=args.source)
     for priority, ranked in rule.ranking.items():
         meds = rule.medians[priority]

@@ -16,6 +16,7 @@ from typing import Any
 
 from gridpilot.benchmarks.dynamic.summary import (
     adstar_first_solution,
+    claims,
     replan_call_floor,
     setting_table,
     targets,
@@ -185,6 +186,10 @@ def write_report(rows: Sequence[Mapping[str, Any]], out: Path, *, movingai: Path
     for t in found:
         lines.append(f"- **{'met' if t['met'] else 'NOT met'}**: {t['target']}. {t['measured']}.")
     lines.append(f"- Floor: one replan call with nothing to repair costs {extras['floor']} (CPU).")
+    lines += ["", "## Checked claims", ""]
+    for c in claims(rows):
+        verdict = "holds" if c["holds"] else "does NOT hold"
+        lines.append(f"- **{verdict}**: {c['claim']}. {c['measured']}.")
     lines += ["", "## Figures", "", *[f"![{f}]({f})" for f in figs]]
     lines += [
         "",

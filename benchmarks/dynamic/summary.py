@@ -178,3 +178,53 @@ def replan_call_floor(registry: Registry, problem: Problem, calls: int = 300) ->
             times.append(t)
         out[name] = statistics.median(times)
     return out
+
+
+def claims(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The literature's claims, checked on every unknown-terrain case of the sweep."""
+    unknown = [r for r in rows if r["setting"]["kind"] == "unknown"]
+    out = []
+    dstar = _paired(unknown, "astar", "dstar", "total_planning_ms")
+    med = statistics.median(dstar) if dstar else float("nan")
+    low = min(dstar, default=float("nan"))
+    out.append(
+        {
+            "claim": "Stentz (1995): Focussed D* is one to two orders of magnitude faster than "
+            "repeated A* in unknown terrain",
+            "measured": f"A*/D* total planning time: median {med:.1f}x, smallest {low:.1f}x, "
+            f"over {len(dstar)} cases",
+            "holds": bool(dstar) and med >= 10.0,
+        }
+    )
+    for metric, what in (
+        ("total_planning_ms", "total planning time"),
+        ("expansions", "expansions"),
+    ):
+        ratios = _paired(unknown, "dstar", "dstar_lite", metric)
+        med = statistics.median(ratios) if ratios else float("nan")
+        share = sum(r >= 1.0 for r in ratios) / len(ratios) if ratios else float("nan")
+        out.append(
+            {
+                "claim": f"Koenig and Likhachev (2002): D* Lite is at least as efficient as "
+                f"Focussed D* ({what})",
+                "measured": f"D*/D* Lite {what}: median {med:.2f}x; D* Lite at least as good in "
+                f"{share:.0%} of {len(ratios)} cases",
+                "holds": bool(ratios) and med >= 1.0,
+            }
+        )
+    for planner in ("rtaastar", "lrtastar"):
+        mine = [r for r in unknown if r["planner"] == planner]
+        if not mine:
+            continue
+        worst = max(r["max_later_move_ms"] for r in mine)
+        lite = [r["max_later_move_ms"] for r in unknown if r["planner"] == "astar"]
+        out.append(
+            {
+                "claim": "Real-time search bounds the time per move by its lookahead "
+                f"({planner}, 250)",
+                "measured": f"worst move after the first over {len(mine)} episodes of every size: "
+                f"{worst:.3f} ms (repeated A*'s worst: {max(lite, default=float('nan')):.3f} ms)",
+                "holds": worst <= 0.2,
+            }
+        )
+    return out
