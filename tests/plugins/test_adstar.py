@@ -55,7 +55,7 @@ def test_session_with_changes_and_moves(seed: int, movement: Movement, density: 
         if result.status is Status.FOUND and len(result.path) > 2:
             new_start = (int(result.path[1][0]), int(result.path[1][1]))
             start = new_start
-        changes = []
+        changes: list[CellChange] = []
         for _ in range(int(rng.integers(1, 4))):
             cell = (int(rng.integers(n)), int(rng.integers(n)))
             if cell in (start, goal) or any(c.cell == cell for c in changes):

@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parents[1] / "plugins" / "dynamic"))
-from validator import check_episode
+from testkit.episodes import check_episode
 
 from gridpilot.plugins.formats import load_grid_file
 from gridpilot.service.cli import main

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from validator import check_episode
+from testkit.episodes import check_episode
 
 from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.dynamic import EpisodeSpec, Event, parse_events, run_episode

@@ -8,8 +8,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from testkit.episodes import check_episode
 from testkit.movingai import movingai_maps
-from validator import check_episode
 
 from gridpilot.benchmarks import oracle
 from gridpilot.plugins.contract import Problem
@@ -31,7 +31,10 @@ def test_every_planner_on_movingai_map(movingai: Path, name: str) -> None:
     best = oracle.cost(grid.blocked, scenario.start, scenario.goal)
     assert abs(best - scenario.optimal_length) < 0.01  # the oracle agrees with the file
     for kind in ("unknown", "changes"):
-        spec = EpisodeSpec(kind=kind, sensor_radius=3, wait_moves=5,
+        # Under the freespace assumption an agent that turns the wrong way in a maze
+        # explores it: AD* (its back-pointer ties differ from D* Lite's argmin walk)
+        # needs 54,310 moves on maze512-1-0, every plan optimal in its belief.
+        spec = EpisodeSpec(kind=kind, sensor_radius=3, wait_moves=5, max_moves=200_000,
                            changes={"cells": 1, "every": 5})  # fmt: skip
         for planner in REGISTRY.names():
             reply = run_episode(REGISTRY.get(planner), problem, spec).to_json()

@@ -56,16 +56,17 @@ def check_episode(
     ``best`` is the oracle's optimum on ``blocked`` when the caller has it already.
     """
     world = np.array(blocked, dtype=bool, copy=True)
-    trajectory = [tuple(c) for c in reply["trajectory"]]
+    start, goal = (int(start[0]), int(start[1])), (int(goal[0]), int(goal[1]))
+    trajectory: list[tuple[int, int]] = [(int(x), int(y)) for x, y in reply["trajectory"]]
     moves = reply["moves"]
-    assert trajectory[0] == tuple(start)
+    assert trajectory[0] == start
     assert len(moves) == len(trajectory)
     cost = 0.0
     for i, record in enumerate(moves):
         cell = trajectory[i]
         assert tuple(record["cell"]) == cell and record["move"] == i
         for x, y, b in record["world_changes"]:
-            assert (x, y) != tuple(goal), f"step {i}: the goal changed"
+            assert (x, y) != goal, f"step {i}: the goal changed"
             assert not (b and (x, y) == cell), f"step {i}: the agent's cell was blocked"
             world[y, x] = b
         assert not world[cell[1], cell[0]], f"step {i}: the agent stands on a blocked cell"
@@ -80,20 +81,18 @@ def check_episode(
     assert math.isclose(metrics["traversed_cost"], cost, rel_tol=1e-9, abs_tol=1e-9)
     status = reply["status"]
     here = trajectory[-1]
-    reachable_now = math.isfinite(oracle.cost(world, here, tuple(goal), movement))
+    reachable_now = math.isfinite(oracle.cost(world, here, goal, movement))
     if status == "reached":
-        assert here == tuple(goal)
+        assert here == goal
     elif status in ("unreachable", "gave_up"):
         assert not reachable_now, f"{status} but the goal is reachable from {here}"
     if not changing:
-        reachable = math.isfinite(
-            oracle.cost(np.asarray(blocked), tuple(start), tuple(goal), movement)
-        )
+        reachable = math.isfinite(oracle.cost(np.asarray(blocked), start, goal, movement))
         if reachable:
             assert status in ("reached", "budget_exhausted"), status
         else:
             assert status != "reached"
-        best = oracle.cost(np.asarray(blocked), tuple(start), tuple(goal), movement)
+        best = oracle.cost(np.asarray(blocked), start, goal, movement)
         if reachable and metrics["optimal_cost"] is not None:
             assert math.isclose(metrics["optimal_cost"], best, rel_tol=1e-9)
             assert cost >= best - 1e-9
