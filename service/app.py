@@ -156,6 +156,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(routes.planners.router)
     app.include_router(routes.health.router)
     app.include_router(routes.benchmarks.router)
+    app.include_router(routes.episodes.router)
     app.include_router(routes.calibrations.router)
     app.include_router(routes.patches.router)
     app.include_router(routes.sessions.router)
