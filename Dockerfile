@@ -1,8 +1,11 @@
 # gridpilot plan service.
 #   docker build -t gridpilot .
-#   docker run --rm -p 8000:8000 -v gridpilot-data:/data gridpilot
+#   docker run --rm -p 8000:8000 -e GRIDPILOT_API_KEYS='KEY:admin' -v gridpilot-data:/data gridpilot
 # The SQLite database lives in /data (a volume); set GRIDPILOT_DATABASE_URL for
 # PostgreSQL (postgresql+psycopg://user:password@host/db). Migrations run at start.
+# The image binds 0.0.0.0, so `gridpilot serve` refuses to start unless API keys are
+# set (GRIDPILOT_API_KEYS or GRIDPILOT_API_KEYS_FILE) or GRIDPILOT_INSECURE=true says
+# that anyone reaching the port may write.
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \

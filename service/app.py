@@ -8,22 +8,33 @@ starts the worker pool; it all stops when the app stops.
 
 from __future__ import annotations
 
+import asyncio
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import Any
 
-from fastapi import FastAPI
+from fastapi import Depends, FastAPI
 from starlette.concurrency import run_in_threadpool
 
 from gridpilot import plugins
 from gridpilot.benchmarks.db.base import make_engine, make_session_factory
 from gridpilot.benchmarks.db.migrate import head_revision, is_at_head, upgrade
 from gridpilot.service import routes
+from gridpilot.service.admission import Admission, default_limit
+from gridpilot.service.auth import read_access
+from gridpilot.service.keys import KeyRing
+from gridpilot.service.openapi import problem_422s
+from gridpilot.service.origins import OriginGuardMiddleware, install_cors
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.problems import install_problem_handlers
+from gridpilot.service.ratelimit import RateLimitMiddleware, parse_limit
+from gridpilot.service.routes.responses import problems
+from gridpilot.service.safety import Drain, SafetyMiddleware
 from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.settings import Settings
 from gridpilot.service.state import MapCache, ServiceState
+from gridpilot.service.supervisor import supervise
 from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
 from gridpilot.service.worker import load_planners, warm_up
 
@@ -41,6 +52,7 @@ are `application/problem+json` (RFC 9457) with a machine `code`.
 
 
 def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
+    keys = KeyRing.load(settings.api_keys.get_secret_value(), settings.api_keys_file)
     registry = load_planners(settings.extra_planners)
     warm_report = warm_up(registry) if settings.warm else {}
     engine = make_engine(settings.database_url)
@@ -68,11 +80,17 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
         registry=registry,
         engine=engine,
         sessions=sessions,
-        selector=ActiveSelector(sessions),
+        # Half a second: an activation or deletion on another instance shows within 1 s.
+        selector=ActiveSelector(sessions, ttl_s=0.5),
         pool=pool,
         telemetry=telemetry,
-        maps=MapCache(settings.map_cache_size),
+        maps=MapCache(settings.map_cache_size, fresh_s=0.5),
         warm_report=warm_report,
+        keys=keys,
+        admission=Admission(
+            default_limit(settings.max_plans_per_key, settings.workers),
+            settings.admission_wait_ms / 1000.0,
+        ),
     )
 
 
@@ -80,6 +98,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     """A new app for ``settings`` (default: from the environment)."""
     settings = settings if settings is not None else Settings()
     telemetry = Telemetry()
+    drain = Drain()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -91,9 +110,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             state.pool.size,
             state.engine.url.render_as_string(hide_password=True),
         )
+        supervisor = asyncio.create_task(supervise(state.pool))
         try:
             yield
         finally:
+            supervisor.cancel()
             app.state.gridpilot = None
             await run_in_threadpool(state.pool.close)
             state.engine.dispose()
@@ -105,16 +126,33 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     app.state.gridpilot = None
+    app.state.drain = drain
     install_problem_handlers(app)
+    # Added inside out: the last one added sees a request first.
     app.add_middleware(
         BodyLimitAndMetricsMiddleware,
         max_body_bytes=settings.max_body_bytes,
         telemetry=telemetry,
     )
+    app.add_middleware(OriginGuardMiddleware, allowed_origins=settings.allowed_origins)
+    app.add_middleware(
+        RateLimitMiddleware,
+        per_key=parse_limit(settings.rate_limit_key, setting="rate_limit_key"),
+        per_address=parse_limit(settings.rate_limit_address, setting="rate_limit_address"),
+    )
+    install_cors(app, settings)
+    app.add_middleware(SafetyMiddleware, drain=drain)
     app.include_router(routes.plan.router)
     app.include_router(routes.maps.router)
-    app.include_router(routes.planners.router)
+    # Reads of these routers follow the open_reads setting (maps and calibrations
+    # declare their keys route by route).
+    reads: dict[str, Any] = {
+        "dependencies": [Depends(read_access)],
+        "responses": problems(401, 403, 429),
+    }
+    app.include_router(routes.planners.router, **reads)
     app.include_router(routes.health.router)
-    app.include_router(routes.benchmarks.router)
+    app.include_router(routes.benchmarks.router, **reads)
     app.include_router(routes.calibrations.router)
+    problem_422s(app)
     return app

@@ -8,7 +8,8 @@ from typing import Any
 import numpy as np
 from starlette.concurrency import run_in_threadpool
 
-from gridpilot.benchmarks.db.grids import get_grid, to_grid
+from gridpilot.benchmarks.db.grids import to_grid
+from gridpilot.benchmarks.db.owners import get_map
 from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.formats import grid_from_rows
 from gridpilot.plugins.grid import Grid
@@ -67,7 +68,7 @@ def _spec_cells(spec: RowsGrid | BitsGrid) -> int:
 
 def _load_map_sync(state: ServiceState, map_id: str) -> tuple[Grid, bytes]:
     with state.sessions() as session:
-        record = get_grid(session, grid_id=map_id)
+        record = get_map(session, grid_id=map_id)
         if record is None:
             raise MapNotFoundError(map_id)
         grid, packed = to_grid(record), bytes(record.data)

@@ -124,6 +124,15 @@ class WorkerPool:
         with self._lock:
             self._workers.discard(worker)
 
+    def _retire(self, worker: _Worker) -> None:
+        """Kill ``worker`` and start one replacement (once, however many callers notice)."""
+        with self._lock:
+            known = worker in self._workers
+            self._workers.discard(worker)
+        self._kill(worker)
+        if known:
+            self._replace_later()
+
     def _replace_later(self) -> None:
         def replace() -> None:
             for attempt in range(5):
@@ -161,6 +170,16 @@ class WorkerPool:
             self._kill(worker)
         self._threads.shutdown(wait=False, cancel_futures=True)
 
+    def replace_dead(self) -> int:
+        """Kill-and-replace every worker whose process died while idle (the supervisor
+        calls this a few times a second); returns how many were found."""
+        with self._lock:
+            dead = [w for w in self._workers if not w.process.is_alive()]
+        for worker in dead:
+            log.warning("planning worker %d died: replacing it", worker.pid)
+            self._retire(worker)
+        return len(dead)
+
     # -- state -------------------------------------------------------------------
 
     @property
@@ -179,29 +198,34 @@ class WorkerPool:
         """Run ``job`` on an idle worker (blocking); see the module docstring."""
         if self._closed:
             raise ServiceUnavailableError("the service is shutting down")
-        try:
-            worker = self._idle.get(timeout=queue_timeout_s)
-        except queue.Empty:
-            raise ServiceUnavailableError(
-                f"every planning worker stayed busy for {queue_timeout_s:g} s; retry later"
-            ) from None
+        deadline = time.monotonic() + queue_timeout_s
+        while True:
+            try:
+                worker = self._idle.get(timeout=max(0.0, deadline - time.monotonic()))
+            except queue.Empty:
+                raise ServiceUnavailableError(
+                    f"every planning worker stayed busy for {queue_timeout_s:g} s; retry later"
+                ) from None
+            with self._lock:
+                known = worker in self._workers
+            if known and worker.process.is_alive():
+                break
+            self._retire(worker)  # died while idle, before the supervisor saw it
         try:
             worker.conn.send(job)
             if not worker.conn.poll(timeout_s):
                 log.warning("worker %d overran %.3f s: killed", worker.pid, timeout_s)
-                self._kill(worker)
-                self._replace_later()
+                self._retire(worker)
                 raise BudgetExceededError(
                     f"planner {job.planner!r} ignored its time limit of {job.time_limit_ms:g} ms "
                     f"and was stopped after {timeout_s:.3f} s; its worker was replaced"
                 )
             reply: tuple[Any, ...] = worker.conn.recv()
         except (EOFError, OSError) as exc:
-            self._kill(worker)
-            self._replace_later()
+            self._retire(worker)
             raise WorkerLostError(
-                f"the planning worker died while running {job.planner!r} ({exc or 'no reply'}); "
-                "it is being replaced, retry the request"
+                f"the planning worker running {job.planner!r} died before it replied "
+                f"({str(exc) or 'its process ended'}); it is being replaced, retry the request"
             ) from None
         self._idle.put(worker)
         kind = reply[0]

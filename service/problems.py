@@ -5,16 +5,20 @@ Every problem has ``type``, ``title``, ``status``, ``detail`` and a machine
 ``installed`` for an unknown planner, ``line``/``column`` for a malformed grid,
 ``which``/``cell`` for a bad endpoint, ``cells``/``limit`` for a large grid).
 A class missing from :data:`PROBLEMS` falls back to its nearest listed base.
+Sharing adds 401/403 (keys, scopes, owners, origins, quotas), 409 (a map benchmark
+rows still use), 429 (rate limits, per-key admission) and 503 while shutting down.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 
 from gridpilot.plugins.errors import (
     BadParametersError,
@@ -37,11 +41,23 @@ from gridpilot.plugins.errors import (
 __all__ = [
     "PROBLEMS",
     "PROBLEM_MEDIA_TYPE",
+    "AccessError",
     "BodyTooLargeError",
+    "CrossOriginError",
+    "InsufficientScopeError",
+    "InvalidKeyError",
+    "MapInUseError",
     "MapNotFoundError",
+    "MissingKeyError",
+    "NotOwnerError",
     "PlannerNotFoundError",
+    "QuotaExceededError",
+    "RateLimitedError",
+    "ReplyTooLargeError",
     "ServiceUnavailableError",
+    "ShuttingDownError",
     "TimeLimitError",
+    "TooManyPlansError",
     "UnsupportedMediaTypeError",
     "WorkerLostError",
     "install_problem_handlers",
@@ -98,6 +114,67 @@ class WorkerLostError(ServiceUnavailableError):
     """The planning worker died while serving the request; it is being replaced."""
 
 
+class ShuttingDownError(ServiceUnavailableError):
+    """The server got SIGTERM: in-flight requests finish, new ones are refused."""
+
+
+class AccessError(GridpilotError):
+    """The caller may not do this (base of the key, scope, owner and origin errors)."""
+
+
+class MissingKeyError(AccessError):
+    """The route needs an API key and the request sent none."""
+
+
+class InvalidKeyError(AccessError):
+    """The request's bearer token is not a configured API key."""
+
+
+class InsufficientScopeError(AccessError):
+    """The key is valid but its scope does not allow this route."""
+
+
+class NotOwnerError(AccessError):
+    """Only the key that stored a map, or an admin key, may delete it."""
+
+
+class CrossOriginError(AccessError):
+    """A state-changing request from an origin that is not allowed."""
+
+
+class QuotaExceededError(AccessError):
+    """The key's map count or stored bytes would go over its quota."""
+
+
+class MapInUseError(GridpilotError):
+    """The map is a benchmark grid that result rows still refer to."""
+
+
+class _RetryLater(GridpilotError):
+    def __init__(self, message: str, retry_after_s: float):
+        super().__init__(message)
+        self.retry_after_s = retry_after_s
+
+
+class RateLimitedError(_RetryLater):
+    """Too many requests from this key or client address in the current window."""
+
+
+class TooManyPlansError(_RetryLater):
+    """The key already runs its most concurrent plans and none finished in time."""
+
+
+class ReplyTooLargeError(InputError):
+    """The reply would be over the max-reply-bytes setting."""
+
+    def __init__(self, size: int, limit: int):
+        super().__init__(
+            f"the reply would be {size} bytes, over the limit of {limit}; plan on a smaller "
+            "grid, or limit the anytime planner's passes (fewer solutions)"
+        )
+        self.limit = limit
+
+
 #: ``{ErrorClass: (status, code)}``; lookup follows the class's MRO.
 PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     GridpilotError: (500, "internal_error"),
@@ -123,15 +200,31 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     ServiceUnavailableError: (503, "unavailable"),
     WorkerLostError: (503, "worker_lost"),
     RequestValidationError: (422, "validation_error"),
+    ShuttingDownError: (503, "shutting_down"),
+    AccessError: (403, "forbidden"),
+    MissingKeyError: (401, "missing_api_key"),
+    InvalidKeyError: (401, "invalid_api_key"),
+    InsufficientScopeError: (403, "insufficient_scope"),
+    NotOwnerError: (403, "not_owner"),
+    CrossOriginError: (403, "cross_origin"),
+    QuotaExceededError: (403, "quota_exceeded"),
+    MapInUseError: (409, "map_in_use"),
+    RateLimitedError: (429, "rate_limited"),
+    TooManyPlansError: (429, "too_many_plans"),
+    ReplyTooLargeError: (422, "reply_too_large"),
 }
 
 _TITLES = {
     400: "Bad request",
+    401: "Unauthorized",
+    403: "Forbidden",
     404: "Not found",
     405: "Method not allowed",
     413: "Content too large",
+    409: "Conflict",
     415: "Unsupported media type",
     422: "Unprocessable content",
+    429: "Too many requests",
     500: "Internal server error",
     503: "Service unavailable",
     504: "Gateway timeout",
@@ -183,9 +276,19 @@ def _extras(exc: BaseException) -> dict[str, Any]:
         return {"installed": exc.installed}
     if isinstance(exc, UnsupportedMovementError):
         return {"supported": exc.supported}
-    if isinstance(exc, BodyTooLargeError | TimeLimitError):
+    if isinstance(exc, BodyTooLargeError | TimeLimitError | ReplyTooLargeError):
         return {"limit": exc.limit}
     return {}
+
+
+def _headers(exc: BaseException, status: int) -> dict[str, str] | None:
+    if isinstance(exc, _RetryLater):
+        return {"Retry-After": str(max(1, math.ceil(exc.retry_after_s)))}
+    if status == 503:
+        return {"Retry-After": "1"}
+    if status == 401:
+        return {"WWW-Authenticate": 'Bearer realm="gridpilot"'}
+    return None
 
 
 def _jsonable_errors(errors: Any) -> list[dict[str, Any]]:
@@ -203,8 +306,7 @@ def _jsonable_errors(errors: Any) -> list[dict[str, Any]]:
 
 def error_response(exc: BaseException) -> JSONResponse:
     status, code = lookup(exc)
-    headers = {"Retry-After": "1"} if status == 503 else None
-    return problem_response(status, code, str(exc), headers=headers, **_extras(exc))
+    return problem_response(status, code, str(exc), headers=_headers(exc, status), **_extras(exc))
 
 
 async def _gridpilot_handler(_request: Request, exc: Exception) -> JSONResponse:
@@ -219,12 +321,24 @@ async def _validation_handler(_request: Request, exc: Exception) -> JSONResponse
     return problem_response(status, code, f"request does not validate: {where}", errors=errors)
 
 
-async def _http_handler(_request: Request, exc: Exception) -> JSONResponse:
+def _allowed_methods(request: Request) -> str:
+    # Starlette's 405 names only the first route whose path matched; a path served by
+    # several routes (GET and POST /v1/maps) allows the union of their methods.
+    allowed = []
+    for method in ("DELETE", "GET", "HEAD", "OPTIONS", "PATCH", "POST", "PUT"):
+        scope = {**request.scope, "method": method}
+        if any(route.matches(scope)[0] is Match.FULL for route in request.app.router.routes):
+            allowed.append(method)
+    return ", ".join(allowed)
+
+
+async def _http_handler(request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, StarletteHTTPException)
     code = {404: "not_found", 405: "method_not_allowed"}.get(exc.status_code, "http_error")
-    return problem_response(
-        exc.status_code, code, str(exc.detail), headers=dict(exc.headers or {}) or None
-    )
+    headers = dict(exc.headers or {})
+    if exc.status_code == 405:
+        headers["Allow"] = _allowed_methods(request)
+    return problem_response(exc.status_code, code, str(exc.detail), headers=headers or None)
 
 
 def install_problem_handlers(app: FastAPI) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal, Self
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, model_validator
 
 from gridpilot.plugins.grid import Heuristic, Movement
 from gridpilot.selector import Priority
@@ -43,6 +43,11 @@ _PLAN_EXAMPLES: list[Any] = [
 ]  # fmt: skip
 
 
+def _given(name: str) -> dict[str, Any]:
+    """JSON schema: the field is present and not null."""
+    return {"required": [name], "properties": {name: {"not": {"type": "null"}}}}
+
+
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
@@ -50,8 +55,9 @@ class _Model(BaseModel):
 class Point(_Model):
     """A cell: ``x`` is the column, ``y`` the row, origin at the top-left."""
 
-    x: int = Field(description="Column, 0-based from the left.", examples=[0])
-    y: int = Field(description="Row, 0-based from the top.", examples=[0])
+    # Strict: "0" is not a coordinate.
+    x: StrictInt = Field(description="Column, 0-based from the left.", examples=[0])
+    y: StrictInt = Field(description="Row, 0-based from the top.", examples=[0])
 
 
 class RowsGrid(_Model):
@@ -70,7 +76,7 @@ class BitsGrid(_Model):
     height: int = Field(description="Rows.", examples=[3])
     bits: str = Field(
         description="base64 of ceil(width*height/8) bytes (numpy.packbits of the cells).",
-        examples=["CLJA"],
+        examples=["C0A="],
     )
 
 
@@ -83,8 +89,15 @@ class PlanRequest(_Model):
 
     model_config = ConfigDict(
         extra="forbid",
-        json_schema_extra={"examples": _PLAN_EXAMPLES},
-    )
+        json_schema_extra={
+            "examples": _PLAN_EXAMPLES,
+            # The model validator's rules, stated in the schema too.
+            "allOf": [
+                {"oneOf": [_given("grid"), _given("map_id")]},
+                {"oneOf": [_given("planner"), _given("priority")]},
+            ],
+        },
+    )  # fmt: skip
 
     grid: RowsGrid | BitsGrid | None = Field(
         None, description="The grid inline (text rows or bit-packed); or give map_id."
@@ -97,7 +110,9 @@ class PlanRequest(_Model):
     start: Point = Field(description="Start cell.")
     goal: Point = Field(description="Goal cell.")
     planner: str | None = Field(
-        None, description="Name of an installed planner (GET /v1/planners); or give priority."
+        None,
+        max_length=64,
+        description="Name of an installed planner (GET /v1/planners); or give priority.",
     )
     params: dict[str, Any] | None = Field(
         None, description="The planner's parameters (its params_schema); only with planner."

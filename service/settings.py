@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
-from pydantic import Field
+from pydantic import Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from gridpilot.benchmarks.db.base import default_database_url
@@ -61,4 +62,52 @@ class Settings(BaseSettings):
             "Planner classes as 'module:Class' loaded besides the entry points "
             "(for plugin development; JSON list in the environment)."
         ),
+    )
+
+    # -- sharing: keys, origins, limits, fairness, shutdown (see service/auth.py) ------
+    api_keys: SecretStr = Field(
+        SecretStr(""), description="API keys with scopes: 'KEY:admin,KEY2:write,KEY3:read'."
+    )
+    api_keys_file: Path | None = Field(None, description="A file of KEY:scope entries.")
+    open_planning: bool = Field(True, description="Plan and select without a key.")
+    open_reads: bool = Field(True, description="Read maps, planners, results without a key.")
+    insecure: bool = Field(
+        False, description="Allow a non-loopback host with no API keys (everyone may write)."
+    )
+    allowed_origins: tuple[str, ...] = Field(
+        (),
+        description=(
+            "Origins (scheme://host[:port]) whose browser pages may change state; the "
+            "server's own origin always may (JSON list in the environment)."
+        ),
+    )
+    cors: bool = Field(
+        False, description="Answer CORS preflights for allowed_origins (off by default)."
+    )
+    rate_limit_key: str = Field(
+        "300/second", description="Requests per key ('N/second|minute|hour'; empty: none)."
+    )
+    rate_limit_address: str = Field(
+        "600/second", description="Requests per client address (empty: none)."
+    )
+    max_plans_per_key: int = Field(
+        0,
+        ge=0,
+        description="Concurrent plans per key or keyless address (0: half the workers, >= 1).",
+    )
+    admission_wait_ms: float = Field(
+        2_000.0, ge=0, description="How long a plan waits for its key's turn before a 429."
+    )
+    max_maps_per_key: int = Field(1_000, ge=1, description="Stored maps per key (quota).")
+    max_map_bytes_per_key: int = Field(
+        256 * 1024 * 1024, ge=1, description="Packed bytes of stored maps per key (quota)."
+    )
+    max_reply_bytes: int = Field(
+        64 * 1024 * 1024, ge=1024, description="Largest plan reply, in bytes."
+    )
+    max_solutions: int = Field(
+        100, ge=1, description="Anytime solutions a reply lists (the last ones are kept)."
+    )
+    shutdown_grace_s: float = Field(
+        30.0, ge=0, description="On SIGTERM, how long running requests may take to finish."
     )

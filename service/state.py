@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -12,6 +13,8 @@ from sqlalchemy.orm import Session, sessionmaker
 from gridpilot.plugins.grid import Grid
 from gridpilot.plugins.registry import Registry
 from gridpilot.selector import PaperSelector, Selector
+from gridpilot.service.admission import Admission
+from gridpilot.service.keys import KeyRing
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.settings import Settings
 from gridpilot.service.telemetry import Telemetry
@@ -20,26 +23,32 @@ __all__ = ["MapCache", "ServiceState"]
 
 
 class MapCache:
-    """Decoded stored maps by id. Ids are content hashes, so an entry is never stale;
-    a deleted map is evicted."""
+    """Decoded stored maps by id. Ids are content hashes, so cells never go stale, but
+    another instance may delete the map: an entry serves for ``fresh_s`` seconds, then
+    the database is asked again (a map deleted anywhere is refused here within that)."""
 
-    def __init__(self, size: int) -> None:
+    def __init__(self, size: int, *, fresh_s: float = 0.5) -> None:
         self.size = size
-        self._items: OrderedDict[str, tuple[Grid, bytes]] = OrderedDict()
+        self.fresh_s = fresh_s
+        self._items: OrderedDict[str, tuple[Grid, bytes, float]] = OrderedDict()
         self._lock = threading.Lock()
 
     def get(self, map_id: str) -> tuple[Grid, bytes] | None:
         with self._lock:
             item = self._items.get(map_id)
-            if item is not None:
-                self._items.move_to_end(map_id)
-            return item
+            if item is None:
+                return None
+            if time.monotonic() - item[2] > self.fresh_s:
+                del self._items[map_id]
+                return None
+            self._items.move_to_end(map_id)
+            return item[0], item[1]
 
     def put(self, map_id: str, grid: Grid, packed: bytes) -> None:
         if self.size == 0:
             return
         with self._lock:
-            self._items[map_id] = (grid, packed)
+            self._items[map_id] = (grid, packed, time.monotonic())
             self._items.move_to_end(map_id)
             while len(self._items) > self.size:
                 self._items.popitem(last=False)
@@ -62,3 +71,5 @@ class ServiceState:
     selector: Selector = field(default_factory=PaperSelector)
     maps: MapCache = field(default_factory=lambda: MapCache(32))
     warm_report: dict[str, str] = field(default_factory=dict)
+    keys: KeyRing = field(default_factory=KeyRing)
+    admission: Admission = field(default_factory=lambda: Admission(1, 2.0))

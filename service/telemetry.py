@@ -14,6 +14,9 @@ from gridpilot.service.problems import BodyTooLargeError, error_response
 __all__ = ["BodyLimitAndMetricsMiddleware", "Telemetry"]
 
 
+_METHODS = frozenset({"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"})
+
+
 class Telemetry:
     """The app's own collector registry (apps built in one process do not clash)."""
 
@@ -88,6 +91,8 @@ class BodyLimitAndMetricsMiddleware:
             route = scope.get("route")
             template = getattr(route, "path", None) or "(unmatched)"
             method = scope.get("method", "?")
+            if method not in _METHODS:  # a label per exotic method would grow without end
+                method = "other"
             self.telemetry.requests.labels(method, template, str(status_holder[0])).inc()
             self.telemetry.latency.labels(method, template).observe(time.perf_counter() - started)
 

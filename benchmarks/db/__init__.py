@@ -38,4 +38,5 @@ __all__ = [
 
 # The benchmark tables register on Base.metadata when this package is imported, so
 # the migrations (and their models-match test) see them.
+from gridpilot.benchmarks.db import owners as owners
 from gridpilot.benchmarks.db import results as results

@@ -26,7 +26,10 @@ from gridpilot.plugins.kernels.heap import heap_arrays, heap_push
 from gridpilot.plugins.kernels.slicing import BUDGET, EXHAUSTED, run_in_slices
 from gridpilot.plugins.kernels.space import SearchSpace, heuristic
 
-__all__ = ["ARAStarPlanner"]
+__all__ = ["MAX_PASSES", "ARAStarPlanner"]
+
+#: Most passes (solutions) one plan makes; the Params check refuses schedules that need more.
+MAX_PASSES = 1000
 
 
 def _cost(path: NDArray[np.int64]) -> float:
@@ -90,6 +93,20 @@ class ARAStarPlanner(Planner):
         def _final_not_above_initial(self) -> Self:
             if self.final_epsilon > self.initial_epsilon:
                 raise ValueError("final_epsilon must not exceed initial_epsilon")
+            # A schedule that cannot reach final_epsilon in MAX_PASSES steps (or whose
+            # step is lost to rounding: 1000 - 1e-300 == 1000) would repeat one pass
+            # until the deadline, piling up identical solutions.
+            span = self.initial_epsilon - self.final_epsilon
+            if span > 0 and (
+                self.initial_epsilon - self.epsilon_decrement >= self.initial_epsilon
+                or span / self.epsilon_decrement > MAX_PASSES - 1
+            ):
+                raise ValueError(
+                    f"epsilon_decrement {self.epsilon_decrement:g} takes more than "
+                    f"{MAX_PASSES} passes from {self.initial_epsilon:g} to "
+                    f"{self.final_epsilon:g}; use a decrement of at least "
+                    f"{span / (MAX_PASSES - 1):.3g}"
+                )
             return self
 
     def plan(self, problem: Problem, params: Params, budget: Budget) -> PlanResult:
@@ -162,7 +179,10 @@ class ARAStarPlanner(Planner):
                 break
             if budget.cancelled is not None and budget.cancelled():
                 break
-            epsilon = max(epsilon - params.epsilon_decrement, params.final_epsilon)
+            lowered = max(epsilon - params.epsilon_decrement, params.final_epsilon)
+            if lowered >= epsilon or len(solutions) >= MAX_PASSES:
+                break  # no progress left to make (the Params check makes this rare)
+            epsilon = lowered
             rekey(
                 wp,
                 goal,

@@ -7,9 +7,10 @@ but its picks describe planners that no longer exist as measured.
 
 from __future__ import annotations
 
+from datetime import UTC, datetime
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, HTTPException, Path, status
+from fastapi import APIRouter, HTTPException, Path, Query, status
 from pydantic import BaseModel, Field
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
@@ -22,12 +23,13 @@ from gridpilot.benchmarks.calibration_store import (
     get_calibration,
     list_calibrations,
 )
+from gridpilot.service.auth import ReadKey, WriteKey
 from gridpilot.service.deps import StateDep
 from gridpilot.service.routes.responses import problems
 from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.state import ServiceState
 
-__all__ = ["CalibrationOut", "CalibrationRequest", "router"]
+__all__ = ["CalibrationOut", "CalibrationPage", "CalibrationRequest", "router"]
 
 router = APIRouter(prefix="/v1/calibrations", tags=["calibrations"])
 
@@ -44,7 +46,7 @@ class CalibrationOut(BaseModel):
     active: bool = Field(description="Whether priority requests use it now.")
     sweeps: list[int] = Field(description="The sweeps it was fitted from.")
     planner_versions: dict[str, str] = Field(description="Planner versions in its data.")
-    created_at: str = Field(description="When it was fitted (ISO 8601, UTC).")
+    created_at: datetime = Field(description="When it was fitted (ISO 8601, UTC).")
     note: str | None = Field(None, description="Free text stored with it.")
     stale: bool = Field(description="Some planner it was fitted on changed or is gone.")
     stale_planners: dict[str, dict[str, str | None]] = Field(
@@ -70,7 +72,16 @@ class CalibrationRequest(BaseModel):
     )
     activate: bool = Field(False, description="Make it the active calibration.")
     evaluate: bool = Field(False, description="Cross-validate and store the scores.")
-    note: str | None = Field(None, description="Free text stored with it.")
+    note: str | None = Field(None, max_length=1000, description="Free text stored with it.")
+
+
+class CalibrationPage(BaseModel):
+    """A page of calibrations, newest first."""
+
+    items: list[CalibrationOut] = Field(description="Calibrations on this page.")
+    total: int = Field(description="Calibrations stored in all.")
+    offset: int = Field(description="Index of the first item.")
+    limit: int = Field(description="Page size asked for.")
 
 
 def _installed(state: ServiceState) -> dict[str, str]:
@@ -79,6 +90,9 @@ def _installed(state: ServiceState) -> dict[str, str]:
 
 def _out(state: ServiceState, record: Any, *, model: bool) -> dict[str, Any]:
     out = calibration_summary(record, installed=_installed(state))
+    # One time-zone format everywhere: aware UTC (SQLite hands back naive datetimes).
+    created = record.created_at
+    out["created_at"] = created if created.tzinfo is not None else created.replace(tzinfo=UTC)
     if not model:
         out["model"] = None
     return out
@@ -95,23 +109,32 @@ def _not_found(exc: CalibrationNotFoundError) -> HTTPException:
 
 @router.get(
     "",
-    response_model=list[CalibrationOut],
+    response_model=CalibrationPage,
     summary="List calibrations",
-    responses=problems(503),
+    responses=problems(401, 403, 429, 503),
 )
-def calibrations(state: StateDep) -> list[dict[str, Any]]:
-    """Every stored calibration, newest first (without the model)."""
+def calibrations(
+    state: StateDep,
+    _caller: ReadKey,
+    offset: Annotated[int, Query(ge=0, le=_ID_MAX, description="Index of the first one.")] = 0,
+    limit: Annotated[int, Query(ge=1, le=200, description="Page size.")] = 50,
+) -> dict[str, Any]:
+    """A page of the stored calibrations, newest first (without the model)."""
     with state.sessions() as session:
-        return [_out(state, r, model=False) for r in list_calibrations(session)]
+        records = list_calibrations(session)
+        page = [_out(state, r, model=False) for r in records[offset : offset + limit]]
+    return {"items": page, "total": len(records), "offset": offset, "limit": limit}
 
 
 @router.get(
     "/{calibration_id}",
     response_model=CalibrationOut,
     summary="One calibration",
-    responses=problems(404, 503),
+    responses=problems(401, 403, 404, 429, 503),
 )
-def calibration(calibration_id: CalibrationId, state: StateDep) -> dict[str, Any]:
+def calibration(
+    calibration_id: CalibrationId, state: StateDep, _caller: ReadKey
+) -> dict[str, Any]:
     """A calibration with its fitted rules."""
     with state.sessions() as session:
         try:
@@ -139,9 +162,9 @@ def _fit(state: ServiceState, body: CalibrationRequest) -> dict[str, Any]:
     response_model=CalibrationOut,
     status_code=status.HTTP_201_CREATED,
     summary="Fit a calibration from sweeps",
-    responses=problems(422, 503),
+    responses=problems(401, 403, 415, 422, 429, 503),
 )
-async def create(body: CalibrationRequest, state: StateDep) -> dict[str, Any]:
+async def create(body: CalibrationRequest, state: StateDep, _caller: WriteKey) -> dict[str, Any]:
     """Fit ``method`` on the sweeps' results, store it, and activate it if asked.
     Fitting is CPU work: it runs off the event loop."""
     try:
@@ -156,9 +179,9 @@ async def create(body: CalibrationRequest, state: StateDep) -> dict[str, Any]:
     "/{calibration_id}/activate",
     response_model=CalibrationOut,
     summary="Make a calibration the active one",
-    responses=problems(404, 503),
+    responses=problems(401, 403, 404, 429, 503),
 )
-def activate(calibration_id: CalibrationId, state: StateDep) -> dict[str, Any]:
+def activate(calibration_id: CalibrationId, state: StateDep, _caller: WriteKey) -> dict[str, Any]:
     """From now on priority requests use this calibration (one is active at a time)."""
     with state.sessions.begin() as session:
         try:

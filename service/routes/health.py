@@ -25,6 +25,12 @@ async def healthz() -> dict[str, str]:
     return {"status": "ok"}
 
 
+@router.head("/healthz", summary="The process is up (headers only)", response_class=Response)
+async def healthz_head() -> Response:
+    """As ``GET /healthz``, for probes that send HEAD."""
+    return Response(status_code=200, media_type="application/json")
+
+
 def _database_check(state: ServiceState) -> tuple[bool, str]:
     try:
         with state.engine.connect() as conn:

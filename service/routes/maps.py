@@ -1,5 +1,7 @@
-"""Stored maps: upload (JSON rows, JSON bit-packed, or a .map / text-rows file),
-fetch, list, delete. A map is a row of the content-addressed ``grids`` table."""
+"""Stored maps: upload (JSON rows, JSON bit-packed, or a .map / text-rows file as
+multipart), fetch, list, delete. A map is a row of the content-addressed ``grids``
+table; its upload (owner key, size for the quotas) is a ``map_owners`` row, so that
+deleting an upload never breaks benchmark rows that use the same grid."""
 
 from __future__ import annotations
 
@@ -13,21 +15,31 @@ from pydantic import TypeAdapter, ValidationError
 from starlette.concurrency import run_in_threadpool
 from starlette.datastructures import UploadFile
 
-from gridpilot.benchmarks.db.grids import (
-    GridRecord,
-    count_grids,
-    delete_grid,
-    get_grid,
-    list_grids,
-    put_grid,
-    to_grid,
+from gridpilot.benchmarks.db.grids import GridRecord, put_grid, to_grid
+from gridpilot.benchmarks.db.owners import (
+    count_maps,
+    grid_in_use,
+    owner_of,
+    owner_usage,
+    record_owner,
+    remove_map,
 )
+from gridpilot.benchmarks.db.owners import get_map as get_stored_map
+from gridpilot.benchmarks.db.owners import list_maps as list_stored_maps
 from gridpilot.plugins.errors import GridFormatError
 from gridpilot.plugins.formats import grid_from_rows, parse_movingai_map
 from gridpilot.plugins.grid import Grid
+from gridpilot.service.auth import ReadKey, WriteKey
 from gridpilot.service.deps import SessionDep, StateDep
+from gridpilot.service.keys import Caller
 from gridpilot.service.planning import decode_grid
-from gridpilot.service.problems import MapNotFoundError, UnsupportedMediaTypeError
+from gridpilot.service.problems import (
+    MapInUseError,
+    MapNotFoundError,
+    NotOwnerError,
+    QuotaExceededError,
+    UnsupportedMediaTypeError,
+)
 from gridpilot.service.routes.responses import problems
 from gridpilot.service.schemas import MapCreateBits, MapCreateRows, MapOut, MapPage
 from gridpilot.service.state import ServiceState
@@ -50,11 +62,8 @@ _UPLOAD_BODY = {
             "properties": {
                 "file": {"type": "string", "format": "binary",
                          "description": "A MovingAI .map file or text rows."},
-                "name": {"type": "string", "description": "Optional label."},
+                "name": {"type": "string", "maxLength": 255, "description": "Optional label."},
             },
-        }},
-        "text/plain": {"schema": {
-            "type": "string", "description": "A MovingAI .map file or text rows."
         }},
     },
 }  # fmt: skip
@@ -119,21 +128,41 @@ async def _grid_from_request(request: Request, state: ServiceState) -> tuple[Gri
             text = _decode_text(await upload.read())
             filename = upload.filename
         grid = await run_in_threadpool(_parse_text, text, max_cells)
-        return grid, (name if isinstance(name, str) and name else filename)
-    if kind in ("text/plain", "application/octet-stream", ""):
-        text = _decode_text(await request.body())
-        return await run_in_threadpool(_parse_text, text, max_cells), None
+        label = name if isinstance(name, str) and name else filename
+        return grid, (label[:255] if label else None)  # a free-text column: bounded
+    # text/plain is what a cross-site page can send without a preflight: not taken.
     raise UnsupportedMediaTypeError(
         f"content type {kind!r} is not read here; send application/json, "
-        "multipart/form-data (a 'file' part) or text/plain"
+        "or multipart/form-data with a 'file' part holding the map"
     )
 
 
-def _store(state: ServiceState, grid: Grid, name: str | None) -> tuple[dict[str, Any], bool]:
+def _check_quota(state: ServiceState, session: Any, owner: str, nbytes: int) -> None:
+    count, used = owner_usage(session, owner=owner)
+    settings = state.settings
+    if count + 1 > settings.max_maps_per_key:
+        raise QuotaExceededError(
+            f"this key already stores {count} maps, its quota; delete some first"
+        )
+    if used + nbytes > settings.max_map_bytes_per_key:
+        raise QuotaExceededError(
+            f"this map ({nbytes} packed bytes) would take the key's stored maps to "
+            f"{used + nbytes} bytes, over its quota of {settings.max_map_bytes_per_key}"
+        )
+
+
+def _store(
+    state: ServiceState, grid: Grid, name: str | None, caller: Caller
+) -> tuple[dict[str, Any], bool]:
+    nbytes = (grid.cells + 7) // 8
     with state.sessions.begin() as session:
-        existed = get_grid(session, grid_id=grid.content_hash) is not None
+        visible = get_stored_map(session, grid_id=grid.content_hash) is not None
+        uploaded = owner_of(session, grid_id=grid.content_hash) is not None
+        if not uploaded:
+            _check_quota(state, session, caller.owner, nbytes)
         record = put_grid(session, grid=grid, name=name, source="upload")
-        return _out(record), not existed
+        record_owner(session, grid_id=record.id, owner=caller.owner, nbytes=nbytes)
+        return _out(record), not visible
 
 
 @router.post(
@@ -143,63 +172,95 @@ def _store(state: ServiceState, grid: Grid, name: str | None) -> tuple[dict[str,
     summary="Store a map",
     openapi_extra={"requestBody": _UPLOAD_BODY},
     responses={200: {"model": MapOut, "description": "Already stored (same content, same id)."},
-               **problems(413, 415, 422)},
+               **problems(400, 401, 403, 413, 415, 422, 429)},
 )  # fmt: skip
 async def create_map(
     request: Request,
     state: StateDep,
+    caller: WriteKey,
     name: Annotated[str | None, Query(max_length=255, description="Optional label.")] = None,
 ) -> JSONResponse:
-    """Store a grid given as JSON (rows or bit-packed), a multipart file upload or
-    plain text (a MovingAI .map or text rows); returns its id, the SHA-256 content
-    hash. Storing the same content again returns the same id (200)."""
+    """Store a grid given as JSON (rows or bit-packed) or a multipart file upload (a
+    MovingAI .map or text rows); returns its id, the SHA-256 content hash. Storing
+    the same content again returns the same id (200). The key that first stored it
+    owns it; each key has a quota of maps and bytes."""
     grid, given_name = await _grid_from_request(request, state)
-    out, created = await run_in_threadpool(_store, state, grid, name or given_name)
+    out, created = await run_in_threadpool(_store, state, grid, name or given_name, caller)
     body = MapOut.model_validate(out).model_dump(mode="json")
     return JSONResponse(
         body, status_code=201 if created else 200, headers={"Location": f"/v1/maps/{out['id']}"}
     )
 
 
-@router.get("", response_model=MapPage, summary="List stored maps")
+@router.get(
+    "", response_model=MapPage, summary="List stored maps", responses=problems(401, 403, 429)
+)
 def list_maps(
     session: SessionDep,
+    _caller: ReadKey,
     offset: Annotated[int, Query(ge=0, le=2**31 - 1, description="Index of the first map.")] = 0,
     limit: Annotated[int, Query(ge=1, le=1000, description="Page size.")] = 50,
 ) -> dict[str, Any]:
     """A page of stored maps (metadata only), oldest first."""
-    records = list_grids(session, offset=offset, limit=limit)
+    records = list_stored_maps(session, offset=offset, limit=limit)
     return {
         "items": [_out(r) for r in records],
-        "total": count_grids(session),
+        "total": count_maps(session),
         "offset": offset,
         "limit": limit,
     }
 
 
-@router.get("/{map_id}", response_model=MapOut, summary="One stored map", responses=problems(404))
+@router.get(
+    "/{map_id}",
+    response_model=MapOut,
+    summary="One stored map",
+    responses=problems(401, 403, 404, 429),
+)
 def get_map(
     map_id: str,
     session: SessionDep,
+    _caller: ReadKey,
     grid: Annotated[
         Literal["rows", "bits"] | None,
         Query(description="Include the cells as text rows or bit-packed."),
     ] = None,
 ) -> dict[str, Any]:
     """A stored map's metadata, and its cells with ``?grid=rows`` or ``?grid=bits``."""
-    record = get_grid(session, grid_id=map_id)
+    record = get_stored_map(session, grid_id=map_id)
     if record is None:
         raise MapNotFoundError(map_id)
     return _out(record, grid)
 
 
-@router.delete(
-    "/{map_id}", status_code=204, summary="Delete a stored map", responses=problems(404)
-)
-def delete_map(map_id: str, state: StateDep) -> Response:
-    """Delete the map; plans by its id then get 404."""
+def _delete(state: ServiceState, map_id: str, caller: Caller) -> None:
     with state.sessions.begin() as session:
-        if not delete_grid(session, grid_id=map_id):
+        if get_stored_map(session, grid_id=map_id) is None:
             raise MapNotFoundError(map_id)
+        owner = owner_of(session, grid_id=map_id)
+        if owner is None:  # a grid the benchmarks stored, nobody's upload
+            if not caller.is_admin:
+                raise NotOwnerError("this map is a benchmark grid: only an admin key deletes it")
+            if grid_in_use(session, grid_id=map_id):
+                raise MapInUseError(
+                    f"map {map_id!r} is a grid of benchmark instances whose results are "
+                    "stored; delete those sweeps' data first"
+                )
+        elif owner != caller.owner and not caller.is_admin:
+            raise NotOwnerError("only the key that stored this map, or an admin key, deletes it")
+        remove_map(session, grid_id=map_id)
+
+
+@router.delete(
+    "/{map_id}",
+    status_code=204,
+    summary="Delete a stored map",
+    responses=problems(401, 403, 404, 409, 429),
+)
+def delete_map(map_id: str, state: StateDep, caller: WriteKey) -> Response:
+    """Delete the map (only its owner key or an admin key may); plans by its id then get
+    404, on every instance within a second. A benchmark grid still used by stored
+    results is refused with 409 ``map_in_use``."""
+    _delete(state, map_id, caller)
     state.maps.evict(map_id)
     return Response(status_code=204)

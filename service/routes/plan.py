@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
-from fastapi import APIRouter
-from fastapi.responses import JSONResponse
+from fastapi import APIRouter, Response
 
 from gridpilot.selector.planning import selection_json
 from gridpilot.service import planning
+from gridpilot.service.auth import PlanKey
 from gridpilot.service.deps import StateDep
+from gridpilot.service.replies import encode_reply
 from gridpilot.service.routes.responses import problems
 from gridpilot.service.schemas import PlanRequest, PlanResponse, SelectResponse
 
@@ -22,23 +24,30 @@ router = APIRouter(prefix="/v1", tags=["plan"])
     "/plan",
     response_model=PlanResponse,
     summary="Plan a path",
-    responses=problems(404, 413, 422, 500, 503, 504),
+    responses=problems(401, 403, 404, 413, 415, 422, 429, 500, 503, 504),
 )
-async def plan(body: PlanRequest, state: StateDep) -> JSONResponse:
+async def plan(body: PlanRequest, state: StateDep, caller: PlanKey) -> Response:
     """Plan from start to goal with the named planner, or the selector's pick for the
-    priority. Unreachable goals are a normal reply with ``status: no_path``."""
-    reply = await planning.plan(state, body)
+    priority. Unreachable goals are a normal reply with ``status: no_path``. Each key
+    (or keyless address) runs a bounded number of plans at once."""
+    started = time.perf_counter()
+    limit_ms = planning._time_limit(state, body)
+    async with state.admission.admit(caller):
+        reply = await planning.plan(state, body)
     # Shaped and checked by the service already: skip a second validation pass.
-    return JSONResponse(reply)
+    content = await encode_reply(
+        reply, settings=state.settings, started=started, limit_ms=limit_ms
+    )
+    return Response(content, media_type="application/json")
 
 
 @router.post(
     "/select",
     response_model=SelectResponse,
     summary="Which planner would run, and why",
-    responses=problems(404, 413, 422, 503),
+    responses=problems(401, 403, 404, 413, 415, 422, 429, 503),
 )
-async def select(body: PlanRequest, state: StateDep) -> dict[str, Any]:
+async def select(body: PlanRequest, state: StateDep, _caller: PlanKey) -> dict[str, Any]:
     """A dry run of the selection: the pick, the rule that fired, the features read."""
     problem, _, _ = await planning.resolve_problem(state, body)
     name, decision = planning.select(state, body, problem)

@@ -159,10 +159,13 @@ def test_maps_crud(client: InProcess) -> None:
     assert stored["name"] == "diag" and stored["source"] == "upload"
     again = client.post("/v1/maps", json={"width": 13, "height": 9, "bits": grid.to_bits()})
     assert again.status_code == 200 and again.json()["id"] == stored["id"]
+    upload = client.post("/v1/maps", files={"file": ("diag.txt", "\n".join(grid.to_rows()))})
+    assert upload.status_code == 200 and upload.json()["id"] == stored["id"]
+    # text/plain is what a cross-site page sends without a preflight: refused.
     text = client.post(
         "/v1/maps", content="\n".join(grid.to_rows()), headers={"content-type": "text/plain"}
     )
-    assert text.status_code == 200 and text.json()["id"] == stored["id"]
+    assert_problem(text, 415, "unsupported_media_type")
     with_bits = client.get(f"/v1/maps/{stored['id']}", params={"grid": "bits"}).json()
     assert Grid.from_bits(13, 9, with_bits["grid"]["bits"]) == grid
     with_rows = client.get(f"/v1/maps/{stored['id']}", params={"grid": "rows"}).json()

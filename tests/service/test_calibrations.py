@@ -49,7 +49,7 @@ def test_pick_follows_the_active_calibration_and_survives_restart(
     tmp, astar_sweep, dijkstra_sweep = sweeps
     client = InProcess(create_app(make_settings(tmp)))
     try:
-        assert client.get("/v1/calibrations").json() == []
+        assert client.get("/v1/calibrations").json()["items"] == []
         assert pick(client)["selection"]["selector"] == "paper"
 
         made = client.post(
@@ -79,7 +79,10 @@ def test_pick_follows_the_active_calibration_and_survives_restart(
         selected = client.post("/v1/select", json=PLAN).json()
         assert selected["planner"] == "dijkstra" and selected["selection"]["rule"]
         listed = client.get("/v1/calibrations").json()
-        assert [c["active"] for c in listed] == [True, False]
+        assert [c["active"] for c in listed["items"]] == [True, False]
+        assert listed["total"] == 2
+        page = client.get("/v1/calibrations", params={"offset": 1, "limit": 1}).json()
+        assert [c["id"] for c in page["items"]] == [listed["items"][1]["id"]]
         assert client.get(f"/v1/calibrations/{first['id']}").json()["model"]["rules"]
     finally:
         client.close()

@@ -1,0 +1,53 @@
+"""A plan reply, encoded within its bounds: at most ``max_solutions`` anytime
+solutions (the latest, the best), at most ``max_reply_bytes``, and no later than
+the request's time limit plus the kill grace, serialisation included."""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Any
+
+from starlette.concurrency import run_in_threadpool
+
+from gridpilot.plugins.errors import BudgetExceededError
+from gridpilot.service.problems import ReplyTooLargeError
+from gridpilot.service.settings import Settings
+
+__all__ = ["encode_reply", "trim_solutions"]
+
+# Replies with longer paths are encoded off the event loop.
+_OFFLOAD_CELLS = 20_000
+
+
+def trim_solutions(reply: dict[str, Any], keep: int) -> None:
+    """Keep the last ``keep`` solutions; ``extras.solutions_omitted`` counts the rest."""
+    metrics = reply.get("metrics") or {}
+    solutions = metrics.get("solutions") or []
+    if len(solutions) > keep:
+        metrics["solutions"] = solutions[-keep:]
+        metrics.setdefault("extras", {})["solutions_omitted"] = float(len(solutions) - keep)
+
+
+def _encode(reply: dict[str, Any]) -> bytes:
+    return json.dumps(reply, separators=(",", ":"), allow_nan=False).encode()
+
+
+async def encode_reply(
+    reply: dict[str, Any], *, settings: Settings, started: float, limit_ms: float
+) -> bytes:
+    """The reply's JSON bytes, or the typed error for a bound it breaks."""
+    trim_solutions(reply, settings.max_solutions)
+    if len(reply.get("path") or ()) > _OFFLOAD_CELLS:
+        body = await run_in_threadpool(_encode, reply)
+    else:
+        body = _encode(reply)
+    if len(body) > settings.max_reply_bytes:
+        raise ReplyTooLargeError(len(body), settings.max_reply_bytes)
+    elapsed_ms = (time.perf_counter() - started) * 1000.0
+    if elapsed_ms > limit_ms + settings.kill_grace_ms:
+        raise BudgetExceededError(
+            f"the request took {elapsed_ms:.0f} ms, over its time limit of {limit_ms:g} ms "
+            "plus the grace; ask for a smaller search (time_limit_ms, max_expansions)"
+        )
+    return body
