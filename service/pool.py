@@ -80,6 +80,7 @@ class WorkerPool:
         self._threads = ThreadPoolExecutor(max_workers=4 * size + 4, thread_name_prefix="plan")
         self._closed = False
         self.restarts = 0
+        self.replacing = 0  # replacements started and not yet ready
         self.warm_report: dict[str, str] = {}
 
     # -- lifecycle ---------------------------------------------------------------
@@ -134,7 +135,17 @@ class WorkerPool:
             self._replace_later()
 
     def _replace_later(self) -> None:
+        with self._lock:
+            self.replacing += 1
+
         def replace() -> None:
+            try:
+                attempt_replacement()
+            finally:
+                with self._lock:
+                    self.replacing -= 1
+
+        def attempt_replacement() -> None:
             for attempt in range(5):
                 if self._closed:
                     return

@@ -69,7 +69,11 @@ async def readyz(request: Request) -> Response:
     else:
         checks["kernels"] = "warm"
     alive = state.pool.alive
-    checks["workers"] = f"{alive} of {state.pool.size} alive"
+    # Dead workers leave the count at once (the supervisor retires them); replacements
+    # are named until they are warm, so the figure is never better than the truth.
+    checks["workers"] = f"{alive} of {state.pool.size} alive" + (
+        f", {state.pool.replacing} being replaced" if state.pool.replacing else ""
+    )
     if alive == 0:
         failures.append("no planning worker is alive")
     ok, detail = await run_in_threadpool(_database_check, state)

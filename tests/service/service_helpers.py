@@ -6,6 +6,7 @@ import asyncio
 import os
 import threading
 from collections.abc import Coroutine
+from concurrent.futures import Future
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -52,6 +53,11 @@ class InProcess:
 
     def request(self, method: str, url: str, **kwargs: Any) -> httpx.Response:
         return self._run(self._client.request(method, url, **kwargs))
+
+    def request_later(self, method: str, url: str, **kwargs: Any) -> Future[httpx.Response]:
+        """Send a request without waiting for it (``.result(timeout)`` waits)."""
+        coro = self._client.request(method, url, **kwargs)
+        return asyncio.run_coroutine_threadsafe(coro, self.loop)
 
     def get(self, url: str, **kwargs: Any) -> httpx.Response:
         return self.request("GET", url, **kwargs)

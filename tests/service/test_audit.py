@@ -1,0 +1,329 @@
+"""The audit's reproductions (issue 14), each failing before its fix: a plain-text 500
+on deleting a benchmark grid, an ARA* schedule that never ends, stale caches across
+instances, a dead idle worker, unbounded free text, contract slips, and a
+BrokenPipeError traceback from the CLI."""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from service_helpers import InProcess, assert_problem, make_settings
+from sqlalchemy import text
+from testkit.calibration_data import add_sweep, instances
+
+from gridpilot.benchmarks.db import make_engine, make_session_factory
+from gridpilot.benchmarks.db.migrate import upgrade
+from gridpilot.benchmarks.db.results import put_instance
+from gridpilot.plugins.builtin.arastar import MAX_PASSES, ARAStarPlanner
+from gridpilot.plugins.errors import BudgetExceededError
+from gridpilot.plugins.grid import Grid
+from gridpilot.service.app import create_app
+from gridpilot.service.replies import encode_reply, trim_solutions
+
+ROWS = ["....#", ".##.#", "....."]
+PLAN = {"grid": {"rows": ROWS}, "start": {"x": 0, "y": 0}, "goal": {"x": 4, "y": 2}}
+
+
+def within(seconds: float, check: Callable[[], bool], every: float = 0.05) -> float:
+    """Seconds until ``check()`` held (fails the test past ``seconds``)."""
+    started = time.monotonic()
+    while not check():
+        assert time.monotonic() - started < seconds, f"not within {seconds} s"
+        time.sleep(every)
+    return time.monotonic() - started
+
+
+@pytest.fixture
+def benchmark_db(tmp_path: Path) -> Path:
+    """A database holding a finished sweep (its grids are referenced by instances)."""
+    engine = make_engine(f"sqlite:///{tmp_path / 'service.sqlite3'}")
+    upgrade(engine)
+    with make_session_factory(engine).begin() as session:
+        add_sweep(session, times={"astar": 1.0, "dijkstra": 2.0})
+    engine.dispose()
+    return tmp_path
+
+
+@pytest.fixture
+def client(benchmark_db: Path) -> Iterator[InProcess]:
+    wrapper = InProcess(create_app(make_settings(benchmark_db, warm=False)))
+    yield wrapper
+    wrapper.close()
+
+
+# -- 1. plain-text 500s --------------------------------------------------------------
+
+
+def test_deleting_a_benchmark_grid_is_409_and_an_equal_upload_stays_deletable(
+    client: InProcess, benchmark_db: Path
+) -> None:
+    grid = instances(1)[0].grid
+    refused = client.delete(f"/v1/maps/{grid.content_hash}")
+    assert "benchmark" in assert_problem(refused, 409, "map_in_use")["detail"]
+    # The user's upload of the very same cells is theirs to delete; the benchmark keeps
+    # its grid (and its rows).
+    upload = client.post("/v1/maps", json={"rows": grid.to_rows()})
+    assert upload.status_code == 200 and upload.json()["id"] == grid.content_hash
+    assert client.delete(f"/v1/maps/{grid.content_hash}").status_code == 204
+    assert client.get(f"/v1/maps/{grid.content_hash}").json()["source"] == "generator"
+
+
+def test_an_upload_later_used_by_a_benchmark_is_deleted_for_its_user(
+    client: InProcess, benchmark_db: Path
+) -> None:
+    instance = instances(12)[-1]  # not among the sweep's 8 instances
+    stored = client.post("/v1/maps", json={"rows": instance.grid.to_rows()})
+    assert stored.status_code == 201
+    engine = make_engine(f"sqlite:///{benchmark_db / 'service.sqlite3'}")
+    with make_session_factory(engine).begin() as session:
+        put_instance(session, instance=instance)
+    assert client.delete(f"/v1/maps/{stored.json()['id']}").status_code == 204
+    assert_problem(client.get(f"/v1/maps/{stored.json()['id']}"), 404, "map_not_found")
+    with engine.connect() as conn:  # the benchmark's instance and grid are intact
+        assert conn.execute(text("SELECT count(*) FROM instances")).scalar() == 9
+    engine.dispose()
+
+
+def test_unexpected_exceptions_are_problems_with_a_logged_request_id(
+    client: InProcess, caplog: pytest.LogCaptureFixture
+) -> None:
+    def boom() -> None:
+        raise RuntimeError("secret internals")
+
+    client.app.add_api_route("/v1/boom-for-test", boom)
+    with caplog.at_level(logging.ERROR, logger="gridpilot.service"):
+        reply = client.get("/v1/boom-for-test", headers={"X-Request-ID": "audit-42"})
+    body = assert_problem(reply, 500, "internal_error")
+    assert body["request_id"] == "audit-42" == reply.headers["x-request-id"]
+    assert "secret internals" not in reply.text and "audit-42" in body["detail"]
+    logged = [r for r in caplog.records if "audit-42" in r.getMessage()]
+    assert logged and logged[0].exc_info is not None
+    fresh = client.get("/healthz").headers["x-request-id"]
+    assert len(fresh) == 32 and fresh != "audit-42"
+
+
+# -- 2. ARA* that never finishes -------------------------------------------------------
+
+
+def test_arastar_schedules_that_cannot_progress_are_refused(client: InProcess) -> None:
+    stuck = {**PLAN, "planner": "arastar", "time_limit_ms": 20_000,
+             "params": {"initial_epsilon": 1000, "epsilon_decrement": 1e-300}}  # fmt: skip
+    started = time.monotonic()
+    body = assert_problem(client.post("/v1/plan", json=stuck), 422, "bad_params")
+    assert time.monotonic() - started < 5 and "epsilon_decrement" in body["detail"]
+    slow = {"initial_epsilon": 1000, "epsilon_decrement": 0.5, "final_epsilon": 1.0}
+    assert_problem(
+        client.post("/v1/plan", json={**PLAN, "planner": "arastar", "params": slow}),
+        422,
+        "bad_params",
+    )
+    ARAStarPlanner.Params(
+        initial_epsilon=1.0 + (MAX_PASSES - 1) * 0.5, epsilon_decrement=0.5, final_epsilon=1.0
+    )
+
+
+def test_replies_keep_the_last_solutions_and_stay_within_bounds(tmp_path: Path) -> None:
+    reply: dict[str, Any] = {
+        "path": [],
+        "metrics": {"solutions": [{"epsilon": float(i)} for i in range(250)], "extras": {}},
+    }
+    trim_solutions(reply, 100)
+    assert [s["epsilon"] for s in reply["metrics"]["solutions"]] == list(range(150, 250))
+    assert reply["metrics"]["extras"]["solutions_omitted"] == 150
+    settings = make_settings(tmp_path, kill_grace_ms=100)
+    late = encode_reply(reply, settings=settings, started=time.perf_counter() - 2, limit_ms=500)
+    with pytest.raises(BudgetExceededError, match="over its time limit"):
+        asyncio.run(late)
+
+
+def test_reply_size_is_capped(tmp_path: Path) -> None:
+    client = InProcess(create_app(make_settings(tmp_path, max_reply_bytes=2048, warm=False)))
+    try:
+        corridor = {"grid": {"rows": ["." * 400]}, "start": {"x": 0, "y": 0},
+                    "goal": {"x": 399, "y": 0}, "planner": "astar"}  # fmt: skip
+        body = {**corridor, "measure_memory": False}
+        assert_problem(client.post("/v1/plan", json=body), 422, "reply_too_large")
+        assert client.post("/v1/plan", json={**PLAN, "planner": "astar"}).status_code == 200
+    finally:
+        client.close()
+
+
+# -- 3. stale caches across instances ---------------------------------------------------
+
+
+def test_a_map_deleted_on_one_instance_is_refused_on_another_within_1s(
+    client: InProcess, benchmark_db: Path
+) -> None:
+    other = InProcess(create_app(make_settings(benchmark_db, warm=False)))
+    try:
+        grid = Grid.from_bits(5, 3, "C0A=")
+        map_id = client.post("/v1/maps", json={"rows": grid.to_rows()}).json()["id"]
+        by_id = {"map_id": map_id, **{k: v for k, v in PLAN.items() if k != "grid"},
+                 "planner": "astar", "measure_memory": False}  # fmt: skip
+        for _ in range(3):  # cached on the other instance
+            assert other.post("/v1/plan", json=by_id).status_code == 200
+        assert client.delete(f"/v1/maps/{map_id}").status_code == 204
+        took = within(1.0, lambda: other.post("/v1/plan", json=by_id).status_code == 404)
+        assert took < 1.0
+    finally:
+        other.close()
+
+
+def test_a_calibration_activated_on_one_instance_is_used_by_another_within_1s(
+    tmp_path: Path,
+) -> None:
+    engine = make_engine(f"sqlite:///{tmp_path / 'service.sqlite3'}")
+    upgrade(engine)
+    with make_session_factory(engine).begin() as session:
+        sweep = add_sweep(session, times={"astar": 3.0, "dijkstra": 2.0})
+    engine.dispose()
+    one = InProcess(create_app(make_settings(tmp_path, warm=False)))
+    two = InProcess(create_app(make_settings(tmp_path, warm=False)))
+    select = {**PLAN, "priority": "solving_time"}
+    try:
+        assert two.post("/v1/select", json=select).json()["selection"]["selector"] == "paper"
+        made = one.post("/v1/calibrations", json={"sweeps": [sweep], "activate": True})
+        assert made.status_code == 201, made.text
+        name = f"calibration:{made.json()['id']}"
+        within(
+            1.0,
+            lambda: two.post("/v1/select", json=select).json()["selection"]["selector"] == name,
+        )
+    finally:
+        one.close()
+        two.close()
+
+
+# -- 4. a dead idle worker ---------------------------------------------------------------
+
+
+def test_a_dead_idle_worker_is_retired_within_1s_and_requests_still_succeed(
+    tmp_path: Path,
+) -> None:
+    client = InProcess(create_app(make_settings(tmp_path, workers=2, warm=False)))
+    try:
+        pool = client.app.state.gridpilot.pool
+        victim = pool.pids[0]
+        os.kill(victim, signal.SIGKILL)
+        within(1.0, lambda: victim not in pool.pids)
+        workers = client.get("/readyz").json()["checks"]["workers"]
+        assert workers.startswith("1 of 2 alive") or workers == "2 of 2 alive", workers
+        for _ in range(4):  # none of them meets the dead worker
+            reply = client.post("/v1/plan", json={**PLAN, "planner": "astar"})
+            assert reply.status_code == 200, reply.text
+        within(120.0, lambda: pool.alive == 2, every=0.2)
+        assert client.get("/readyz").json()["checks"]["workers"] == "2 of 2 alive"
+    finally:
+        client.close()
+
+
+def test_worker_lost_detail_reads_plainly(tmp_path: Path) -> None:
+    settings = make_settings(
+        tmp_path, workers=1, warm=False, extra_planners=("stalling_planner:StallingPlanner",)
+    )
+    client = InProcess(create_app(settings))
+    try:
+        pool = client.app.state.gridpilot.pool
+        stall = {**PLAN, "planner": "stalling", "params": {"stall_s": 5}, "measure_memory": False}
+        future = client.request_later("POST", "/v1/plan", json=stall)
+        time.sleep(1.0)
+        os.kill(pool.pids[0], signal.SIGKILL)
+        body = assert_problem(future.result(60), 503, "worker_lost")
+        assert "()" not in body["detail"] and "died before it replied" in body["detail"]
+    finally:
+        client.close()
+
+
+# -- 5. unbounded storage ------------------------------------------------------------------
+
+
+def test_free_text_is_capped(client: InProcess) -> None:
+    note = client.post("/v1/calibrations", json={"note": "x" * 5000})
+    assert_problem(note, 422, "validation_error")
+    planner = client.post("/v1/plan", json={**PLAN, "planner": "p" * 65})
+    assert_problem(planner, 422, "validation_error")
+    long_name = "n" * 1000 + ".map"
+    upload = client.post("/v1/maps", files={"file": (long_name, "\n".join(ROWS))})
+    assert upload.status_code in (200, 201) and len(upload.json()["name"]) == 255
+
+
+# -- 6. contract polish ----------------------------------------------------------------------
+
+
+def test_405_lists_every_method_and_head_healthz(client: InProcess) -> None:
+    put = client.request("PUT", "/v1/maps")
+    assert_problem(put, 405, "method_not_allowed")
+    assert put.headers["allow"] == "GET, POST"
+    assert client.request("PATCH", "/v1/maps/abc").headers["allow"] == "DELETE, GET"
+    head = client.request("HEAD", "/healthz")
+    assert head.status_code == 200 and head.content == b""
+
+
+def test_openapi_examples_one_of_rules_and_problem_422s(client: InProcess) -> None:
+    document = client.get("/openapi.json").json()
+    schemas = document["components"]["schemas"]
+    example = schemas["BitsGrid"]["properties"]["bits"]["examples"][0]
+    assert Grid.from_bits(5, 3, example).to_rows() == ROWS
+    rules = schemas["PlanRequest"]["allOf"]
+    assert [sorted(b["required"][0] for b in r["oneOf"]) for r in rules] == [
+        ["grid", "map_id"],
+        ["planner", "priority"],
+    ]
+    for path, operations in document["paths"].items():
+        for method, operation in operations.items():
+            for status, response in operation["responses"].items():
+                if status[0] in "45":
+                    assert list(response["content"]) == ["application/problem+json"], (
+                        method,
+                        path,
+                        status,
+                    )
+    assert "400" in document["paths"]["/v1/maps"]["post"]["responses"]
+
+
+def test_created_at_has_one_format_and_coordinates_are_strict(
+    client: InProcess, benchmark_db: Path
+) -> None:
+    stored = client.post("/v1/maps", json={"rows": ROWS}).json()
+    made = client.post("/v1/calibrations", json={})
+    assert made.status_code == 201, made.text
+    listed = client.get("/v1/calibrations").json()["items"][0]
+    for stamp in (stored["created_at"], made.json()["created_at"], listed["created_at"]):
+        assert stamp.endswith("Z") and "+" not in stamp, stamp
+    text_x = {**PLAN, "planner": "astar", "start": {"x": "0", "y": 0}}
+    assert_problem(client.post("/v1/plan", json=text_x), 422, "validation_error")
+
+
+def test_metrics_method_label_is_bounded(client: InProcess) -> None:
+    for method in ("FOO", "BAR", "PROPFIND"):
+        client.request(method, "/v1/maps")
+    text = client.get("/metrics").text
+    assert 'method="other"' in text
+    assert 'method="FOO"' not in text and 'method="PROPFIND"' not in text
+
+
+# -- 7. the CLI into a closed pipe -------------------------------------------------------------
+
+
+def test_cli_into_a_closed_pipe_prints_no_traceback() -> None:
+    script = (
+        "import os, sys\n"
+        "r, w = os.pipe(); os.close(r); os.dup2(w, 1)\n"
+        "from gridpilot.service.cli import main\n"
+        "sys.exit(main(['planners', '--json']))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120
+    )
+    assert "Traceback" not in done.stderr and "BrokenPipeError" not in done.stderr, done.stderr
+    assert done.returncode == 141
