@@ -35,12 +35,15 @@ PLAN = {"grid": {"rows": ROWS}, "start": {"x": 0, "y": 0}, "goal": {"x": 4, "y":
 
 
 def within(seconds: float, check: Callable[[], bool], every: float = 0.05) -> float:
-    """Seconds until ``check()`` held (fails the test past ``seconds``)."""
-    started = time.monotonic()
-    while not check():
-        assert time.monotonic() - started < seconds, f"not within {seconds} s"
+    """When (seconds from now) the first passing ``check()`` began; fails past ``seconds``.
+    Timing when the check was sent measures staleness, not one slow reply."""
+    origin = time.monotonic()
+    while True:
+        sent = time.monotonic() - origin
+        if check():
+            return sent
+        assert sent < seconds, f"not within {seconds} s"
         time.sleep(every)
-    return time.monotonic() - started
 
 
 @pytest.fixture
