@@ -314,3 +314,14 @@ def test_serve_refuses_a_public_host_without_keys(tmp_path: Path) -> None:
     )  # fmt: skip
     assert done.returncode == 2
     assert "refusing to listen on 0.0.0.0" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_a_draining_app_refuses_new_requests(tmp_path: Path) -> None:
+    client = InProcess(create_app(make_settings(tmp_path, warm=False)))
+    try:
+        client.app.state.drain.start()
+        refused = client.get("/v1/planners")
+        assert_problem(refused, 503, "shutting_down")
+        assert refused.headers["connection"] == "close" and refused.headers["retry-after"]
+    finally:
+        client.close()
