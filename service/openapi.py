@@ -1,5 +1,6 @@
 """Touches to the generated OpenAPI document: every error response is
-``application/problem+json`` only, FastAPI's default 422 included."""
+``application/problem+json`` only, FastAPI's default 422 included, and every
+operation with a body declares the 400 a body that cannot be read gets."""
 
 from __future__ import annotations
 
@@ -24,6 +25,10 @@ def problem_422s(app: FastAPI) -> None:
         document = generate()
         for operations in document.get("paths", {}).values():
             for operation in operations.values():
+                if "requestBody" in operation:
+                    operation["responses"].setdefault(
+                        "400", {"description": "The body could not be read (not UTF-8 JSON)."}
+                    )
                 for status, response in operation.get("responses", {}).items():
                     if status[:1] in ("4", "5"):
                         response["content"] = dict(_PROBLEM)

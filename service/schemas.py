@@ -5,7 +5,15 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal, Self
 
-from pydantic import BaseModel, ConfigDict, Field, StrictInt, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictFloat,
+    StrictInt,
+    model_validator,
+)
 
 from gridpilot.plugins.grid import Heuristic, Movement
 from gridpilot.selector import Priority
@@ -72,8 +80,8 @@ class RowsGrid(_Model):
 class BitsGrid(_Model):
     """A grid bit-packed: row-major, most significant bit first, 1 = blocked, base64."""
 
-    width: int = Field(description="Columns.", examples=[5])
-    height: int = Field(description="Rows.", examples=[3])
+    width: StrictInt = Field(description="Columns.", examples=[5])
+    height: StrictInt = Field(description="Rows.", examples=[3])
     bits: str = Field(
         description="base64 of ceil(width*height/8) bytes (numpy.packbits of the cells).",
         examples=["C0A="],
@@ -125,16 +133,17 @@ class PlanRequest(_Model):
         description="8-connected, no corner cutting (MovingAI's rule); with it; or 4-connected.",
     )
     heuristic: Heuristic = Field(Heuristic.OCTILE, description="Distance estimate.")
-    time_limit_ms: float | None = Field(
+    # Strict scalars: the schema says number, integer, boolean; "100" or 0 are not.
+    time_limit_ms: StrictFloat | None = Field(
         None,
         gt=0,
         description="Time limit of the search; default and ceiling are server settings.",
         examples=[1000],
     )
-    max_expansions: int | None = Field(
+    max_expansions: StrictInt | None = Field(
         None, ge=1, le=2**62, description="Expansion limit of the search (none by default)."
     )
-    measure_memory: bool = Field(
+    measure_memory: StrictBool = Field(
         True,
         description="Measure memory_kb in an extra run of its own (tracemalloc); false skips it.",
     )

@@ -11,7 +11,7 @@ from datetime import UTC, datetime
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, HTTPException, Path, Query, status
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, StrictBool
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
@@ -70,8 +70,8 @@ class CalibrationRequest(BaseModel):
         "threshold",
         description="threshold: the paper's rule with D re-fitted; tree: a cost-sensitive tree.",
     )
-    activate: bool = Field(False, description="Make it the active calibration.")
-    evaluate: bool = Field(False, description="Cross-validate and store the scores.")
+    activate: StrictBool = Field(False, description="Make it the active calibration.")
+    evaluate: StrictBool = Field(False, description="Cross-validate and store the scores.")
     note: str | None = Field(None, max_length=1000, description="Free text stored with it.")
 
 
