@@ -48,7 +48,7 @@ def full_schema(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
                 max_cells=250_000,
                 rate_limit_key="",
                 rate_limit_address="",
-                warm=False,
+                # Warm: a cold kernel's first compile would overrun the short limits.
             )
         )
     )
