@@ -3,9 +3,11 @@ runs at most ``limit`` plans at once.
 
 A plan over the limit waits, at most ``wait_s``, for one of its own key's plans
 to finish, then gets 429 ``too_many_plans`` with ``Retry-After``. One client's
-long plans therefore hold at most ``limit`` workers, and with the default limit
-(half the workers) the others always find one free. Plans of different keys
-never wait for each other here (the worker pool's queue is the shared wait).
+long plans therefore hold at most ``limit`` workers. On a shared server (keys
+configured, or ``insecure`` on a public address) the default limit is all workers
+but one, so others always find one free; a private loopback server has one
+tenant, and its default is every worker. Plans of different keys never wait for
+each other here (the worker pool's queue is the shared wait).
 """
 
 from __future__ import annotations
@@ -20,9 +22,11 @@ from gridpilot.service.problems import TooManyPlansError
 __all__ = ["Admission", "default_limit"]
 
 
-def default_limit(configured: int, workers: int) -> int:
-    """The per-key limit: the setting, or half the workers (at least one)."""
-    return configured if configured > 0 else max(1, workers // 2)
+def default_limit(configured: int, workers: int, *, shared: bool) -> int:
+    """The per-key limit: the setting, else all workers but one when ``shared``."""
+    if configured > 0:
+        return configured
+    return max(1, workers - 1) if shared else workers
 
 
 class Admission:

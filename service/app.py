@@ -88,7 +88,11 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
         warm_report=warm_report,
         keys=keys,
         admission=Admission(
-            default_limit(settings.max_plans_per_key, settings.workers),
+            default_limit(
+                settings.max_plans_per_key,
+                settings.workers,
+                shared=keys.enabled or settings.insecure,
+            ),
             settings.admission_wait_ms / 1000.0,
         ),
     )

@@ -3,7 +3,7 @@ keeps 4 plans at the server's maximum time limit in flight.
 
 Starts ``gridpilot serve`` three times on free loopback ports, one after the other,
 each with two keys (``long`` and ``probe``): with no long plans at all (the
-baseline on this machine), with the default per-key admission (half the workers),
+baseline on this machine), with the default per-key admission (all workers but one),
 and with admission opened to 4 plans a key (what the service did before: first
 come, first served). Under load the ``long`` key keeps 4
 ARA* plans on a 1000x1000 grid running (each runs to the time limit; a refused one

@@ -93,10 +93,13 @@ class Settings(BaseSettings):
     max_plans_per_key: int = Field(
         0,
         ge=0,
-        description="Concurrent plans per key or keyless address (0: half the workers, >= 1).",
+        description=(
+            "Concurrent plans per key or keyless address (0: all workers but one when keys "
+            "are set or insecure, else all workers)."
+        ),
     )
     admission_wait_ms: float = Field(
-        2_000.0, ge=0, description="How long a plan waits for its key's turn before a 429."
+        30_000.0, ge=0, description="How long a plan waits for its key's turn before a 429."
     )
     max_maps_per_key: int = Field(1_000, ge=1, description="Stored maps per key (quota).")
     max_map_bytes_per_key: int = Field(
