@@ -1,6 +1,8 @@
 """A plan reply, encoded within its bounds: at most ``max_solutions`` anytime
-solutions (the latest, the best), at most ``max_reply_bytes``, and no later than
-the request's time limit plus the kill grace, serialisation included."""
+solutions (the latest, the best), at most ``max_reply_bytes``, and the search plus
+the serialisation within the request's time limit plus the kill grace (the worker
+pool already stops a search at that bound; this adds the encoding to it). Time
+spent waiting for a turn or a worker is bounded by its own settings."""
 
 from __future__ import annotations
 
@@ -33,10 +35,9 @@ def _encode(reply: dict[str, Any]) -> bytes:
     return json.dumps(reply, separators=(",", ":"), allow_nan=False).encode()
 
 
-async def encode_reply(
-    reply: dict[str, Any], *, settings: Settings, started: float, limit_ms: float
-) -> bytes:
+async def encode_reply(reply: dict[str, Any], *, settings: Settings, limit_ms: float) -> bytes:
     """The reply's JSON bytes, or the typed error for a bound it breaks."""
+    started = time.perf_counter()
     trim_solutions(reply, settings.max_solutions)
     if len(reply.get("path") or ()) > _OFFLOAD_CELLS:
         body = await run_in_threadpool(_encode, reply)
@@ -44,10 +45,12 @@ async def encode_reply(
         body = _encode(reply)
     if len(body) > settings.max_reply_bytes:
         raise ReplyTooLargeError(len(body), settings.max_reply_bytes)
-    elapsed_ms = (time.perf_counter() - started) * 1000.0
+    searched_ms = float((reply.get("metrics") or {}).get("solving_time_ms") or 0.0)
+    elapsed_ms = searched_ms + (time.perf_counter() - started) * 1000.0
     if elapsed_ms > limit_ms + settings.kill_grace_ms:
         raise BudgetExceededError(
-            f"the request took {elapsed_ms:.0f} ms, over its time limit of {limit_ms:g} ms "
-            "plus the grace; ask for a smaller search (time_limit_ms, max_expansions)"
+            f"searching and encoding the reply took {elapsed_ms:.0f} ms, over the time "
+            f"limit of {limit_ms:g} ms plus the grace; ask for a smaller search "
+            "(time_limit_ms, max_expansions) or a smaller grid"
         )
     return body

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 from fastapi import APIRouter, Response
@@ -30,14 +29,11 @@ async def plan(body: PlanRequest, state: StateDep, caller: PlanKey) -> Response:
     """Plan from start to goal with the named planner, or the selector's pick for the
     priority. Unreachable goals are a normal reply with ``status: no_path``. Each key
     (or keyless address) runs a bounded number of plans at once."""
-    started = time.perf_counter()
     limit_ms = planning._time_limit(state, body)
     async with state.admission.admit(caller):
         reply = await planning.plan(state, body)
     # Shaped and checked by the service already: skip a second validation pass.
-    content = await encode_reply(
-        reply, settings=state.settings, started=started, limit_ms=limit_ms
-    )
+    content = await encode_reply(reply, settings=state.settings, limit_ms=limit_ms)
     return Response(content, media_type="application/json")
 
 

@@ -138,15 +138,19 @@ def test_arastar_schedules_that_cannot_progress_are_refused(client: InProcess) -
 def test_replies_keep_the_last_solutions_and_stay_within_bounds(tmp_path: Path) -> None:
     reply: dict[str, Any] = {
         "path": [],
-        "metrics": {"solutions": [{"epsilon": float(i)} for i in range(250)], "extras": {}},
+        "metrics": {
+            "solutions": [{"epsilon": float(i)} for i in range(250)],
+            "extras": {},
+            "solving_time_ms": 1950.0,
+        },
     }
     trim_solutions(reply, 100)
     assert [s["epsilon"] for s in reply["metrics"]["solutions"]] == list(range(150, 250))
     assert reply["metrics"]["extras"]["solutions_omitted"] == 150
     settings = make_settings(tmp_path, kill_grace_ms=100)
-    late = encode_reply(reply, settings=settings, started=time.perf_counter() - 2, limit_ms=500)
-    with pytest.raises(BudgetExceededError, match="over its time limit"):
-        asyncio.run(late)
+    asyncio.run(encode_reply(reply, settings=settings, limit_ms=1900))  # within 1900 + 100
+    with pytest.raises(BudgetExceededError, match="over the time limit"):
+        asyncio.run(encode_reply(reply, settings=settings, limit_ms=1800))
 
 
 def test_reply_size_is_capped(tmp_path: Path) -> None:
