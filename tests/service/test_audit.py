@@ -334,3 +334,15 @@ def test_cli_into_a_closed_pipe_prints_no_traceback() -> None:
     )
     assert "Traceback" not in done.stderr and "BrokenPipeError" not in done.stderr, done.stderr
     assert done.returncode == 141
+
+
+def test_every_service_error_class_has_a_row() -> None:
+    from gridpilot.service import problems
+
+    classes = [
+        obj
+        for name in problems.__all__
+        if isinstance(obj := getattr(problems, name), type) and issubclass(obj, Exception)
+    ]
+    assert len(classes) > 10
+    assert [c.__name__ for c in classes if c not in problems.PROBLEMS] == []
