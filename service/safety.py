@@ -30,11 +30,10 @@ _CLIENT_ID = re.compile(r"[A-Za-z0-9._:-]{1,64}")
 
 
 class Drain:
-    """Whether the server is shutting down, and how many requests are in flight."""
+    """Whether the server is shutting down (uvicorn's exit signal sets it)."""
 
     def __init__(self) -> None:
         self.draining = False
-        self.in_flight = 0
 
     def start(self) -> None:
         self.draining = True
@@ -84,7 +83,6 @@ class SafetyMiddleware:
                 ShuttingDownError("the server is shutting down; retry on another instance")
             ))  # fmt: skip
             return
-        self.drain.in_flight += 1
         try:
             await self.app(scope, receive, send_with_id)
         except Exception:
@@ -97,8 +95,6 @@ class SafetyMiddleware:
                 f"an unexpected error occurred; report request id {rid} to the operator",
                 request_id=rid,
             ))  # fmt: skip
-        finally:
-            self.drain.in_flight -= 1
 
 
 async def _send(send: Send, response: Response) -> None:

@@ -361,3 +361,6 @@ class Problem(BaseModel):
     cell: Point | None = Field(None, description="The offending endpoint.")
     cells: int | None = Field(None, description="Cells in the grid (grid_too_large).")
     limit: float | None = Field(None, description="The limit that was exceeded.")
+    request_id: str | None = Field(
+        None, description="The request's X-Request-ID (internal_error): quote it to the operator."
+    )
