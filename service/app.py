@@ -24,12 +24,11 @@ from gridpilot.service import routes
 from gridpilot.service.admission import Admission, default_limit
 from gridpilot.service.auth import read_access
 from gridpilot.service.keys import KeyRing
-from gridpilot.service.openapi import problem_422s
 from gridpilot.service.origins import OriginGuardMiddleware, install_cors
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.problems import install_problem_handlers
 from gridpilot.service.ratelimit import RateLimitMiddleware, parse_limit
-from gridpilot.service.routes.responses import problems
+from gridpilot.service.routes.responses import install_problem_schema, problems
 from gridpilot.service.safety import Drain, SafetyMiddleware
 from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.settings import Settings
@@ -132,6 +131,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.gridpilot = None
     app.state.drain = drain
     install_problem_handlers(app)
+    install_problem_schema(app)
     # Added inside out: the last one added sees a request first.
     app.add_middleware(
         BodyLimitAndMetricsMiddleware,
@@ -158,5 +158,4 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(routes.health.router)
     app.include_router(routes.benchmarks.router, **reads)
     app.include_router(routes.calibrations.router)
-    problem_422s(app)
     return app

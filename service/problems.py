@@ -20,6 +20,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match
 
+from gridpilot.benchmarks.errors import CalibrationNotFoundError, QueryError, SweepNotFoundError
 from gridpilot.plugins.errors import (
     BadParametersError,
     BlockedEndpointError,
@@ -37,10 +38,12 @@ from gridpilot.plugins.errors import (
     UnsupportedChangeError,
     UnsupportedMovementError,
 )
+from gridpilot.selector.errors import CalibrationFormatError, CalibrationInputError
 
 __all__ = [
     "PROBLEMS",
     "PROBLEM_MEDIA_TYPE",
+    "ROUTING_CODES",
     "AccessError",
     "BodyTooLargeError",
     "CrossOriginError",
@@ -54,6 +57,7 @@ __all__ = [
     "QuotaExceededError",
     "RateLimitedError",
     "ReplyTooLargeError",
+    "RetryLaterError",
     "ServiceUnavailableError",
     "ShuttingDownError",
     "TimeLimitError",
@@ -150,17 +154,19 @@ class MapInUseError(GridpilotError):
     """The map is a benchmark grid that result rows still refer to."""
 
 
-class _RetryLater(GridpilotError):
+class RetryLaterError(GridpilotError):
+    """Too many requests now; ``retry_after_s`` says when to try again."""
+
     def __init__(self, message: str, retry_after_s: float):
         super().__init__(message)
         self.retry_after_s = retry_after_s
 
 
-class RateLimitedError(_RetryLater):
+class RateLimitedError(RetryLaterError):
     """Too many requests from this key or client address in the current window."""
 
 
-class TooManyPlansError(_RetryLater):
+class TooManyPlansError(RetryLaterError):
     """The key already runs its most concurrent plans and none finished in time."""
 
 
@@ -200,8 +206,13 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     ServiceUnavailableError: (503, "unavailable"),
     WorkerLostError: (503, "worker_lost"),
     RequestValidationError: (422, "validation_error"),
+    QueryError: (422, "bad_query"),
+    SweepNotFoundError: (404, "sweep_not_found"),
+    CalibrationNotFoundError: (404, "calibration_not_found"),
+    CalibrationInputError: (422, "calibration_input"),
+    CalibrationFormatError: (500, "calibration_unreadable"),
     ShuttingDownError: (503, "shutting_down"),
-    AccessError: (403, "forbidden"),
+    AccessError: (403, "access_denied"),
     MissingKeyError: (401, "missing_api_key"),
     InvalidKeyError: (401, "invalid_api_key"),
     InsufficientScopeError: (403, "insufficient_scope"),
@@ -209,10 +220,13 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     CrossOriginError: (403, "cross_origin"),
     QuotaExceededError: (403, "quota_exceeded"),
     MapInUseError: (409, "map_in_use"),
+    RetryLaterError: (429, "too_many_requests"),
     RateLimitedError: (429, "rate_limited"),
     TooManyPlansError: (429, "too_many_plans"),
     ReplyTooLargeError: (422, "reply_too_large"),
 }
+#: Codes answered without an exception class: routing (no such path or method).
+ROUTING_CODES = {404: "not_found", 405: "method_not_allowed"}
 
 _TITLES = {
     400: "Bad request",
@@ -282,7 +296,7 @@ def _extras(exc: BaseException) -> dict[str, Any]:
 
 
 def _headers(exc: BaseException, status: int) -> dict[str, str] | None:
-    if isinstance(exc, _RetryLater):
+    if isinstance(exc, RetryLaterError):
         return {"Retry-After": str(max(1, math.ceil(exc.retry_after_s)))}
     if status == 503:
         return {"Retry-After": "1"}
@@ -334,7 +348,8 @@ def _allowed_methods(request: Request) -> str:
 
 async def _http_handler(request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, StarletteHTTPException)
-    code = {404: "not_found", 405: "method_not_allowed"}.get(exc.status_code, "http_error")
+    # Only routing raises these (routes raise typed errors): no such path or method.
+    code = ROUTING_CODES.get(exc.status_code, "http_error")
     headers = dict(exc.headers or {})
     if exc.status_code == 405:
         headers["Allow"] = _allowed_methods(request)

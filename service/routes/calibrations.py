@@ -10,13 +10,12 @@ from __future__ import annotations
 from datetime import UTC, datetime
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, HTTPException, Path, Query, status
+from fastapi import APIRouter, Path, Query, status
 from pydantic import BaseModel, Field, StrictBool
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from gridpilot.benchmarks.calibration_store import (
-    CalibrationNotFoundError,
     activate_calibration,
     calibrate,
     calibration_summary,
@@ -103,10 +102,6 @@ def _refresh(state: ServiceState) -> None:
         state.selector.invalidate()
 
 
-def _not_found(exc: CalibrationNotFoundError) -> HTTPException:
-    return HTTPException(status.HTTP_404_NOT_FOUND, str(exc))
-
-
 @router.get(
     "",
     response_model=CalibrationPage,
@@ -137,10 +132,8 @@ def calibration(
 ) -> dict[str, Any]:
     """A calibration with its fitted rules."""
     with state.sessions() as session:
-        try:
-            return _out(state, get_calibration(session, calibration_id=calibration_id), model=True)
-        except CalibrationNotFoundError as exc:
-            raise _not_found(exc) from None
+        # CalibrationNotFoundError -> 404 calibration_not_found (service/problems.py)
+        return _out(state, get_calibration(session, calibration_id=calibration_id), model=True)
 
 
 def _fit(state: ServiceState, body: CalibrationRequest) -> dict[str, Any]:
@@ -167,10 +160,8 @@ def _fit(state: ServiceState, body: CalibrationRequest) -> dict[str, Any]:
 async def create(body: CalibrationRequest, state: StateDep, _caller: WriteKey) -> dict[str, Any]:
     """Fit ``method`` on the sweeps' results, store it, and activate it if asked.
     Fitting is CPU work: it runs off the event loop."""
-    try:
-        out = await run_in_threadpool(_fit, state, body)
-    except ValueError as exc:  # no results in those sweeps, too few groups to evaluate
-        raise HTTPException(422, str(exc)) from None
+    # No results in those sweeps or too few groups: CalibrationInputError -> 422.
+    out = await run_in_threadpool(_fit, state, body)
     _refresh(state)
     return out
 
@@ -184,10 +175,7 @@ async def create(body: CalibrationRequest, state: StateDep, _caller: WriteKey) -
 def activate(calibration_id: CalibrationId, state: StateDep, _caller: WriteKey) -> dict[str, Any]:
     """From now on priority requests use this calibration (one is active at a time)."""
     with state.sessions.begin() as session:
-        try:
-            record = activate_calibration(session, calibration_id=calibration_id)
-        except CalibrationNotFoundError as exc:
-            raise _not_found(exc) from None
+        record = activate_calibration(session, calibration_id=calibration_id)
         out = _out(state, record, model=False)
     _refresh(state)
     return out
