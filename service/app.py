@@ -9,13 +9,15 @@ a first run; ``/readyz`` tells what is still compiling. It all stops with the ap
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import os
 import threading
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import Any
 
-from fastapi import FastAPI
+from fastapi import Depends, FastAPI
 from starlette.concurrency import run_in_threadpool
 
 from gridpilot import plugins
@@ -24,14 +26,21 @@ from gridpilot.benchmarks.db.migrate import head_revision, is_at_head, upgrade
 from gridpilot.service import routes
 from gridpilot.service.compile_note import FIRST_COMPILE_S, kernel_cache_is_cold
 from gridpilot.service.executor import PlanExecutor
+from gridpilot.service.admission import Admission, default_limit
+from gridpilot.service.auth import read_access
+from gridpilot.service.keys import KeyRing
+from gridpilot.service.origins import OriginGuardMiddleware, install_cors
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.problems import install_problem_handlers
-from gridpilot.service.routes.responses import install_problem_schema
+from gridpilot.service.ratelimit import RateLimitMiddleware, parse_limit
+from gridpilot.service.routes.responses import install_problem_schema, problems
+from gridpilot.service.safety import Drain, SafetyMiddleware
 from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.sessions import InProcessSessionStore
 from gridpilot.service.settings import Settings
 from gridpilot.service.state import MapCache, ServiceState
 from gridpilot.service.sweep_jobs import SweepJobs
+from gridpilot.service.supervisor import supervise
 from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
 from gridpilot.service.warmup import Warmup
 from gridpilot.service.worker import load_planners
@@ -57,6 +66,7 @@ def _start_pool(pool: WorkerPool) -> None:
 
 
 def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
+    keys = KeyRing.load(settings.api_keys.get_secret_value(), settings.api_keys_file)
     registry = load_planners(settings.extra_planners)
     engine = make_engine(settings.database_url)
     if settings.migrate:
@@ -98,13 +108,23 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
         registry=registry,
         engine=engine,
         sessions=sessions,
-        selector=ActiveSelector(sessions),
+        # Half a second: an activation or deletion on another instance shows within 1 s.
+        selector=ActiveSelector(sessions, ttl_s=0.5),
         pool=pool,
         telemetry=telemetry,
         warmup=warmup,
         executor=executor,
-        maps=MapCache(settings.map_cache_size),
+        maps=MapCache(settings.map_cache_size, fresh_s=0.5),
         replanning=InProcessSessionStore(settings.max_sessions, settings.session_ttl_s),
+        keys=keys,
+        admission=Admission(
+            default_limit(
+                settings.max_plans_per_key,
+                settings.workers,
+                shared=keys.enabled or settings.insecure,
+            ),
+            settings.admission_wait_ms / 1000.0,
+        ),
     )
 
 
@@ -112,6 +132,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     """A new app for ``settings`` (default: from the environment)."""
     settings = settings if settings is not None else Settings()
     telemetry = Telemetry()
+    drain = Drain()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -126,9 +147,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             state.pool.size,
             state.engine.url.render_as_string(hide_password=True),
         )
+        supervisor = asyncio.create_task(supervise(state.pool))
         try:
             yield
         finally:
+            supervisor.cancel()
             app.state.gridpilot = None
             await run_in_threadpool(app.state.sweep_jobs.close)
             state.warmup.close()
@@ -143,20 +166,36 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     app.state.gridpilot = None
+    app.state.drain = drain
     install_problem_handlers(app)
     install_problem_schema(app)
+    # Added inside out: the last one added sees a request first.
     app.add_middleware(
         BodyLimitAndMetricsMiddleware,
         max_body_bytes=settings.max_body_bytes,
         telemetry=telemetry,
     )
+    app.add_middleware(OriginGuardMiddleware, allowed_origins=settings.allowed_origins)
+    app.add_middleware(
+        RateLimitMiddleware,
+        per_key=parse_limit(settings.rate_limit_key, setting="rate_limit_key"),
+        per_address=parse_limit(settings.rate_limit_address, setting="rate_limit_address"),
+    )
+    install_cors(app, settings)
+    app.add_middleware(SafetyMiddleware, drain=drain)
     app.include_router(routes.plan.router)
     app.include_router(routes.batch.router)
     app.include_router(routes.maps.router)
-    app.include_router(routes.planners.router)
+    # Reads of these routers follow the open_reads setting (maps and calibrations
+    # declare their keys route by route).
+    reads: dict[str, Any] = {
+        "dependencies": [Depends(read_access)],
+        "responses": problems(401, 403, 429),
+    }
+    app.include_router(routes.planners.router, **reads)
     app.include_router(routes.health.router)
-    app.include_router(routes.benchmarks.router)
-    app.include_router(routes.episodes.router)
+    app.include_router(routes.benchmarks.router, **reads)
+    app.include_router(routes.episodes.router, **reads)
     app.include_router(routes.calibrations.router)
     app.include_router(routes.patches.router)
     app.include_router(routes.sessions.router)

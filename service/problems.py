@@ -5,16 +5,20 @@ Every problem has ``type``, ``title``, ``status``, ``detail`` and a machine
 ``installed`` for an unknown planner, ``line``/``column`` for a malformed grid,
 ``which``/``cell`` for a bad endpoint, ``cells``/``limit`` for a large grid).
 A class missing from :data:`PROBLEMS` falls back to its nearest listed base.
+Sharing adds 401/403 (keys, scopes, owners, origins, quotas), 409 (a map benchmark
+rows still use), 429 (rate limits, per-key admission) and 503 while shutting down.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 
 from gridpilot.benchmarks.errors import (
     CalibrationNotFoundError,
@@ -24,6 +28,7 @@ from gridpilot.benchmarks.errors import (
     QueryError,
     SweepNotFoundError,
 )
+from gridpilot.benchmarks.preset_files import PresetFileError
 from gridpilot.plugins.errors import (
     BadEpisodeError,
     BadParametersError,
@@ -52,10 +57,21 @@ __all__ = [
     "PROBLEM_MEDIA_TYPE",
     "ROUTING_CODES",
     "BatchTooLargeError",
+    "AccessError",
     "BodyTooLargeError",
+    "CrossOriginError",
+    "InsufficientScopeError",
+    "InvalidKeyError",
+    "MapInUseError",
     "MapNotFoundError",
     "PlannerCompilingError",
+    "MissingKeyError",
+    "NotOwnerError",
     "PlannerNotFoundError",
+    "QuotaExceededError",
+    "RateLimitedError",
+    "ReplyTooLargeError",
+    "RetryLaterError",
     "ServiceUnavailableError",
     "SessionGridTooLargeError",
     "SessionLimitError",
@@ -63,6 +79,9 @@ __all__ = [
     "SessionNotFoundError",
     "TimeLimitError",
     "UnknownQueryParameterError",
+    "ShuttingDownError",
+    "TimeLimitError",
+    "TooManyPlansError",
     "UnsupportedMediaTypeError",
     "WorkerLostError",
     "install_problem_handlers",
@@ -179,6 +198,70 @@ class BatchTooLargeError(InputError):
     def __init__(self, count: int, limit: int):
         super().__init__(
             f"the batch has {count} queries, over the server's limit of {limit}; split it"
+
+        )
+        self.limit = limit
+
+
+class ShuttingDownError(ServiceUnavailableError):
+    """The server got SIGTERM: in-flight requests finish, new ones are refused."""
+
+
+class AccessError(GridpilotError):
+    """The caller may not do this (base of the key, scope, owner and origin errors)."""
+
+
+class MissingKeyError(AccessError):
+    """The route needs an API key and the request sent none."""
+
+
+class InvalidKeyError(AccessError):
+    """The request's bearer token is not a configured API key."""
+
+
+class InsufficientScopeError(AccessError):
+    """The key is valid but its scope does not allow this route."""
+
+
+class NotOwnerError(AccessError):
+    """Only the key that stored a map, or an admin key, may delete it."""
+
+
+class CrossOriginError(AccessError):
+    """A state-changing request from an origin that is not allowed."""
+
+
+class QuotaExceededError(AccessError):
+    """The key's map count or stored bytes would go over its quota."""
+
+
+class MapInUseError(GridpilotError):
+    """The map is a benchmark grid that result rows still refer to."""
+
+
+class RetryLaterError(GridpilotError):
+    """Too many requests now; ``retry_after_s`` says when to try again."""
+
+    def __init__(self, message: str, retry_after_s: float):
+        super().__init__(message)
+        self.retry_after_s = retry_after_s
+
+
+class RateLimitedError(RetryLaterError):
+    """Too many requests from this key or client address in the current window."""
+
+
+class TooManyPlansError(RetryLaterError):
+    """The key already runs its most concurrent plans and none finished in time."""
+
+
+class ReplyTooLargeError(InputError):
+    """The reply would be over the max-reply-bytes setting."""
+
+    def __init__(self, size: int, limit: int):
+        super().__init__(
+            f"the reply would be {size} bytes, over the limit of {limit}; plan on a smaller "
+            "grid, or limit the anytime planner's passes (fewer solutions)"
         )
         self.limit = limit
 
@@ -239,18 +322,36 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     CalibrationNotFoundError: (404, "calibration_not_found"),
     CalibrationInputError: (422, "calibration_input"),
     CalibrationFormatError: (500, "calibration_unreadable"),
+    ShuttingDownError: (503, "shutting_down"),
+    AccessError: (403, "access_denied"),
+    MissingKeyError: (401, "missing_api_key"),
+    InvalidKeyError: (401, "invalid_api_key"),
+    InsufficientScopeError: (403, "insufficient_scope"),
+    NotOwnerError: (403, "not_owner"),
+    CrossOriginError: (403, "cross_origin"),
+    QuotaExceededError: (403, "quota_exceeded"),
+    MapInUseError: (409, "map_in_use"),
+    RetryLaterError: (429, "too_many_requests"),
+    RateLimitedError: (429, "rate_limited"),
+    TooManyPlansError: (429, "too_many_plans"),
+    ReplyTooLargeError: (422, "reply_too_large"),
+    PresetFileError: (422, "bad_preset_file"),
 }
 #: Codes answered without an exception class: routing (no such path or method).
 ROUTING_CODES = {404: "not_found", 405: "method_not_allowed"}
 
 _TITLES = {
     400: "Bad request",
+    401: "Unauthorized",
+    403: "Forbidden",
     404: "Not found",
     405: "Method not allowed",
     410: "Gone",
     413: "Content too large",
+    409: "Conflict",
     415: "Unsupported media type",
     422: "Unprocessable content",
+    429: "Too many requests",
     500: "Internal server error",
     503: "Service unavailable",
     504: "Gateway timeout",
@@ -304,10 +405,25 @@ def _extras(exc: BaseException) -> dict[str, Any]:
         return {"supported": exc.supported}
     if isinstance(exc, PlannerCompilingError):
         return {"planner": exc.planner}
-    limited = BodyTooLargeError | TimeLimitError | SessionLimitError | BatchTooLargeError
+    limited = (
+        BodyTooLargeError | TimeLimitError | SessionLimitError | BatchTooLargeError
+        | ReplyTooLargeError
+    )
     if isinstance(exc, limited):
         return {"limit": exc.limit}
     return {}
+
+
+def _headers(exc: BaseException, status: int) -> dict[str, str] | None:
+    if isinstance(exc, PlannerCompilingError):
+        return {"Retry-After": str(exc.retry_after_s)}
+    if isinstance(exc, RetryLaterError):
+        return {"Retry-After": str(max(1, math.ceil(exc.retry_after_s)))}
+    if status == 503:
+        return {"Retry-After": "1"}
+    if status == 401:
+        return {"WWW-Authenticate": 'Bearer realm="gridpilot"'}
+    return None
 
 
 def _jsonable_errors(errors: Any) -> list[dict[str, Any]]:
@@ -331,9 +447,7 @@ def problem_of(exc: BaseException) -> dict[str, Any]:
 
 def error_response(exc: BaseException) -> JSONResponse:
     status, code = lookup(exc)
-    retry = exc.retry_after_s if isinstance(exc, PlannerCompilingError) else 1
-    headers = {"Retry-After": str(retry)} if status == 503 else None
-    return problem_response(status, code, str(exc), headers=headers, **_extras(exc))
+    return problem_response(status, code, str(exc), headers=_headers(exc, status), **_extras(exc))
 
 
 async def _gridpilot_handler(_request: Request, exc: Exception) -> JSONResponse:
@@ -348,13 +462,25 @@ async def _validation_handler(_request: Request, exc: Exception) -> JSONResponse
     return problem_response(status, code, f"request does not validate: {where}", errors=errors)
 
 
-async def _http_handler(_request: Request, exc: Exception) -> JSONResponse:
+def _allowed_methods(request: Request) -> str:
+    # Starlette's 405 names only the first route whose path matched; a path served by
+    # several routes (GET and POST /v1/maps) allows the union of their methods.
+    allowed = []
+    for method in ("DELETE", "GET", "HEAD", "OPTIONS", "PATCH", "POST", "PUT"):
+        scope = {**request.scope, "method": method}
+        if any(route.matches(scope)[0] is Match.FULL for route in request.app.router.routes):
+            allowed.append(method)
+    return ", ".join(allowed)
+
+
+async def _http_handler(request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, StarletteHTTPException)
     # Only routing raises these (routes raise typed errors): no such path or method.
     code = ROUTING_CODES.get(exc.status_code, "http_error")
-    return problem_response(
-        exc.status_code, code, str(exc.detail), headers=dict(exc.headers or {}) or None
-    )
+    headers = dict(exc.headers or {})
+    if exc.status_code == 405:
+        headers["Allow"] = _allowed_methods(request)
+    return problem_response(exc.status_code, code, str(exc.detail), headers=headers or None)
 
 
 def install_problem_handlers(app: FastAPI) -> None:

@@ -5,7 +5,15 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal, Self
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictFloat,
+    StrictInt,
+    model_validator,
+)
 
 from gridpilot.plugins.grid import Heuristic, Movement
 from gridpilot.selector import Priority
@@ -47,6 +55,11 @@ _PLAN_EXAMPLES: list[Any] = [
 ]  # fmt: skip
 
 
+def _given(name: str) -> dict[str, Any]:
+    """JSON schema: the field is present and not null."""
+    return {"required": [name], "properties": {name: {"not": {"type": "null"}}}}
+
+
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
@@ -54,8 +67,9 @@ class _Model(BaseModel):
 class Point(_Model):
     """A cell: ``x`` is the column, ``y`` the row, origin at the top-left."""
 
-    x: int = Field(description="Column, 0-based from the left.", examples=[0])
-    y: int = Field(description="Row, 0-based from the top.", examples=[0])
+    # Strict: "0" is not a coordinate.
+    x: StrictInt = Field(description="Column, 0-based from the left.", examples=[0])
+    y: StrictInt = Field(description="Row, 0-based from the top.", examples=[0])
 
 
 class RowsGrid(_Model):
@@ -70,11 +84,11 @@ class RowsGrid(_Model):
 class BitsGrid(_Model):
     """A grid bit-packed: row-major, most significant bit first, 1 = blocked, base64."""
 
-    width: int = Field(description="Columns.", examples=[5])
-    height: int = Field(description="Rows.", examples=[3])
+    width: StrictInt = Field(description="Columns.", examples=[5])
+    height: StrictInt = Field(description="Rows.", examples=[3])
     bits: str = Field(
         description="base64 of ceil(width*height/8) bytes (numpy.packbits of the cells).",
-        examples=["CLJA"],
+        examples=["C0A="],
     )
 
 
@@ -87,8 +101,15 @@ class PlanRequest(_Model):
 
     model_config = ConfigDict(
         extra="forbid",
-        json_schema_extra={"examples": _PLAN_EXAMPLES},
-    )
+        json_schema_extra={
+            "examples": _PLAN_EXAMPLES,
+            # The model validator's rules, stated in the schema too.
+            "allOf": [
+                {"oneOf": [_given("grid"), _given("map_id")]},
+                {"oneOf": [_given("planner"), _given("priority")]},
+            ],
+        },
+    )  # fmt: skip
 
     grid: RowsGrid | BitsGrid | None = Field(
         None, description="The grid inline (text rows or bit-packed); or give map_id."
@@ -101,7 +122,9 @@ class PlanRequest(_Model):
     start: Point = Field(description="Start cell.")
     goal: Point = Field(description="Goal cell.")
     planner: str | None = Field(
-        None, description="Name of an installed planner (GET /v1/planners); or give priority."
+        None,
+        max_length=64,
+        description="Name of an installed planner (GET /v1/planners); or give priority.",
     )
     params: dict[str, Any] | None = Field(
         None, description="The planner's parameters (its params_schema); only with planner."
@@ -114,16 +137,17 @@ class PlanRequest(_Model):
         description="8-connected, no corner cutting (MovingAI's rule); with it; or 4-connected.",
     )
     heuristic: Heuristic = Field(Heuristic.OCTILE, description="Distance estimate.")
-    time_limit_ms: float | None = Field(
+    # Strict scalars: the schema says number, integer, boolean; "100" or 0 are not.
+    time_limit_ms: StrictFloat | None = Field(
         None,
         gt=0,
         description="Time limit of the search; default and ceiling are server settings.",
         examples=[1000],
     )
-    max_expansions: int | None = Field(
+    max_expansions: StrictInt | None = Field(
         None, ge=1, le=2**62, description="Expansion limit of the search (none by default)."
     )
-    measure_memory: bool = Field(
+    measure_memory: StrictBool = Field(
         False,
         description="Also measure memory_kb, in one further run of its own (tracemalloc).",
     )
@@ -422,3 +446,6 @@ class Problem(BaseModel):
     cell: Point | None = Field(None, description="The offending endpoint.")
     cells: int | None = Field(None, description="Cells in the grid (grid_too_large).")
     limit: float | None = Field(None, description="The limit that was exceeded.")
+    request_id: str | None = Field(
+        None, description="The request's X-Request-ID (internal_error): quote it to the operator."
+    )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -14,6 +15,8 @@ from gridpilot.plugins.registry import Registry
 from gridpilot.selector import Selector
 from gridpilot.selector.planning import default_selector
 from gridpilot.service.executor import PlanExecutor
+from gridpilot.service.admission import Admission
+from gridpilot.service.keys import KeyRing
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.sessions import InProcessSessionStore, SessionStore
 from gridpilot.service.settings import Settings
@@ -24,26 +27,32 @@ __all__ = ["MapCache", "ServiceState"]
 
 
 class MapCache:
-    """Decoded stored maps by id. Ids are content hashes, so an entry is never stale;
-    a deleted map is evicted."""
+    """Decoded stored maps by id. Ids are content hashes, so cells never go stale, but
+    another instance may delete the map: an entry serves for ``fresh_s`` seconds, then
+    the database is asked again (a map deleted anywhere is refused here within that)."""
 
-    def __init__(self, size: int) -> None:
+    def __init__(self, size: int, *, fresh_s: float = 0.5) -> None:
         self.size = size
-        self._items: OrderedDict[str, tuple[Grid, bytes]] = OrderedDict()
+        self.fresh_s = fresh_s
+        self._items: OrderedDict[str, tuple[Grid, bytes, float]] = OrderedDict()
         self._lock = threading.Lock()
 
     def get(self, map_id: str) -> tuple[Grid, bytes] | None:
         with self._lock:
             item = self._items.get(map_id)
-            if item is not None:
-                self._items.move_to_end(map_id)
-            return item
+            if item is None:
+                return None
+            if time.monotonic() - item[2] > self.fresh_s:
+                del self._items[map_id]
+                return None
+            self._items.move_to_end(map_id)
+            return item[0], item[1]
 
     def put(self, map_id: str, grid: Grid, packed: bytes) -> None:
         if self.size == 0:
             return
         with self._lock:
-            self._items[map_id] = (grid, packed)
+            self._items[map_id] = (grid, packed, time.monotonic())
             self._items.move_to_end(map_id)
             while len(self._items) > self.size:
                 self._items.popitem(last=False)
@@ -68,6 +77,8 @@ class ServiceState:
     executor: PlanExecutor
     selector: Selector = field(default_factory=default_selector)
     maps: MapCache = field(default_factory=lambda: MapCache(32))
+    keys: KeyRing = field(default_factory=KeyRing)
+    admission: Admission = field(default_factory=lambda: Admission(1, 2.0))
     #: Replanning sessions (``/v1/sessions``), kept where their planners run.
     replanning: SessionStore = field(default_factory=lambda: InProcessSessionStore(64, 600.0))
 

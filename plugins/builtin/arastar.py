@@ -8,9 +8,9 @@ import pydantic
 
 from gridpilot.plugins.capabilities import Capabilities, Execution, ParamRole, role
 from gridpilot.plugins.contract import Budget, Family, Planner, PlannerParams, PlanResult, Problem
-from gridpilot.plugins.kernels.arastar import plan_arastar
+from gridpilot.plugins.kernels.arastar import MAX_PASSES, plan_arastar
 
-__all__ = ["ARAStarParams", "ARAStarPlanner"]
+__all__ = ["MAX_PASSES", "ARAStarParams", "ARAStarPlanner"]
 
 
 class ARAStarParams(PlannerParams):
@@ -38,6 +38,20 @@ class ARAStarParams(PlannerParams):
     def _final_not_above_initial(self) -> Self:
         if self.final_epsilon > self.initial_epsilon:
             raise ValueError("final_epsilon must not exceed initial_epsilon")
+        # A schedule that cannot reach final_epsilon in MAX_PASSES steps (or whose
+        # step is lost to rounding: 1000 - 1e-300 == 1000) would repeat one pass
+        # until the deadline, piling up identical solutions.
+        span = self.initial_epsilon - self.final_epsilon
+        if span > 0 and (
+            self.initial_epsilon - self.epsilon_decrement >= self.initial_epsilon
+            or span / self.epsilon_decrement > MAX_PASSES - 1
+        ):
+            raise ValueError(
+                f"epsilon_decrement {self.epsilon_decrement:g} takes more than "
+                f"{MAX_PASSES} passes from {self.initial_epsilon:g} to "
+                f"{self.final_epsilon:g}; use a decrement of at least "
+                f"{span / (MAX_PASSES - 1):.3g}"
+            )
         return self
 
 

@@ -50,7 +50,11 @@ from gridpilot.plugins.kernels.slicing import (
 )
 from gridpilot.plugins.kernels.space import SearchSpace, heuristic
 
-__all__ = ["improve_path", "lower_bound", "plan_arastar", "rekey"]
+#: Most passes (solutions) one plan makes; ARA*'s Params refuse schedules that need more.
+MAX_PASSES = 1000
+
+__all__ = [
+    "MAX_PASSES","improve_path", "lower_bound", "plan_arastar", "rekey"]
 
 F64 = NDArray[np.float64]
 I32 = NDArray[np.int32]
@@ -234,7 +238,10 @@ def plan_arastar(
             break
         if budget.cancelled is not None and budget.cancelled():
             break
-        epsilon = max(epsilon - epsilon_decrement, final_epsilon)
+        lowered = max(epsilon - epsilon_decrement, final_epsilon)
+        if lowered >= epsilon or len(solutions) >= MAX_PASSES:
+            break  # no progress left to make (ARA*'s Params check makes this rare)
+        epsilon = lowered
         rekey(
             wp, goal, hkind, epsilon, g, incons_flag, incons, n_incons,
             k1, k2, items, pos, heap_size,

@@ -26,6 +26,12 @@ async def healthz() -> dict[str, str]:
     return {"status": "ok"}
 
 
+@router.head("/healthz", summary="The process is up (headers only)", response_class=Response)
+async def healthz_head() -> Response:
+    """As ``GET /healthz``, for probes that send HEAD."""
+    return Response(status_code=200, media_type="application/json")
+
+
 def _database_check(state: ServiceState) -> tuple[bool, str]:
     try:
         with state.engine.connect() as conn:
@@ -73,7 +79,11 @@ async def readyz(request: Request) -> Response:
         f"{state.pool.size} worker processes for process planners"
     )
     alive = state.pool.alive
-    checks["workers"] = f"{alive} of {state.pool.size} alive"
+    # Dead workers leave the count at once (the supervisor retires them); replacements
+    # are named until they are warm, so the figure is never better than the truth.
+    checks["workers"] = f"{alive} of {state.pool.size} alive" + (
+        f", {state.pool.replacing} being replaced" if state.pool.replacing else ""
+    )
     if alive == 0:
         failures.append("no planning worker is alive")
     ok, detail = await run_in_threadpool(_database_check, state)
