@@ -24,10 +24,10 @@ from gridpilot import plugins
 from gridpilot.benchmarks.db.base import make_engine, make_session_factory
 from gridpilot.benchmarks.db.migrate import head_revision, is_at_head, upgrade
 from gridpilot.service import routes
-from gridpilot.service.compile_note import FIRST_COMPILE_S, kernel_cache_is_cold
-from gridpilot.service.executor import PlanExecutor
 from gridpilot.service.admission import Admission, default_limit
 from gridpilot.service.auth import read_access
+from gridpilot.service.compile_note import FIRST_COMPILE_S, kernel_cache_is_cold
+from gridpilot.service.executor import PlanExecutor
 from gridpilot.service.keys import KeyRing
 from gridpilot.service.origins import OriginGuardMiddleware, install_cors
 from gridpilot.service.pool import WorkerPool
@@ -39,8 +39,8 @@ from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.sessions import InProcessSessionStore
 from gridpilot.service.settings import Settings
 from gridpilot.service.state import MapCache, ServiceState
-from gridpilot.service.sweep_jobs import SweepJobs
 from gridpilot.service.supervisor import supervise
+from gridpilot.service.sweep_jobs import SweepJobs
 from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
 from gridpilot.service.warmup import Warmup
 from gridpilot.service.worker import load_planners

@@ -56,17 +56,17 @@ __all__ = [
     "PROBLEMS",
     "PROBLEM_MEDIA_TYPE",
     "ROUTING_CODES",
-    "BatchTooLargeError",
     "AccessError",
+    "BatchTooLargeError",
     "BodyTooLargeError",
     "CrossOriginError",
     "InsufficientScopeError",
     "InvalidKeyError",
     "MapInUseError",
     "MapNotFoundError",
-    "PlannerCompilingError",
     "MissingKeyError",
     "NotOwnerError",
+    "PlannerCompilingError",
     "PlannerNotFoundError",
     "QuotaExceededError",
     "RateLimitedError",
@@ -77,11 +77,10 @@ __all__ = [
     "SessionLimitError",
     "SessionLostError",
     "SessionNotFoundError",
-    "TimeLimitError",
-    "UnknownQueryParameterError",
     "ShuttingDownError",
     "TimeLimitError",
     "TooManyPlansError",
+    "UnknownQueryParameterError",
     "UnsupportedMediaTypeError",
     "WorkerLostError",
     "install_problem_handlers",
@@ -198,7 +197,6 @@ class BatchTooLargeError(InputError):
     def __init__(self, count: int, limit: int):
         super().__init__(
             f"the batch has {count} queries, over the server's limit of {limit}; split it"
-
         )
         self.limit = limit
 
@@ -406,7 +404,10 @@ def _extras(exc: BaseException) -> dict[str, Any]:
     if isinstance(exc, PlannerCompilingError):
         return {"planner": exc.planner}
     limited = (
-        BodyTooLargeError | TimeLimitError | SessionLimitError | BatchTooLargeError
+        BodyTooLargeError
+        | TimeLimitError
+        | SessionLimitError
+        | BatchTooLargeError
         | ReplyTooLargeError
     )
     if isinstance(exc, limited):

@@ -14,8 +14,8 @@ from gridpilot.plugins.grid import Grid
 from gridpilot.plugins.registry import Registry
 from gridpilot.selector import Selector
 from gridpilot.selector.planning import default_selector
-from gridpilot.service.executor import PlanExecutor
 from gridpilot.service.admission import Admission
+from gridpilot.service.executor import PlanExecutor
 from gridpilot.service.keys import KeyRing
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.sessions import InProcessSessionStore, SessionStore

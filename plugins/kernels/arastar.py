@@ -53,8 +53,7 @@ from gridpilot.plugins.kernels.space import SearchSpace, heuristic
 #: Most passes (solutions) one plan makes; ARA*'s Params refuse schedules that need more.
 MAX_PASSES = 1000
 
-__all__ = [
-    "MAX_PASSES","improve_path", "lower_bound", "plan_arastar", "rekey"]
+__all__ = ["MAX_PASSES", "improve_path", "lower_bound", "plan_arastar", "rekey"]
 
 F64 = NDArray[np.float64]
 I32 = NDArray[np.int32]

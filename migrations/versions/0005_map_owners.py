@@ -2,8 +2,8 @@
 
 Existing uploads (grids with source 'upload') become owned by 'anonymous'.
 
-Revision ID: 0003_map_owners
-Revises: 0002
+Revision ID: 0005_map_owners
+Revises: 0004_episodes
 Create Date: 2026-12-17
 """
 
@@ -14,8 +14,8 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
-revision: str = "0003_map_owners"
-down_revision: str | None = "0002"
+revision: str = "0005_map_owners"
+down_revision: str | None = "0004_episodes"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
