@@ -17,6 +17,7 @@ from gridpilot.plugins.contract import (
     CellChange,
     Family,
     Planner,
+    PlannerParams,
     PlanResult,
     Problem,
     Solution,
@@ -258,7 +259,7 @@ class ADStarPlanner(Planner):
         execution=Execution.THREAD, session=SessionKind.MOVING_START
     )
 
-    class Params(Planner.Params):
+    class Params(PlannerParams):
         initial_epsilon: float = pydantic.Field(
             2.5, ge=1.0, le=1000.0, description="weight of the first pass",
             json_schema_extra=role(ParamRole.WEIGHT),
