@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import os
+import sys
 import threading
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -36,6 +37,9 @@ from gridpilot.service.worker import load_planners
 __all__ = ["create_app"]
 
 log = logging.getLogger("gridpilot.service")
+
+#: The GIL switch interval of a service process (see the lifespan).
+SWITCH_INTERVAL_S = 0.001
 
 DESCRIPTION = """\
 Heuristic-search path planning on 2-D occupancy grids.
@@ -111,6 +115,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        # Planning threads hand the GIL back between slices; a short switch interval
+        # (default 5 ms) lets the event loop take it at once, so /healthz stays fast.
+        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL_S))
         state = await run_in_threadpool(_start, settings, telemetry)
         app.state.gridpilot = state
         log.info(
