@@ -25,6 +25,7 @@ from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.settings import Settings
 from gridpilot.service.state import MapCache, ServiceState
 from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
+from gridpilot.service.web import install_web
 from gridpilot.service.worker import load_planners, warm_up
 
 __all__ = ["create_app"]
@@ -103,6 +104,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         version=getattr(plugins, "__version__", "0.1.0"),
         description=DESCRIPTION,
         lifespan=lifespan,
+        # Served by install_web from the package's own assets (no CDN).
+        docs_url=None,
+        redoc_url=None,
     )
     app.state.gridpilot = None
     install_problem_handlers(app)
@@ -117,4 +121,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(routes.health.router)
     app.include_router(routes.benchmarks.router)
     app.include_router(routes.calibrations.router)
+    install_web(app)
     return app
