@@ -17,6 +17,7 @@ from gridpilot.benchmarks.queries import (
     parse_filter,
     result_rows,
 )
+from gridpilot.benchmarks.report import aggregate, check_claims
 from gridpilot.service.deps import SessionDep
 from gridpilot.service.routes.responses import problems
 
@@ -150,3 +151,29 @@ def results(
     except QueryError as exc:
         raise HTTPException(422, str(exc)) from None
     return ResultPage(total=total, offset=offset, limit=limit, grouped=False, items=rows)
+
+
+@router.get(
+    "/claims",
+    response_model=list[dict[str, Any]],
+    summary="The paper's claims checked on sweeps",
+    description=(
+        "Each claim of the paper's sections 4 and 6 about the given sweeps' presets, "
+        "checked against their results as `gridpilot bench report` does: `holds` is "
+        "true, false or null (not checkable), `detail` the numbers that decided it."
+    ),
+    responses=problems(404, 422, 503),
+)
+def claims(
+    session: SessionDep,
+    sweep: Annotated[list[int], Query(description="Sweep ids (repeatable).")],
+) -> list[dict[str, Any]]:
+    bad = [s for s in sweep if not 0 <= s <= _MAX_ID]
+    if bad:
+        raise HTTPException(422, f"sweep ids must be 0..{_MAX_ID}, got {bad[0]}")
+    try:
+        aggs = [aggregate(session, s) for s in sweep]
+    except LookupError as exc:
+        raise HTTPException(404, f"{exc}; GET /v1/benchmarks/sweeps lists them") from None
+    presets = {a.preset for a in aggs}
+    return [c for c in check_claims(aggs) if c["preset"] in presets]

@@ -1,0 +1,96 @@
+// The page's entry point: tabs, the status line, and the URL contract
+//   /?map_id=ID&start=X,Y&goal=X,Y&planners=a,b   (or &priority=P)
+// which opens the stored map, places the markers and runs the plan.
+
+import { parseCell } from "./grid.js";
+import { PlanView } from "./plan.js";
+
+const $ = (id) => document.getElementById(id);
+
+// One status line for every view: what is running, what came out, what went wrong.
+const status = {
+  show(text, error = false) {
+    $("status").textContent = text;
+    $("status").classList.toggle("error", error);
+    document.body.dataset.busy = "false";
+  },
+  ok(text) { this.show(text); },
+  error(text) { this.show(text, true); },
+  async run(what, task) {
+    document.body.dataset.busy = "true";
+    $("status").textContent = `${what}...`;
+    $("status").classList.remove("error");
+    try {
+      const done = await task();
+      this.ok(typeof done === "string" ? done : `${what}: done`);
+      return true;
+    } catch (err) {
+      this.error(`${what} failed: ${err.message}`);
+      return false;
+    }
+  },
+};
+
+const views = {
+  plan: null,
+  navigate: null,
+  bench: null,
+};
+
+async function showTab(name) {
+  for (const tab of document.querySelectorAll('[role="tab"]')) {
+    const on = tab.id === `tab-${name}`;
+    tab.setAttribute("aria-selected", String(on));
+    tab.tabIndex = on ? 0 : -1;
+    $(tab.getAttribute("aria-controls")).hidden = !on;
+  }
+  if (name === "navigate" && !views.navigate) {
+    const { NavigateView } = await import("./navigate.js");
+    views.navigate = new NavigateView(status, views.plan);
+  }
+  if (name === "bench" && !views.bench) {
+    const { BenchView } = await import("./bench.js");
+    views.bench = new BenchView(status);
+    await status.run("Loading the sweeps", () => views.bench.init());
+  }
+  if (name === "navigate") views.navigate.shown();
+}
+
+function wireTabs() {
+  const tabs = [...document.querySelectorAll('[role="tab"]')];
+  tabs.forEach((tab, i) => {
+    tab.addEventListener("click", () => showTab(tab.id.slice(4)));
+    tab.addEventListener("keydown", (e) => {  // arrow keys move between tabs
+      const d = e.key === "ArrowRight" ? 1 : e.key === "ArrowLeft" ? -1 : 0;
+      if (!d) return;
+      const next = tabs[(i + d + tabs.length) % tabs.length];
+      next.focus();
+      showTab(next.id.slice(4));
+    });
+  });
+}
+
+async function fromUrl(plan) {
+  const q = new URLSearchParams(location.search);
+  if (q.get("view")) await showTab(q.get("view"));
+  const mapId = q.get("map_id");
+  if (!mapId) return;
+  await plan.openMap(mapId);
+  const start = parseCell(q.get("start")), goal = parseCell(q.get("goal"));
+  if (start) plan.setStart(start);
+  if (goal) plan.setGoal(goal);
+  if (q.get("priority")) $("priority").value = q.get("priority");
+  else if (q.get("planners")) plan.setPlanners(q.get("planners").split(",").map((s) => s.trim()));
+  if (start && goal) return plan.run();
+  return "Map opened";
+}
+
+async function main() {
+  wireTabs();
+  views.plan = new PlanView(status);
+  const ready = await status.run("Loading planners and maps", () => views.plan.init());
+  if (ready) await status.run("Opening the link", () => fromUrl(views.plan));
+  document.body.dataset.ready = "true";
+}
+
+main();
