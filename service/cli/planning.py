@@ -21,7 +21,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from gridpilot.plugins.errors import InputError
 from gridpilot.plugins.grid import DEFAULT_MAX_CELLS, Heuristic, Movement
+from gridpilot.service.cli import render
 
 if TYPE_CHECKING:
     from gridpilot.plugins.contract import Planner
@@ -185,7 +187,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from gridpilot.plugins.contract import Problem
     from gridpilot.plugins.formats import load_grid_file
     from gridpilot.plugins.harness import measure
-    from gridpilot.selector.planning import selection_json
 
     grid = load_grid_file(args.map, max_cells=args.max_cells)
     problem = Problem(
@@ -193,28 +194,46 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     )
     problem.check()
     decision = _decide(args, problem)
-    planner = _planner(decision.planner if decision is not None else args.planner or "astar")
-    params = _params(planner, args.param)
-    m = measure(planner, problem, params, _budget(args), repeats=args.repeats, memory=args.memory)
+    names = [decision.planner] if decision is not None else (args.planner or "astar").split(",")
+    if args.render == "ascii" and args.json:
+        raise InputError("--render ascii prints the map; with --json give --render FILE.png")
+    paths, replies = {}, []
+    for name in names:  # several planners: one block (one JSON object) each, then the render
+        planner = _planner(name.strip())
+        params = _params(planner, args.param)
+        m = measure(
+            planner, problem, params, _budget(args), repeats=args.repeats, memory=args.memory
+        )
+        paths[planner.name] = m.result.path
+        replies.append(_report_plan(args, grid, decision, planner, params, m))
+    if args.json:
+        _print_json(replies[0] if len(replies) == 1 else {"plans": replies})
+    render.emit(args.render, grid, paths, args.start, args.goal)
+    return 0
+
+
+def _report_plan(
+    args: argparse.Namespace, grid: Grid, decision: Any, planner: Planner, params: Any, m: Any
+) -> dict[str, Any] | None:
+    """The JSON reply with ``--json``, else print the text report."""
+    from gridpilot.selector.planning import selection_json
+
     metrics = m.metrics.as_dict()
     path = [[int(x), int(y)] for x, y in m.result.path]
     if args.json:
-        _print_json(
-            {
-                "status": str(m.metrics.status),
-                "planner": planner.name,
-                "params": params.model_dump(mode="json"),
-                "map": {"width": grid.width, "height": grid.height, "density": grid.density},
-                "start": list(args.start),
-                "goal": list(args.goal),
-                "movement": args.movement,
-                "heuristic": args.heuristic,
-                "path": path,
-                "metrics": metrics,
-                "selection": selection_json(decision),
-            }
-        )
-        return 0
+        return {
+            "status": str(m.metrics.status),
+            "planner": planner.name,
+            "params": params.model_dump(mode="json"),
+            "map": {"width": grid.width, "height": grid.height, "density": grid.density},
+            "start": list(args.start),
+            "goal": list(args.goal),
+            "movement": args.movement,
+            "heuristic": args.heuristic,
+            "path": path,
+            "metrics": metrics,
+            "selection": selection_json(decision),
+        }
     if decision is not None:
         print(f"selected    {decision.planner} for {decision.priority} by {decision.selector}")
         print(f"rule        {decision.rule}")
@@ -233,7 +252,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
           f"peak open {m.metrics.peak_open}")  # fmt: skip
     if path and len(path) <= 40:
         print("path        " + " ".join(f"({x},{y})" for x, y in path))
-    return 0
+    return None
 
 
 def _decide(args: argparse.Namespace, problem: Any) -> Any:
@@ -383,7 +402,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--start", required=True, type=parse_cell, metavar="X,Y")
     p.add_argument("--goal", required=True, type=parse_cell, metavar="X,Y")
     which = p.add_mutually_exclusive_group()
-    which.add_argument("--planner", default=None, metavar="NAME", help="default: astar")
+    which.add_argument("--planner", default=None, metavar="NAME[,NAME...]", help="default: astar")
     which.add_argument(
         "--priority",
         choices=("path_cost", "memory", "solving_time"),
@@ -411,7 +430,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="skip the separate memory-measuring run",
     )
     _add_planner_options(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    render.add_render_option(p)
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help='print one JSON object ({"plans": [...]} for several planners)',
+    )
     p.set_defaults(handler=_cmd_plan)
 
     p = subparsers.add_parser(
