@@ -17,5 +17,9 @@ fetch uplot@1.6.32
 s=$work/swagger-ui-dist/package r=$work/redoc/package u=$work/uplot/package
 cp "$s"/{swagger-ui-bundle.js,swagger-ui-bundle.js.LICENSE.txt,swagger-ui.css,favicon-32x32.png,LICENSE,NOTICE} "$dest/swagger-ui/"
 cp "$r"/bundles/{redoc.standalone.js,redoc.standalone.js.LICENSE.txt} "$r/LICENSE" "$dest/redoc/"
+# ReDoc's sidebar credit loads its logo from a CDN; an empty data: image instead
+# (its onError handler then hides it), so the docs ask nothing of the network.
+sed -i 's#src:"https://cdn.redoc.ly/redoc/logo-mini.svg"#src:"data:,"#' "$dest/redoc/redoc.standalone.js"
+grep -q 'src:"data:,"' "$dest/redoc/redoc.standalone.js"
 cp "$u"/dist/{uPlot.esm.js,uPlot.min.css} "$u/LICENSE" "$dest/uplot/"
 echo "vendored into $dest"

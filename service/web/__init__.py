@@ -49,6 +49,8 @@ def install_web(app: FastAPI) -> None:
             swagger_js_url=f"{_VENDOR}/swagger-ui/swagger-ui-bundle.js",
             swagger_css_url=f"{_VENDOR}/swagger-ui/swagger-ui.css",
             swagger_favicon_url=f"{_VENDOR}/swagger-ui/favicon-32x32.png",
+            # The default validator badge is an image from validator.swagger.io.
+            swagger_ui_parameters={"validatorUrl": None},
         )
 
     @app.get(oauth_redirect, include_in_schema=False)

@@ -77,3 +77,8 @@ def test_claims_route(client: InProcess) -> None:
     assert missing.status_code == 404
     assert "sweeps lists them" in missing.json()["detail"]
     assert client.get("/v1/benchmarks/claims").status_code == 422
+
+
+def test_no_vendored_file_loads_from_a_cdn() -> None:
+    redoc = (STATIC / "vendor" / "redoc" / "redoc.standalone.js").read_text(encoding="utf-8")
+    assert "cdn.redoc.ly" not in redoc

@@ -89,7 +89,10 @@ async function main() {
   wireTabs();
   views.plan = new PlanView(status);
   const ready = await status.run("Loading planners and maps", () => views.plan.init());
-  if (ready) await status.run("Opening the link", () => fromUrl(views.plan));
+  if (ready && location.search) await status.run("Opening the link", () => fromUrl(views.plan));
+  else if (ready) {
+    status.ok(`Ready: ${views.plan.planners.length} planners. Choose, upload, generate or draw a map.`);
+  }
   document.body.dataset.ready = "true";
 }
 

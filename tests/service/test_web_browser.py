@@ -1,0 +1,225 @@
+"""The page in a real browser (Debian's Chromium through Playwright) against a real
+``gridpilot serve``: what the page shows must be what the API answers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+from browser_helpers import Tab, api
+from service_helpers import scenarios_for
+
+from gridpilot.plugins.formats import read_movingai_map
+from gridpilot.plugins.grid import Grid
+
+pytest_plugins = ["service_fixtures", "browser_fixtures"]
+
+PLANNERS = ["astar", "jps", "dijkstra"]
+
+
+def cell_point(tab: Tab, canvas: str, x: int, y: int) -> tuple[float, float]:
+    """Where cell (x, y) is on the screen, from the view the canvas reports."""
+    box = tab.page.locator(canvas).bounding_box()
+    scale, ox, oy = map(float, tab.page.get_attribute(canvas, "data-view").split(","))
+    return box["x"] + ox + (x + 0.5) * scale, box["y"] + oy + (y + 0.5) * scale
+
+
+def click_cell(tab: Tab, x: int, y: int) -> None:
+    tab.page.mouse.click(*cell_point(tab, "#plan-canvas", x, y))
+
+
+def table(tab: Tab) -> dict[str, dict[str, str]]:
+    rows = tab.page.locator("#results tbody tr")
+    out = {}
+    for i in range(rows.count()):
+        row = rows.nth(i)
+        out[row.get_attribute("data-planner")] = {
+            "cost": row.get_attribute("data-path-cost"),
+            "status": row.get_attribute("data-status"),
+            "bold": row.locator("td").nth(2).locator("b").count() == 1,
+        }
+    return out
+
+
+def plan_api(base: str, body: dict[str, Any]) -> dict[str, Any]:
+    with api(base) as http:
+        reply = http.post("/v1/plan", json=body)
+    assert reply.status_code == 200, reply.text
+    out: dict[str, Any] = reply.json()
+    return out
+
+
+def canvas_colour(tab: Tab, x: int, y: int) -> tuple[int, int, int]:
+    px, py = cell_point(tab, "#plan-canvas", x, y)
+    box = tab.page.locator("#plan-canvas").bounding_box()
+    rgb = tab.page.evaluate(
+        """([x, y]) => { const c = document.getElementById('plan-canvas');
+            const d = window.devicePixelRatio || 1;
+            return Array.from(c.getContext('2d').getImageData(x * d, y * d, 1, 1).data); }""",
+        [px - box["x"], py - box["y"]],
+    )
+    return rgb[0], rgb[1], rgb[2]
+
+
+def hex_rgb(colour: str) -> tuple[int, int, int]:
+    return int(colour[1:3], 16), int(colour[3:5], 16), int(colour[5:7], 16)
+
+
+COLOURS = ["#4e79a7", "#f28e2b", "#e15759"]
+
+
+def test_page_loads_without_console_errors(tab: Tab, shots: Path) -> None:
+    tab.open("/")
+    assert tab.page.title() == "gridpilot"
+    assert tab.status().startswith("Ready: ")
+    names = tab.page.locator("#planner-list input").evaluate_all("els => els.map(e => e.value)")
+    assert set(PLANNERS) <= set(names)
+    # Keyboard: the tabs move with the arrow keys.
+    tab.page.focus("#tab-plan")
+    tab.page.keyboard.press("ArrowRight")
+    assert tab.page.get_attribute("#tab-navigate", "aria-selected") == "true"
+    tab.page.keyboard.press("ArrowLeft")
+    assert tab.page.is_visible("#view-plan")
+    tab.shot(shots, "page-1280")
+    tab.page.set_viewport_size({"width": 390, "height": 844})
+    tab.page.wait_for_timeout(200)
+    overflow = tab.page.evaluate("document.documentElement.scrollWidth - window.innerWidth")
+    assert overflow <= 0, f"the page is {overflow}px wider than a phone"
+    tab.shot(shots, "page-phone")
+
+
+@pytest.mark.movingai
+def test_upload_place_and_run_three_planners(tab: Tab, shots: Path, movingai: Path) -> None:
+    map_path = next(movingai.rglob("arena.map"))
+    sc = scenarios_for(map_path, 4)[-1]
+    tab.open("/")
+    tab.page.set_input_files("#map-file", str(map_path))
+    tab.idle()
+    assert tab.status().startswith("Stored arena.map as map")
+    map_id = tab.page.input_value("#map-select")
+    assert map_id == read_movingai_map(map_path).content_hash
+    click_cell(tab, *sc.start)  # the start tool is the default
+    tab.page.click("[data-tool=goal]")
+    click_cell(tab, *sc.goal)
+    assert tab.page.input_value("#start") == "{},{}".format(*sc.start)
+    assert tab.page.input_value("#goal") == "{},{}".format(*sc.goal)
+    for box in tab.page.locator("#planner-list input").all():
+        box.set_checked(box.get_attribute("value") in PLANNERS)
+    tab.page.click("#plan-run")
+    tab.idle()
+    assert tab.status() == "3 plans done"
+    shown = table(tab)
+    drawn = tab.page.evaluate("JSON.parse(document.getElementById('plan-canvas').dataset.paths)")
+    assert sorted(shown) == sorted(PLANNERS) == sorted(drawn)
+    start, goal = {"x": sc.start[0], "y": sc.start[1]}, {"x": sc.goal[0], "y": sc.goal[1]}
+    for name in PLANNERS:
+        reply = plan_api(tab.base, {"map_id": map_id, "start": start, "goal": goal,
+                                    "planner": name})  # fmt: skip
+        assert float(shown[name]["cost"]) == reply["metrics"]["path_cost"]
+        assert sc.agrees(reply["metrics"]["path_cost"]) and shown[name]["bold"]
+        assert drawn[name] == reply["path"]
+    # The path is painted: mid-path the canvas shows one of the planners' colours.
+    mid = drawn[PLANNERS[-1]][len(drawn[PLANNERS[-1]]) // 2]
+    colour = canvas_colour(tab, *mid)
+    assert any(sum(abs(a - b) for a, b in zip(colour, hex_rgb(c), strict=True)) < 40
+               for c in COLOURS), colour  # fmt: skip
+    tab.shot(shots, "plan-three-planners")
+
+
+def test_draw_a_wall_and_replan(tab: Tab, shots: Path) -> None:
+    tab.open("/")
+    tab.page.select_option("#gen-kind", "random")
+    tab.page.fill("#gen-size", "40")
+    tab.page.fill("#gen-density", "0")
+    tab.page.click("#gen-run")
+    tab.page.fill("#start", "2,20")
+    tab.page.dispatch_event("#start", "change")
+    tab.page.fill("#goal", "37,20")
+    tab.page.dispatch_event("#goal", "change")
+    for box in tab.page.locator("#planner-list input").all():
+        box.set_checked(box.get_attribute("value") == "astar")
+    tab.page.click("#plan-run")
+    tab.idle()
+    assert float(table(tab)["astar"]["cost"]) == 35.0  # straight along the row
+    # A wall across the row, drawn with the mouse from (20, 5) down to (20, 34).
+    tab.page.click("[data-tool=wall]")
+    tab.page.mouse.move(*cell_point(tab, "#plan-canvas", 20, 5))
+    tab.page.mouse.down()
+    tab.page.mouse.move(*cell_point(tab, "#plan-canvas", 20, 34), steps=60)
+    tab.page.mouse.up()
+    tab.page.click("#plan-run")
+    tab.idle()
+    replanned = table(tab)["astar"]
+    path = tab.page.evaluate("JSON.parse(document.getElementById('plan-canvas').dataset.paths)")
+    assert all(not (x == 20 and 5 <= y <= 34) for x, y in path["astar"])
+    # The page sent the edited grid; store it and check the API's answer on it.
+    tab.page.fill("#map-name", "walled")
+    tab.page.click("#map-save")
+    tab.idle()
+    map_id = tab.page.input_value("#map-select")
+    with api(tab.base) as http:
+        stored = http.get(f"/v1/maps/{map_id}", params={"grid": "bits"}).json()
+    grid = Grid.from_bits(stored["width"], stored["height"], stored["grid"]["bits"])
+    walled = {(int(x), int(y)) for y, x in zip(*grid.blocked.nonzero(), strict=True)}
+    assert walled == {(20, y) for y in range(5, 35)}
+    reply = plan_api(tab.base, {"map_id": map_id, "start": {"x": 2, "y": 20},
+                                "goal": {"x": 37, "y": 20}, "planner": "astar"})  # fmt: skip
+    assert float(replanned["cost"]) == reply["metrics"]["path_cost"] > 35.0
+    tab.shot(shots, "plan-drawn-wall")
+
+
+def test_url_contract_matches_the_api_on_stored_maps(tab: Tab, movingai: Path) -> None:
+    with api(tab.base) as http:
+        maps = http.get("/v1/maps", params={"limit": 1000}).json()["items"]
+    assert maps, "the earlier tests stored maps"
+    for m in maps:
+        with api(tab.base) as http:
+            cells = http.get(f"/v1/maps/{m['id']}", params={"grid": "bits"}).json()["grid"]
+        grid = Grid.from_bits(m["width"], m["height"], cells["bits"])
+        free = list(zip(*(~grid.blocked).nonzero(), strict=True))
+        (y0, x0), (y1, x1) = free[0], free[-1]
+        tab.open(f"/?map_id={m['id']}&start={x0},{y0}&goal={x1},{y1}&planners=astar,dijkstra")
+        tab.idle()
+        shown = table(tab)
+        for name in ("astar", "dijkstra"):
+            body = {"map_id": m["id"], "start": {"x": int(x0), "y": int(y0)},
+                    "goal": {"x": int(x1), "y": int(y1)}, "planner": name}  # fmt: skip
+            reply = plan_api(tab.base, body)
+            want = reply["metrics"]["path_cost"]
+            assert shown[name]["status"] == reply["status"]
+            assert (
+                (shown[name]["cost"] == "") if want is None else float(shown[name]["cost"]) == want
+            )
+
+
+def test_sweep_chart_table_and_claims(tab: Tab, shots: Path) -> None:
+    tab.open("/?view=bench")
+    tab.idle()
+    chart = tab.page.locator("#bench-chart")
+    chart.locator("canvas").wait_for()
+    with api(tab.base) as http:
+        sweeps = http.get("/v1/benchmarks/sweeps").json()
+    newest = sweeps[-1]
+    assert chart.get_attribute("data-sweep") == str(newest["id"])
+    assert sorted(chart.get_attribute("data-planners").split(",")) == sorted(newest["planners"])
+    assert int(chart.get_attribute("data-points")) > 0
+    legend = chart.locator(".u-legend").inner_text()
+    assert all(p in legend for p in newest["planners"])
+    assert tab.page.locator("#bench-table tbody tr").count() > 0
+    assert tab.page.locator("#bench-claims tbody tr").count() > 0
+    tab.page.select_option("#bench-metric", "memory_kb")
+    tab.idle()
+    assert "memory (KB)" in chart.locator(".u-title").inner_text()
+    tab.shot(shots, "benchmarks")
+
+
+@pytest.mark.parametrize(
+    ("path", "ready"),
+    [("/docs", "#operations-plan-plan_v1_plan_post"), ("/redoc", "h1 >> text=gridpilot")],
+    ids=["swagger-ui", "redoc"],
+)
+def test_docs_render_offline(tab: Tab, shots: Path, path: str, ready: str) -> None:
+    tab.open(path, ready=False)
+    tab.page.wait_for_selector(ready, timeout=60_000)
+    tab.shot(shots, path.strip("/"))
