@@ -11,6 +11,8 @@
     │   │   ├── BlockedEndpointError  on a blocked cell
     │   │   └── EndpointChangeError  a session's cell change would block or free the start or goal
     │   ├── UnsupportedChangeError  a session cannot apply this kind of change (LPA*: moved start)
+    │   ├── PatchOutOfBoundsError   a map patch does not fit inside the map
+    │   ├── BadEpisodeError         a navigation episode's settings or events file are unusable
     │   ├── BadParametersError      planner parameters fail their model
     │   ├── UnsupportedMovementError  the planner does not handle this movement model
     │   └── UnknownPlannerError     no installed planner has that name
@@ -27,6 +29,7 @@ from collections.abc import Sequence
 from typing import Any
 
 __all__ = [
+    "BadEpisodeError",
     "BadParametersError",
     "BlockedEndpointError",
     "BudgetExceededError",
@@ -37,6 +40,7 @@ __all__ = [
     "GridpilotError",
     "InputError",
     "OutOfBoundsError",
+    "PatchOutOfBoundsError",
     "PlannerFault",
     "PluginLoadError",
     "UnknownPlannerError",
@@ -129,6 +133,23 @@ class UnsupportedChangeError(InputError):
     def __init__(self, planner: str, message: str):
         super().__init__(f"planner {planner!r}: {message}")
         self.planner = planner
+
+
+class PatchOutOfBoundsError(InputError):
+    """A map patch reaches outside the map it is pasted on."""
+
+    def __init__(self, corner: tuple[int, int], size: tuple[int, int], width: int, height: int):
+        w, h = size
+        super().__init__(
+            f"a {w}x{h} patch at {corner} does not fit the {width}x{height} map; its top-left "
+            f"corner must be in 0..{width - w} x 0..{height - h}"
+        )
+        self.corner = corner
+        self.size = size
+
+
+class BadEpisodeError(InputError):
+    """A navigation episode cannot run as asked (events file, change on the goal, ...)."""
 
 
 class BadParametersError(InputError):
