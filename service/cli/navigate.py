@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from gridpilot.plugins.grid import DEFAULT_MAX_CELLS, Heuristic, Movement
+from gridpilot.service.cli import render
 from gridpilot.service.cli.planning import parse_cell, parse_param
 
 __all__ = ["parse_changes", "register"]
@@ -66,6 +67,8 @@ def _cmd_navigate(args: argparse.Namespace) -> int:
     kinds = sum([args.unknown, args.changes is not None, args.events is not None])
     if kinds > 1:
         raise InputError("choose at most one of --unknown, --changes and --events")
+    if args.render == "ascii" and args.json:
+        raise InputError("--render ascii prints the map; with --json give --render FILE.png")
     grid = load_grid_file(args.map, max_cells=args.max_cells)
     spec: dict[str, Any] = {
         "sensor_radius": args.sensor_radius,
@@ -109,6 +112,8 @@ def _cmd_navigate(args: argparse.Namespace) -> int:
         print(json.dumps(reply, indent=2, allow_nan=False))
     else:
         print(_summary(reply))
+    trajectory = {f"{reply['planner']} trajectory": reply["trajectory"]}
+    render.emit(args.render, grid, trajectory, args.start, args.goal)
     return 0 if reply["status"] == "reached" else 1
 
 
@@ -148,4 +153,5 @@ def register(subparsers: Any) -> None:
     p.add_argument("--memory", action="store_true", help="measure peak memory (a second run)")
     p.add_argument("--max-cells", type=int, default=DEFAULT_MAX_CELLS, metavar="N")
     p.add_argument("--json", action="store_true", help="print the navigation reply as JSON")
+    render.add_render_option(p)
     p.set_defaults(handler=_cmd_navigate)

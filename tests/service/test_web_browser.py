@@ -223,3 +223,44 @@ def test_docs_render_offline(tab: Tab, shots: Path, path: str, ready: str) -> No
     tab.open(path, ready=False)
     tab.page.wait_for_selector(ready, timeout=60_000)
     tab.shot(shots, path.strip("/"))
+
+
+@pytest.mark.movingai
+def test_replay_an_episode_to_its_end(tab: Tab, shots: Path, movingai: Path) -> None:
+    map_path = next(movingai.rglob("arena.map"))
+    with api(tab.base) as http, map_path.open("rb") as fh:
+        map_id = http.post("/v1/maps", files={"file": (map_path.name, fh, "text/plain")}).json()[
+            "id"
+        ]
+    sc = scenarios_for(map_path, 4)[-1]
+    start, goal = "{},{}".format(*sc.start), "{},{}".format(*sc.goal)
+    tab.open(f"/?map_id={map_id}&start={start}&goal={goal}&planners=astar")
+    tab.idle()
+    tab.page.click("#tab-navigate")
+    tab.page.select_option("#nav-planner", "dstar_lite")
+    tab.page.select_option("#nav-kind", "unknown")
+    tab.page.click("#nav-run")
+    tab.idle()
+    assert tab.status().startswith("Episode reached after"), tab.status()
+    body = {"map_id": map_id, "start": {"x": sc.start[0], "y": sc.start[1]},
+            "goal": {"x": sc.goal[0], "y": sc.goal[1]}, "planner": "dstar_lite",
+            "episode": {"kind": "unknown", "sensor_radius": 3, "sensor": "chebyshev", "seed": 0},
+            "movement": "8-connected", "heuristic": "octile"}  # fmt: skip
+    with api(tab.base) as http:
+        reply = http.post("/v1/navigate", json=body).json()
+    moves = len(reply["moves"])
+    assert tab.page.get_attribute("#nav-slider", "max") == str(moves - 1)
+    assert f"{reply['metrics']['moves']} moves" in tab.status()
+    # Step from the keyboard, then play at the fastest speed to the end.
+    tab.page.focus("#nav-canvas")
+    tab.page.keyboard.press(".")
+    assert tab.page.get_attribute("#nav-canvas", "data-move") == "1"
+    tab.page.select_option("#nav-speed", "250")
+    tab.page.click("#nav-play")
+    tab.page.wait_for_selector("#nav-canvas[data-replay=ended]", timeout=60_000)
+    assert tab.page.get_attribute("#nav-canvas", "data-move") == str(moves - 1)
+    assert tab.page.inner_text("#nav-move") == f"move {moves - 1} of {moves - 1} (reached)"
+    assert tab.page.inner_text("#nav-play") == "Play"  # stopped by itself
+    assert tab.page.locator("#nav-chart canvas").count() > 0
+    tab.page.fill("#nav-slider", str(moves // 2))
+    tab.shot(shots, "navigate-replay")
