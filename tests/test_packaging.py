@@ -47,6 +47,10 @@ def test_the_wheel_has_one_top_level_package(wheel: Path) -> None:
         assert f"gridpilot/{folder}/__init__.py" in names
     assert "gridpilot/py.typed" in names
     assert "gridpilot/migrations/script.py.mako" in names
+    web = "gridpilot/service/web/static/"  # the page and the offline docs' assets
+    for asset in ("index.html", "js/main.js", "vendor/redoc/redoc.standalone.js",
+                  "vendor/swagger-ui/swagger-ui-bundle.js", "vendor/uplot/LICENSE"):  # fmt: skip
+        assert web + asset in names, asset
     entry_points = next(n for n in names if n.endswith(".dist-info/entry_points.txt"))
     text = zipfile.ZipFile(wheel).read(entry_points).decode()
     assert "astar = gridpilot.plugins.builtin.astar:AStarPlanner" in text

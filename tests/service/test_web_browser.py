@@ -83,9 +83,12 @@ def test_page_loads_without_console_errors(tab: Tab, shots: Path) -> None:
     assert tab.page.is_visible("#view-plan")
     tab.shot(shots, "page-1280")
     tab.page.set_viewport_size({"width": 390, "height": 844})
-    tab.page.wait_for_timeout(200)
-    overflow = tab.page.evaluate("document.documentElement.scrollWidth - window.innerWidth")
-    assert overflow <= 0, f"the page is {overflow}px wider than a phone"
+    for view in ("bench", "navigate", "plan"):
+        tab.page.click(f"#tab-{view}")
+        tab.idle()
+        tab.page.wait_for_timeout(200)
+        overflow = tab.page.evaluate("document.documentElement.scrollWidth - window.innerWidth")
+        assert overflow <= 0, f"the {view} view is {overflow}px wider than a phone"
     tab.shot(shots, "page-phone")
 
 
@@ -129,6 +132,7 @@ def test_upload_place_and_run_three_planners(tab: Tab, shots: Path, movingai: Pa
 
 def test_draw_a_wall_and_replan(tab: Tab, shots: Path) -> None:
     tab.open("/")
+    tab.page.click("#gen > summary")
     tab.page.select_option("#gen-kind", "random")
     tab.page.fill("#gen-size", "40")
     tab.page.fill("#gen-density", "0")

@@ -87,7 +87,10 @@ export class BenchView {
       width, height: 360,
       title: `${sweep.preset}: ${LABELS[metric] || metric} against ${varied} (mean of solved runs)`,
       scales: { x: { time: false } },
-      axes: [{ label: varied, values: numeric ? undefined : (u, ticks) => ticks.map((t) => xs[t] ?? "") },
+      axes: [{ label: varied,
+        // Whole-numbered settings (walls, sizes) get whole-numbered ticks.
+        incrs: !numeric || xs.every(Number.isInteger) ? [1, 2, 5, 10, 20, 25, 50, 100, 200, 500] : undefined,
+        values: numeric ? undefined : (u, ticks) => ticks.map((t) => xs[t] ?? "") },
         { label: LABELS[metric] || metric, size: 70 }],
       series: [{ label: varied },
         ...planners.map((p, i) => ({ label: p, stroke: COLOURS[i % 10], width: 2,

@@ -1,6 +1,7 @@
 // The page's entry point: tabs, the status line, and the URL contract
 //   /?map_id=ID&start=X,Y&goal=X,Y&planners=a,b   (or &priority=P)
-// which opens the stored map, places the markers and runs the plan.
+// which opens the stored map, places the markers and runs the plan; &view=bench or
+// &view=navigate opens that view (with &sweep=ID, that sweep).
 
 import { parseCell } from "./grid.js";
 import { PlanView } from "./plan.js";
@@ -70,11 +71,8 @@ function wireTabs() {
   });
 }
 
-async function fromUrl(plan) {
+async function fromUrl(plan, mapId) {
   const q = new URLSearchParams(location.search);
-  if (q.get("view")) await showTab(q.get("view"));
-  const mapId = q.get("map_id");
-  if (!mapId) return;
   await plan.openMap(mapId);
   const start = parseCell(q.get("start")), goal = parseCell(q.get("goal"));
   if (start) plan.setStart(start);
@@ -89,8 +87,11 @@ async function main() {
   wireTabs();
   views.plan = new PlanView(status);
   const ready = await status.run("Loading planners and maps", () => views.plan.init());
-  if (ready && location.search) await status.run("Opening the link", () => fromUrl(views.plan));
-  else if (ready) {
+  const q = new URLSearchParams(location.search);
+  if (ready && q.get("view")) await showTab(q.get("view"));
+  if (ready && q.get("map_id")) {
+    await status.run("Opening the link", () => fromUrl(views.plan, q.get("map_id")));
+  } else if (ready && !q.get("view")) {
     status.ok(`Ready: ${views.plan.planners.length} planners. Choose, upload, generate or draw a map.`);
   }
   document.body.dataset.ready = "true";
