@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from browser_helpers import Tab, api
 from service_helpers import scenarios_for
@@ -173,10 +174,15 @@ def test_draw_a_wall_and_replan(tab: Tab, shots: Path) -> None:
     tab.shot(shots, "plan-drawn-wall")
 
 
+@pytest.mark.movingai
 def test_url_contract_matches_the_api_on_stored_maps(tab: Tab, movingai: Path) -> None:
-    with api(tab.base) as http:
+    # Beside whatever the other tests stored: a MovingAI map and a random grid.
+    rng = np.random.default_rng(15)
+    rows = ["".join(".#"[int(b)] for b in row) for row in rng.random((30, 45)) < 0.3]
+    with api(tab.base) as http, next(movingai.rglob("arena.map")).open("rb") as fh:
+        assert http.post("/v1/maps", files={"file": ("arena.map", fh, "text/plain")}).is_success
+        assert http.post("/v1/maps", json={"rows": rows, "name": "random"}).is_success
         maps = http.get("/v1/maps", params={"limit": 1000}).json()["items"]
-    assert maps, "the earlier tests stored maps"
     for m in maps:
         with api(tab.base) as http:
             cells = http.get(f"/v1/maps/{m['id']}", params={"grid": "bits"}).json()["grid"]
