@@ -236,7 +236,8 @@ def test_docs_render_offline(tab: Tab, shots: Path, path: str, ready: str) -> No
 
 
 @pytest.mark.movingai
-def test_replay_an_episode_to_its_end(tab: Tab, shots: Path, movingai: Path) -> None:
+@pytest.mark.parametrize("kind", ["unknown", "changes"])
+def test_replay_an_episode_to_its_end(tab: Tab, shots: Path, movingai: Path, kind: str) -> None:
     map_path = next(movingai.rglob("arena.map"))
     with api(tab.base) as http, map_path.open("rb") as fh:
         map_id = http.post("/v1/maps", files={"file": (map_path.name, fh, "text/plain")}).json()[
@@ -248,19 +249,21 @@ def test_replay_an_episode_to_its_end(tab: Tab, shots: Path, movingai: Path) -> 
     tab.idle()
     tab.page.click("#tab-navigate")
     tab.page.select_option("#nav-planner", "dstar_lite")
-    tab.page.select_option("#nav-kind", "unknown")
+    tab.page.select_option("#nav-kind", kind)
     tab.page.click("#nav-run")
     tab.idle()
-    assert tab.status().startswith("Episode reached after"), tab.status()
+    assert tab.status().startswith("Episode "), tab.status()
     body = {"map_id": map_id, "start": {"x": sc.start[0], "y": sc.start[1]},
             "goal": {"x": sc.goal[0], "y": sc.goal[1]}, "planner": "dstar_lite",
-            "episode": {"kind": "unknown", "sensor_radius": 3, "sensor": "chebyshev", "seed": 0},
+            "episode": {"kind": kind, "sensor_radius": 3, "sensor": "chebyshev", "seed": 0,
+                        **({"changes": {"cells": 5, "every": 5}} if kind == "changes" else {})},
             "movement": "8-connected", "heuristic": "octile"}  # fmt: skip
     with api(tab.base) as http:
         reply = http.post("/v1/navigate", json=body).json()
     moves = len(reply["moves"])
     assert tab.page.get_attribute("#nav-slider", "max") == str(moves - 1)
-    assert f"{reply['metrics']['moves']} moves" in tab.status()
+    assert f"Episode {reply['status']} after {reply['metrics']['moves']} moves" in tab.status()
+    assert reply["trajectory"] == [m["cell"] for m in reply["moves"]]
     # Step from the keyboard, then play at the fastest speed to the end.
     tab.page.focus("#nav-canvas")
     tab.page.keyboard.press(".")
@@ -269,8 +272,29 @@ def test_replay_an_episode_to_its_end(tab: Tab, shots: Path, movingai: Path) -> 
     tab.page.click("#nav-play")
     tab.page.wait_for_selector("#nav-canvas[data-replay=ended]", timeout=60_000)
     assert tab.page.get_attribute("#nav-canvas", "data-move") == str(moves - 1)
-    assert tab.page.inner_text("#nav-move") == f"move {moves - 1} of {moves - 1} (reached)"
+    assert (
+        tab.page.inner_text("#nav-move") == f"move {moves - 1} of {moves - 1} ({reply['status']})"
+    )
     assert tab.page.inner_text("#nav-play") == "Play"  # stopped by itself
     assert tab.page.locator("#nav-chart canvas").count() > 0
     tab.page.fill("#nav-slider", str(moves // 2))
-    tab.shot(shots, "navigate-replay")
+    tab.shot(shots, f"navigate-replay-{kind}")
+
+
+@pytest.mark.movingai
+def test_priority_shows_the_selectors_pick_and_reasons(tab: Tab, movingai: Path) -> None:
+    map_path = next(movingai.rglob("arena.map"))
+    with api(tab.base) as http, map_path.open("rb") as fh:
+        map_id = http.post("/v1/maps", files={"file": (map_path.name, fh, "text/plain")}).json()[
+            "id"
+        ]
+        body = {"map_id": map_id, "start": {"x": 1, "y": 7}, "goal": {"x": 47, "y": 46},
+                "priority": "solving_time"}  # fmt: skip
+        chosen = http.post("/v1/select", json=body).json()
+    tab.open(f"/?map_id={map_id}&start=1,7&goal=47,46&priority=solving_time")
+    tab.idle()
+    assert list(table(tab)) == [chosen["planner"]]
+    text = tab.page.inner_text("#selection")
+    assert chosen["selection"]["rule"] in text
+    assert all(alt in text for alt in chosen["selection"]["alternatives"])
+    assert all(feature in text for feature in chosen["selection"]["features"])
