@@ -63,9 +63,27 @@ def ascii_map(
     *,
     margin: int = 3,
 ) -> str:
-    """The map as text: ``#`` blocked, ``.`` free, ``S``/``G`` the endpoints, each path in
-    its symbol (``+`` where paths share a cell), and a legend. Maps larger than
-    ``CROP_WIDTH x CROP_HEIGHT`` are cropped to the paths plus ``margin`` cells."""
+    """The map as text, with the paths and endpoints marked and a legend line.
+
+    Parameters
+    ----------
+    grid
+        The map.
+    paths
+        Name -> ``(k, 2)`` cells ``(x, y)``, start first (empty: no path).
+    start, goal
+        Marked ``S`` and ``G``.
+    margin
+        Cells kept around the paths when the map is cropped.
+
+    Returns
+    -------
+    str
+        ``#`` blocked, ``.`` free, each path in its symbol (``+`` where paths share a
+        cell), then the legend. Maps larger than ``CROP_WIDTH x CROP_HEIGHT`` are
+        cropped to the paths and endpoints plus ``margin``, under a header line that
+        names the window.
+    """
     cells = {name: _cells(p) for name, p in paths.items()}
     x0, y0, x1, y1 = _window(grid, list(cells.values()), [start, goal], margin)
     canvas = np.where(grid.blocked[y0:y1, x0:x1], "#", ".").astype("<U1")
@@ -101,7 +119,22 @@ def png_map(
     *,
     title: str | None = None,
 ) -> Path:
-    """Write the whole map with every path in its colour, the endpoints and a legend."""
+    """Write the whole map with every path in its colour, the endpoints and a legend.
+
+    Parameters
+    ----------
+    grid, paths, start, goal
+        As for :func:`ascii_map`.
+    out
+        The PNG file to write.
+    title
+        Optional title above the map.
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
     from matplotlib.figure import Figure  # no pyplot: no GUI backend, no global state
 
     aspect = grid.height / grid.width
@@ -136,7 +169,22 @@ def emit(
     *,
     title: str | None = None,
 ) -> None:
-    """Do what ``--render`` asked: nothing, print ``ascii``, or write a ``.png`` file."""
+    """Do what ``--render`` asked: nothing (``None``), print ``ascii``, or write a PNG.
+
+    Parameters
+    ----------
+    target
+        ``None``, ``"ascii"`` or a file name ending in ``.png``.
+    grid, paths, start, goal
+        As for :func:`ascii_map`.
+    title
+        Title of the image.
+
+    Raises
+    ------
+    InputError
+        For another file type, or a folder that does not exist.
+    """
     if target is None:
         return
     if target == "ascii":

@@ -52,10 +52,11 @@ def web(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 
     workdir = tmp_path_factory.mktemp("web-served")
     env = {k: v for k, v in os.environ.items() if k != "GRIDPILOT_DATABASE_URL"}
-    subprocess.run(
+    bench = subprocess.run(
         [sys.executable, "-m", "gridpilot.service.cli", "bench", "run", "--preset", "smoke"],
-        cwd=workdir, env=env, check=True, capture_output=True,
+        cwd=workdir, env=env, capture_output=True, text=True,
     )  # fmt: skip
+    assert bench.returncode == 0, f"gridpilot bench run failed:\n{bench.stdout}{bench.stderr}"
     process, url = start_server(workdir, workers=2)
     yield url
     stop_server(process)
