@@ -8,6 +8,7 @@ import time
 from collections.abc import Iterator
 from typing import Any
 
+import httpx
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -18,6 +19,7 @@ from gridpilot.benchmarks import oracle
 from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.grid import Grid
 from gridpilot.plugins.harness import path_cost
+from gridpilot.plugins.registry import default_registry
 from gridpilot.service.app import create_app
 from gridpilot.service.sessions import InProcessSessionStore, OpenSession
 
@@ -115,10 +117,7 @@ _STEP = st.tuples(
 )
 
 
-@pytest.mark.parametrize(
-    "planner", ["astar", "dijkstra", "jps", "dstar", "dstar_lite", "lpastar", "arastar",
-                "lrtastar", "rtaastar"],
-)  # fmt: skip
+@pytest.mark.parametrize("planner", sorted(info.name for info in default_registry()))
 @settings(
     max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
@@ -209,8 +208,36 @@ def test_store_expires_by_its_clock() -> None:
 
 
 def _dummy_replanner() -> Any:
-    from gridpilot.plugins.registry import default_registry
     from gridpilot.plugins.replanner import Replanner
 
     astar = default_registry().get("astar")
     return Replanner(astar, Problem(Grid.empty(3, 3), (0, 0), (2, 2)), astar.Params())
+
+
+def test_expansion_limit_holds_for_every_replan(client: InProcess) -> None:
+    body = {"grid": {"rows": ROWS}, "start": {"x": 0, "y": 0}, "goal": {"x": 5, "y": 3},
+            "planner": "astar", "max_expansions": 1}  # fmt: skip
+    opened = client.post("/v1/sessions", json=body).json()
+    assert opened["status"] == "budget_exhausted" and opened["path"] == []
+    again = client.post(f"/v1/sessions/{opened['id']}/replan", json={}).json()
+    assert again["status"] == "budget_exhausted" and again["metrics"]["path_cost"] is None
+    client.delete(f"/v1/sessions/{opened['id']}")
+
+
+def test_sessions_in_a_served_process(server: str) -> None:
+    with httpx.Client(base_url=server, timeout=120) as http:
+        body = {"grid": {"rows": ROWS}, "start": {"x": 0, "y": 0}, "goal": {"x": 5, "y": 3},
+                "planner": "dstar_lite"}  # fmt: skip
+        opened = http.post("/v1/sessions", json=body)
+        assert opened.status_code == 201, opened.text
+        sid = opened.json()["id"]
+        moved = http.post(
+            f"/v1/sessions/{sid}/replan",
+            json={"changes": [{"x": 2, "y": 2, "blocked": True}], "start": {"x": 0, "y": 2}},
+        ).json()
+        grid = Grid.from_array(np.array([[c == "#" for c in r] for r in ROWS])).with_cells(
+            {(2, 2): True}
+        )
+        assert moved["metrics"]["reused_state"] is True
+        _check_step("incremental", moved, grid, (0, 2), (5, 3))
+        assert http.delete(f"/v1/sessions/{sid}").status_code == 204
