@@ -168,10 +168,7 @@ def claims(
 ) -> list[dict[str, Any]]:
     bad = [s for s in sweep if not 0 <= s <= _MAX_ID]
     if bad:
-        raise HTTPException(422, f"sweep ids must be 0..{_MAX_ID}, got {bad[0]}")
-    try:
-        aggs = [aggregate(session, s) for s in sweep]
-    except LookupError as exc:
-        raise HTTPException(404, f"{exc}; GET /v1/benchmarks/sweeps lists them") from None
+        raise QueryError(f"sweep ids must be 0..{_MAX_ID}, got {bad[0]}")
+    aggs = [aggregate(session, s) for s in sweep]  # SweepNotFoundError: 404
     presets = {a.preset for a in aggs}
     return [c for c in check_claims(aggs) if c["preset"] in presets]

@@ -75,7 +75,7 @@ def test_vendored_libraries_match_their_readme_and_keep_their_licences() -> None
 def test_claims_route(client: InProcess) -> None:
     missing = client.get("/v1/benchmarks/claims", params={"sweep": 987654})
     assert missing.status_code == 404
-    assert "sweeps lists them" in missing.json()["detail"]
+    assert "no sweep 987654" in missing.json()["detail"]
     assert client.get("/v1/benchmarks/claims").status_code == 422
 
 
