@@ -109,3 +109,23 @@ def test_render_refuses_other_file_types(
     assert code == 2 and "ending in .png" in err
     code, _, err = run(capsys, *base, "--render", str(tmp_path / "nope" / "out.png"))
     assert code == 2 and "does not exist" in err
+
+
+@pytest.mark.movingai
+def test_navigate_renders_its_trajectory(
+    capsys: pytest.CaptureFixture[str], movingai: Path, tmp_path: Path
+) -> None:
+    map_path = next(movingai.rglob("arena.map"))
+    grid = read_movingai_map(map_path)
+    base = ["navigate", "--map", str(map_path), "--start", "1,7", "--goal", "47,46",
+            "--planner", "dstar_lite", "--unknown"]  # fmt: skip
+    code, out, _ = run(capsys, *base, "--json", "--render", str(tmp_path / "walk.png"))
+    assert code == 0 and (tmp_path / "walk.png").stat().st_size > 10_000
+    trajectory = json.loads(out[: out.rindex("}") + 1])["trajectory"]
+    code, out, _ = run(capsys, *base, "--render", "ascii")
+    assert code == 0
+    lines = out.splitlines()
+    body = lines[-1 - grid.height : -1]  # 49 x 49: not cropped
+    assert lines[-1].startswith("S start (1, 7)") and "dstar_lite trajectory" in lines[-1]
+    marked = {(x, y) for y, row in enumerate(body) for x, ch in enumerate(row) if ch in "*SG"}
+    assert marked == {tuple(c) for c in trajectory}
