@@ -298,3 +298,28 @@ def test_priority_shows_the_selectors_pick_and_reasons(tab: Tab, movingai: Path)
     assert chosen["selection"]["rule"] in text
     assert all(alt in text for alt in chosen["selection"]["alternatives"])
     assert all(feature in text for feature in chosen["selection"]["features"])
+
+
+def test_a_1024_map_zooms_and_pans_as_one_bitmap(tab: Tab) -> None:
+    tab.open("/")
+    tab.page.click("#gen > summary")
+    tab.page.fill("#gen-size", "1024")
+    tab.page.fill("#gen-density", "0.3")
+    tab.page.click("#gen-run")
+    assert "1024 x 1024, density 0.300" in tab.page.inner_text("#map-info")
+    # One canvas, no element per cell.
+    assert tab.page.locator("#view-plan canvas").count() == 1
+    before = [float(v) for v in tab.page.get_attribute("#plan-canvas", "data-view").split(",")]
+    box = tab.page.locator("#plan-canvas").bounding_box()
+    tab.page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    for _ in range(10):
+        tab.page.mouse.wheel(0, -200)
+    tab.page.wait_for_timeout(100)
+    zoomed = [float(v) for v in tab.page.get_attribute("#plan-canvas", "data-view").split(",")]
+    assert zoomed[0] > 5 * before[0]
+    tab.page.focus("#plan-canvas")
+    tab.page.keyboard.press("ArrowLeft")
+    tab.page.keyboard.press("0")  # fit again
+    tab.page.wait_for_timeout(100)
+    fitted = [float(v) for v in tab.page.get_attribute("#plan-canvas", "data-view").split(",")]
+    assert fitted == before
