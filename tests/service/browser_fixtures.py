@@ -28,9 +28,14 @@ def _unavailable(reason: str) -> None:
     pytest.skip(reason)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def browser() -> Iterator[Any]:
-    """A headless Chromium (one for the session)."""
+    """A headless Chromium, for one test module.
+
+    Not for the session: Playwright's sync API runs an event loop in the main thread
+    (in a greenlet) while it is open, and later tests that call ``asyncio.run`` or
+    parse Python would then fail.
+    """
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
