@@ -45,6 +45,7 @@ from gridpilot.service.sweep_jobs import SweepJobs
 from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
 from gridpilot.service.warmup import Warmup
 from gridpilot.service.worker import load_planners
+from gridpilot.service.web import install_web
 
 __all__ = ["create_app"]
 
@@ -171,6 +172,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         version=getattr(plugins, "__version__", "0.1.0"),
         description=DESCRIPTION,
         lifespan=lifespan,
+        # Served by install_web from the package's own assets (no CDN).
+        docs_url=None,
+        redoc_url=None,
     )
     app.state.gridpilot = None
     app.state.drain = drain
@@ -207,4 +211,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(routes.patches.router)
     app.include_router(routes.sessions.router)
     app.include_router(routes.navigate.router)
+    install_web(app)
     return app

@@ -308,3 +308,30 @@ def results(
         rows = result_rows(session, sweeps=sweep, filters=filters, offset=offset, limit=limit)
         page = ResultPage(total=total, offset=offset, limit=limit, grouped=False, items=rows)
     return _csv(page.items) if format == "csv" else page
+
+
+@router.get(
+    "/claims",
+    response_model=list[dict[str, Any]],
+    summary="The paper's claims checked on sweeps",
+    description=(
+        "Each claim of the paper's sections 4 and 6 about the given sweeps' presets, "
+        "checked against their results as `gridpilot bench report` does: `holds` is "
+        "true, false or null (not checkable), `detail` the numbers that decided it."
+    ),
+    responses=problems(404, 422, 503),
+)
+def claims(
+    session: SessionDep,
+    sweep: Annotated[list[int], Query(description="Sweep ids (repeatable).")],
+) -> list[dict[str, Any]]:
+    bad = [s for s in sweep if not 0 <= s <= _MAX_ID]
+    if bad:
+        raise QueryError(f"sweep ids must be 0..{_MAX_ID}, got {bad[0]}")
+    # Imported here: the report package brings matplotlib, which the service's start
+    # (and every other route) does not need.
+    from gridpilot.benchmarks.report import aggregate, check_claims
+
+    aggs = [aggregate(session, s) for s in sweep]  # SweepNotFoundError: 404
+    presets = {a.preset for a in aggs}
+    return [c for c in check_claims(aggs) if c["preset"] in presets]
