@@ -44,8 +44,8 @@ from gridpilot.service.supervisor import supervise
 from gridpilot.service.sweep_jobs import SweepJobs
 from gridpilot.service.telemetry import BodyLimitAndMetricsMiddleware, Telemetry
 from gridpilot.service.warmup import Warmup
-from gridpilot.service.worker import load_planners
 from gridpilot.service.web import install_web
+from gridpilot.service.worker import load_planners
 
 __all__ = ["create_app"]
 

@@ -193,7 +193,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from gridpilot.plugins.contract import Problem
     from gridpilot.plugins.formats import load_grid_file
     from gridpilot.plugins.harness import measure
-    from gridpilot.selector.planning import selection_json
     from gridpilot.service.compile_note import announce_compile
 
     announce_compile()
