@@ -26,6 +26,7 @@ from gridpilot.service.cli import render
 
 if TYPE_CHECKING:
     from gridpilot.plugins.contract import Planner
+    from gridpilot.plugins.grid import Grid
 
 __all__ = ["parse_cell", "parse_param", "register"]
 
