@@ -331,7 +331,8 @@ def claims(
     # Imported here: the report package brings matplotlib, which the service's start
     # (and every other route) does not need.
     from gridpilot.benchmarks.report import aggregate, check_claims
+    from gridpilot.benchmarks.report.paper_claims import CLAIMS
 
     aggs = [aggregate(session, s) for s in sweep]  # SweepNotFoundError: 404
     presets = {a.preset for a in aggs}
-    return [c for c in check_claims(aggs) if c["preset"] in presets]
+    return [c for c in check_claims(aggs, CLAIMS) if c["preset"] in presets]

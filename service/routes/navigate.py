@@ -22,8 +22,8 @@ from gridpilot.selector.navigation import navigate_problem
 from gridpilot.service import planning
 from gridpilot.service.deps import StateDep
 from gridpilot.service.dynamic_schemas import NavigateRequest, NavigateResponse
+from gridpilot.service.planning import time_limit
 from gridpilot.service.routes.responses import problems
-from gridpilot.service.routes.sessions import time_limit
 from gridpilot.service.state import ServiceState
 
 __all__ = ["router"]

@@ -30,7 +30,7 @@ async def plan(body: PlanRequest, state: StateDep, caller: PlanKey) -> Response:
     priority. Unreachable goals are a normal reply with ``status: no_path``. By default
     the planner runs once; ``measured`` says how each figure was obtained. Each key (or
     keyless address) runs a bounded number of plans at once."""
-    limit_ms = planning.time_limit(state, body)
+    limit_ms = planning.time_limit(state, body.time_limit_ms)
     async with state.admission.admit(caller):
         reply = await planning.plan(state, body)
     # Shaped and checked by the service already: skip a second validation pass.

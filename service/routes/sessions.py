@@ -23,25 +23,15 @@ from gridpilot.selector.planning import selection_json
 from gridpilot.service import planning
 from gridpilot.service.deps import StateDep
 from gridpilot.service.dynamic_schemas import ReplanOut, ReplanRequest, SessionInfo, SessionOut
-from gridpilot.service.problems import SessionGridTooLargeError, TimeLimitError
+from gridpilot.service.planning import time_limit
+from gridpilot.service.problems import SessionGridTooLargeError
 from gridpilot.service.routes.responses import problems
 from gridpilot.service.schemas import PlanRequest
 from gridpilot.service.sessions import OpenSession
-from gridpilot.service.state import ServiceState
 
-__all__ = ["router", "time_limit"]
+__all__ = ["router"]
 
 router = APIRouter(prefix="/v1/sessions", tags=["sessions"])
-
-
-def time_limit(state: ServiceState, time_limit_ms: float | None) -> float:
-    # The default and the ceiling of a plan request (service.planning's rule).
-    settings = state.settings
-    if time_limit_ms is None:
-        return min(settings.default_time_limit_ms, settings.max_time_limit_ms)
-    if time_limit_ms > settings.max_time_limit_ms:
-        raise TimeLimitError(time_limit_ms, settings.max_time_limit_ms)
-    return time_limit_ms
 
 
 def _plan_json(session: OpenSession, replan: Replan, changed: int) -> dict[str, Any]:
