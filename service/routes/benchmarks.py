@@ -22,6 +22,7 @@ from gridpilot.benchmarks.queries import (
     result_rows,
 )
 from gridpilot.plugins.errors import InputError
+from gridpilot.service.auth import WriteKey
 from gridpilot.service.deps import SessionDep
 from gridpilot.service.problems import ServiceUnavailableError, UnknownQueryParameterError
 from gridpilot.service.routes.responses import problems
@@ -176,7 +177,9 @@ def _start_sweep(jobs: Any, body: SweepStart) -> int:
     ),
     responses=problems(422, 503),
 )
-async def start_sweep(body: SweepStart, request: Request, session: SessionDep) -> dict[str, Any]:
+async def start_sweep(
+    body: SweepStart, request: Request, session: SessionDep, _caller: WriteKey
+) -> dict[str, Any]:
     from starlette.concurrency import run_in_threadpool
 
     jobs = getattr(request.app.state, "sweep_jobs", None)

@@ -151,7 +151,7 @@ def _check_quota(state: ServiceState, session: Any, owner: str, nbytes: int) -> 
         )
 
 
-def _store(
+def store_map(
     state: ServiceState, grid: Grid, name: str | None, caller: Caller
 ) -> tuple[dict[str, Any], bool]:
     nbytes = (grid.cells + 7) // 8
@@ -185,7 +185,7 @@ async def create_map(
     the same content again returns the same id (200). The key that first stored it
     owns it; each key has a quota of maps and bytes."""
     grid, given_name = await _grid_from_request(request, state)
-    out, created = await run_in_threadpool(_store, state, grid, name or given_name, caller)
+    out, created = await run_in_threadpool(store_map, state, grid, name or given_name, caller)
     body = MapOut.model_validate(out).model_dump(mode="json")
     return JSONResponse(
         body, status_code=201 if created else 200, headers={"Location": f"/v1/maps/{out['id']}"}

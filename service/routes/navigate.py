@@ -20,6 +20,7 @@ from starlette.concurrency import run_in_threadpool
 from gridpilot.plugins.contract import Budget, Problem
 from gridpilot.selector.navigation import navigate_problem
 from gridpilot.service import planning
+from gridpilot.service.auth import PlanKey
 from gridpilot.service.deps import StateDep
 from gridpilot.service.dynamic_schemas import NavigateRequest, NavigateResponse
 from gridpilot.service.planning import time_limit
@@ -51,7 +52,7 @@ def _navigate(state: ServiceState, problem: Problem, body: NavigateRequest, ms: 
     summary="Run a whole navigation episode",
     responses=problems(404, 413, 422, 500, 503),
 )
-async def navigate(body: NavigateRequest, state: StateDep) -> JSONResponse:
+async def navigate(body: NavigateRequest, state: StateDep, _caller: PlanKey) -> JSONResponse:
     """The agent walks from start to goal while it discovers the map (``unknown``)
     or the map changes (``changes``, ``events``), replanning as its planner's
     family does; the reply holds the trajectory, every step and the metrics. The

@@ -12,14 +12,15 @@ from fastapi import APIRouter, Body
 from fastapi.responses import JSONResponse
 from starlette.concurrency import run_in_threadpool
 
-from gridpilot.benchmarks.db.grids import get_grid, put_grid
 from gridpilot.plugins.errors import GridFormatError
 from gridpilot.plugins.grid import Grid
 from gridpilot.plugins.patches import Patch, Patched, apply_patches, parse_patch_rows
+from gridpilot.service.auth import WriteKey
 from gridpilot.service.deps import StateDep
 from gridpilot.service.dynamic_schemas import MapPatchIn, MapPatchOut
+from gridpilot.service.keys import Caller
 from gridpilot.service.planning import load_map
-from gridpilot.service.routes.maps import _out
+from gridpilot.service.routes.maps import store_map
 from gridpilot.service.routes.responses import problems
 from gridpilot.service.schemas import MapOut
 from gridpilot.service.state import ServiceState
@@ -45,15 +46,12 @@ def _patches(body: MapPatchIn | list[MapPatchIn]) -> list[Patch]:
 
 
 def _patch_and_store(
-    state: ServiceState, grid: Grid, patches: list[Patch], name: str | None
+    state: ServiceState, grid: Grid, patches: list[Patch], caller: Caller
 ) -> tuple[Patched, dict[str, Any], bool]:
+    # Stored as an upload of the caller's (owner, quota), like POST /v1/maps.
     patched = apply_patches(grid, patches)
-    new = patched.grid
-    with state.sessions.begin() as session:
-        existed = get_grid(session, grid_id=new.content_hash) is not None
-        record = put_grid(session, grid=new, name=name, source="patch")
-        out = _out(record)
-    return patched, out, not existed
+    out, created = store_map(state, patched.grid, None, caller)
+    return patched, out, created
 
 
 @router.post(
@@ -71,13 +69,14 @@ async def patch_map(
         Body(description="One patch {x, y, rows} or a list, pasted in order."),
     ],
     state: StateDep,
+    caller: WriteKey,
 ) -> JSONResponse:
     """Paste the patches in order, every patch cell replacing the map's; store the
     result under its content hash and return it with the cells that changed. The
     original map stays as it was (ids are content hashes)."""
     patches = _patches(body)
     grid, _ = await load_map(state, map_id)
-    patched, out, created = await run_in_threadpool(_patch_and_store, state, grid, patches, None)
+    patched, out, created = await run_in_threadpool(_patch_and_store, state, grid, patches, caller)
     reply = {
         "map": MapOut.model_validate(out).model_dump(mode="json"),
         "parent": map_id,

@@ -21,6 +21,7 @@ from gridpilot.plugins.contract import Budget, CellChange
 from gridpilot.plugins.replanner import Replan, Replanner
 from gridpilot.selector.planning import selection_json
 from gridpilot.service import planning
+from gridpilot.service.auth import PlanKey
 from gridpilot.service.deps import StateDep
 from gridpilot.service.dynamic_schemas import ReplanOut, ReplanRequest, SessionInfo, SessionOut
 from gridpilot.service.planning import time_limit
@@ -75,7 +76,7 @@ def _replan(
     summary="Open a replanning session and make its first plan",
     responses=problems(404, 413, 422, 500, 503),
 )
-async def open_session(body: PlanRequest, state: StateDep) -> JSONResponse:
+async def open_session(body: PlanRequest, state: StateDep, _caller: PlanKey) -> JSONResponse:
     """Takes the ``/v1/plan`` body; answers 201 with the session ``id`` and the first
     plan. ``max_expansions`` holds for every replan of the session; memory is not
     measured (``measure_memory`` is ignored). Sessions close when deleted or idle past
@@ -110,7 +111,9 @@ async def open_session(body: PlanRequest, state: StateDep) -> JSONResponse:
     summary="Apply cell changes and a moved start, and replan",
     responses=problems(404, 410, 422, 500),
 )
-async def replan(session_id: str, body: ReplanRequest, state: StateDep) -> dict[str, Any]:
+async def replan(
+    session_id: str, body: ReplanRequest, state: StateDep, _caller: PlanKey
+) -> dict[str, Any]:
     """The new path from the (moved) start after the changes, and this replan's
     metrics; ``reused_state`` is true when the planner repaired its search, false when
     it planned from scratch. Input errors (a change on the start or goal, a blocked
@@ -129,7 +132,7 @@ async def replan(session_id: str, body: ReplanRequest, state: StateDep) -> dict[
     summary="A replanning session's state",
     responses=problems(404, 410),
 )
-async def get_session(session_id: str, state: StateDep) -> dict[str, Any]:
+async def get_session(session_id: str, state: StateDep, _caller: PlanKey) -> dict[str, Any]:
     """Its planner, grid size, current start, goal and use so far."""
     session = state.replanning.get(session_id, touch=False)
     r = session.replanner
@@ -153,7 +156,7 @@ async def get_session(session_id: str, state: StateDep) -> dict[str, Any]:
 @router.delete(
     "/{session_id}", status_code=204, summary="Close a replanning session", responses=problems(404)
 )
-async def delete_session(session_id: str, state: StateDep) -> Response:
+async def delete_session(session_id: str, state: StateDep, _caller: PlanKey) -> Response:
     """Close it and free its search state (a lost session too)."""
     state.replanning.remove(session_id)
     return Response(status_code=204)
