@@ -63,9 +63,9 @@ are `application/problem+json` (RFC 9457) with a machine `code`.
 """
 
 
-def _start_pool(pool: WorkerPool) -> None:
+def _start_pool(pool: WorkerPool, fresh: list[Any]) -> None:
     try:
-        pool.start()
+        pool.start(fresh)
     except Exception:
         log.exception("the worker pool failed to start; process planners are unavailable")
 
@@ -96,8 +96,13 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
             "/healthz answers now, /readyz tells the progress",
             FIRST_COMPILE_S,
         )
+    # The worker processes are spawned before the compile threads start: spawning
+    # while a thread compiles kernels crashed the service process twice in the tests.
+    fresh = pool.spawn_all()
     warmup.start()
-    threading.Thread(target=_start_pool, args=(pool,), name="gridpilot-pool", daemon=True).start()
+    threading.Thread(
+        target=_start_pool, args=(pool, fresh), name="gridpilot-pool", daemon=True
+    ).start()
     executor = PlanExecutor(
         registry,
         threads=settings.plan_threads,

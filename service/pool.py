@@ -108,10 +108,13 @@ class WorkerPool:
         _, worker.pid, worker.warm_report = message
         self.warm_report = dict(worker.warm_report)
 
-    def start(self) -> None:
-        """Start every worker and wait until each is warm (blocking)."""
-        fresh = [self._spawn() for _ in range(self.size)]
-        for worker in fresh:
+    def spawn_all(self) -> list[_Worker]:
+        """Start every worker process, without waiting for it (see :meth:`start`)."""
+        return [self._spawn() for _ in range(self.size)]
+
+    def start(self, fresh: list[_Worker] | None = None) -> None:
+        """Wait until each worker (spawned now, or by :meth:`spawn_all`) is warm (blocking)."""
+        for worker in fresh if fresh is not None else self.spawn_all():
             self._await_ready(worker)
             with self._lock:
                 self._workers.add(worker)

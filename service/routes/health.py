@@ -9,6 +9,7 @@ from sqlalchemy import text
 from starlette.concurrency import run_in_threadpool
 
 from gridpilot.benchmarks.db.migrate import current_revision, head_revision
+from gridpilot.service.auth import PlanKey
 from gridpilot.service.problems import problem_response
 from gridpilot.service.routes.responses import problems
 from gridpilot.service.schemas import Health, Readiness
@@ -130,8 +131,9 @@ _FLOOR_BODY = b'{"status":"found","floor":"' + b"." * 560 + b'"}'
 
 
 @router.post("/v1/floor", include_in_schema=False)
-async def floor(request: Request) -> Response:
+async def floor(request: Request, _caller: PlanKey) -> Response:
     """The load benchmark's floor: reads the body, answers a constant of a small plan
-    reply's size; what a route of this app costs with no work in it."""
+    reply's size; what a route of this app costs with no work in it (the plan route's
+    key check included)."""
     await request.body()
     return Response(_FLOOR_BODY, media_type="application/json")

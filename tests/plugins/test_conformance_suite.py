@@ -275,7 +275,10 @@ def test_honest_planners_pass(planner: Planner, check: Check) -> None:
 
 
 def test_family_chooses_checks() -> None:
-    assert check_names(AStarPlanner) == [*COMMON, "optimal_cost"]
+    # A* declares Execution.THREAD (nogil kernels): the thread check replaces the
+    # pickling one that COMMON's process planners get.
+    threaded = [*COMMON[:-1], "execution_thread"]
+    assert check_names(AStarPlanner) == [*threaded, "optimal_cost"]
     assert check_names(BoundedPlanner) == [*COMMON, "bounded_cost"]
     assert check_names(AnytimePlanner) == [*COMMON, "anytime_solutions"]
     assert check_names(RealTimePlanner) == [*COMMON, "real_time_trajectory"]
@@ -587,6 +590,7 @@ class CompiledSlicesHoldingGil(CompiledSlicesPlanner):
 def _unpicklable() -> Planner:
     class LocalPlanner(AStarPlanner):  # a worker process cannot import it
         name: ClassVar[str] = "bad_local"
+        capabilities: ClassVar[Capabilities] = Capabilities(execution=Execution.PROCESS)
 
     return LocalPlanner()
 

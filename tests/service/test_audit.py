@@ -198,7 +198,8 @@ def test_a_calibration_activated_on_one_instance_is_used_by_another_within_1s(
     two = InProcess(create_app(make_settings(tmp_path, warm=False)))
     select = {**PLAN, "priority": "solving_time"}
     try:
-        assert two.post("/v1/select", json=select).json()["selection"]["selector"] == "paper"
+        before = two.post("/v1/select", json=select).json()["selection"]["selector"]
+        assert before == "shipped-default"  # no calibration active: the shipped one
         made = one.post("/v1/calibrations", json={"sweeps": [sweep], "activate": True})
         assert made.status_code == 201, made.text
         name = f"calibration:{made.json()['id']}"
