@@ -4,6 +4,7 @@
     GridpilotError
     └── InputError
         ├── QueryError                a filter, grouping or metric the query cannot use
+        ├── UnknownPresetError        no preset has this name
         ├── NoInstancesError          a preset could make none of its instances
         ├── SweepNotFoundError        no sweep has this id
         ├── EmptySweepError           a sweep has no result rows to report
@@ -25,11 +26,16 @@ __all__ = [
     "NoInstancesError",
     "QueryError",
     "SweepNotFoundError",
+    "UnknownPresetError",
 ]
 
 
 class QueryError(InputError):
     """A filter, grouping or metric the query cannot use (the message names the choices)."""
+
+
+class UnknownPresetError(InputError):
+    """No preset has this name (the message suggests the nearest and lists them)."""
 
 
 class NoInstancesError(InputError):

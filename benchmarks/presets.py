@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from gridpilot.benchmarks.errors import UnknownPresetError
 from gridpilot.benchmarks.generators import (
     GenerationFailure,
     Instance,
@@ -347,11 +348,11 @@ def presets() -> dict[str, Preset]:
 
 
 def get_preset(name: str) -> Preset:
-    """The preset called ``name`` (``KeyError`` names the others)."""
+    """The preset called ``name`` (:class:`UnknownPresetError` names the others)."""
     try:
         return _PRESETS[name]
     except KeyError:
-        raise KeyError(
+        raise UnknownPresetError(
             f"unknown preset {name!r}{did_you_mean(name, list(_PRESETS))}; "
             f"choose one of {', '.join(_PRESETS)}"
         ) from None

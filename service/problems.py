@@ -27,6 +27,7 @@ from gridpilot.benchmarks.errors import (
     NoInstancesError,
     QueryError,
     SweepNotFoundError,
+    UnknownPresetError,
 )
 from gridpilot.benchmarks.preset_files import PresetFileError
 from gridpilot.plugins.errors import (
@@ -334,6 +335,7 @@ PROBLEMS: dict[type[BaseException], tuple[int, str]] = {
     TooManyPlansError: (429, "too_many_plans"),
     ReplyTooLargeError: (422, "reply_too_large"),
     PresetFileError: (422, "bad_preset_file"),
+    UnknownPresetError: (422, "unknown_preset"),
 }
 #: Codes answered without an exception class: routing (no such path or method).
 ROUTING_CODES = {404: "not_found", 405: "method_not_allowed"}

@@ -14,7 +14,7 @@ from typing import Any, NamedTuple
 
 from sqlalchemy.orm import Session
 
-from gridpilot.benchmarks.errors import EmptySweepError, SweepNotFoundError
+from gridpilot.benchmarks.errors import EmptySweepError, SweepNotFoundError, UnknownPresetError
 from gridpilot.benchmarks.presets import get_preset
 from gridpilot.benchmarks.queries import get_sweep, result_rows
 
@@ -99,7 +99,7 @@ def _setting_values(sweep: dict[str, Any]) -> dict[str, Any]:
         return value_of
     try:
         return {s.label: s.value for s in get_preset(sweep["preset"]).settings}
-    except KeyError:
+    except UnknownPresetError:  # a sweep of a preset file or a map folder
         return {}
 
 

@@ -155,11 +155,7 @@ def _presets(args: argparse.Namespace) -> int:
         from gridpilot.benchmarks.preset_files import preset_to_toml
         from gridpilot.benchmarks.presets import get_preset
 
-        try:
-            sys.stdout.write(preset_to_toml(get_preset(args.show)))
-        except KeyError as exc:
-            print(f"gridpilot: error: {exc.args[0]}", file=sys.stderr)
-            return 2
+        sys.stdout.write(preset_to_toml(get_preset(args.show)))  # UnknownPresetError: main()
         return 0
     if args.json:
         print(json.dumps({n: p.describe() for n, p in items.items()}, indent=2))

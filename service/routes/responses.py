@@ -46,7 +46,7 @@ _DESCRIPTIONS = {
         "unsupported_change, bad_endpoint, bad_input, bad_query, calibration_input, "
         "unsupported_heuristic, no_instances, unknown_parameter, empty_sweep, "
         "patch_out_of_bounds, session_grid_too_large, bad_episode, reply_too_large, "
-        "batch_too_large, bad_preset_file."
+        "batch_too_large, bad_preset_file, unknown_preset."
     ),
     500: (
         "A planner, plugin or stored record is faulty (planner_fault, plugin_load_failed, "

@@ -36,8 +36,12 @@ export async function post(path, body) {
 }
 
 export async function postText(path, text, name) {
+  // A map file goes up as multipart: the server takes no text/plain writes (a
+  // cross-site form can send those).
+  const form = new FormData();
+  form.append("file", new Blob([text], { type: "text/plain" }), name || "map.txt");
   const query = name ? `?name=${encodeURIComponent(name)}` : "";
   return reply(await fetch(path + query, {
-    method: "POST", headers: { "content-type": "text/plain" }, body: text,
+    method: "POST", headers: { accept: "application/json" }, body: form,
   }));
 }
