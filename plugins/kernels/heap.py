@@ -43,13 +43,20 @@ I32 = NDArray[np.int32]
 ABSENT = 0
 
 
-def heap_arrays(capacity: int, n_items: int) -> tuple[F64, F64, I32, I32]:
-    """``(k1, k2, items, pos)`` for a heap of ``capacity`` slots over ``n_items`` ids."""
+def heap_arrays(
+    capacity: int, n_items: int, *, pos_zeroed: bool = True
+) -> tuple[F64, F64, I32, I32]:
+    """``(k1, k2, items, pos)`` for a heap of ``capacity`` slots over ``n_items`` ids.
+
+    ``pos_zeroed=False`` leaves ``pos`` uninitialised, for a caller that never reads
+    the ``pos`` of an id it has not pushed (JPS numbers its nodes densely and pushes
+    each new one as ``ABSENT``): zeroing it cost JPS about 85 us a call on 512x512.
+    """
     return (
         np.empty(capacity, dtype=np.float64),
         np.empty(capacity, dtype=np.float64),
         np.empty(capacity, dtype=np.int32),
-        np.zeros(n_items, dtype=np.int32),
+        np.zeros(n_items, dtype=np.int32) if pos_zeroed else np.empty(n_items, dtype=np.int32),
     )
 
 

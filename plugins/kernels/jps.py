@@ -311,7 +311,7 @@ def plan_jps(planner: Planner, problem: Problem, budget: Budget) -> PlanResult:
     cell = np.empty(n, dtype=np.int32)
     g = np.empty(n, dtype=np.float64)
     parent = np.empty(n, dtype=np.int32)
-    k1, k2, items, pos = heap_arrays(n, n)
+    k1, k2, items, pos = heap_arrays(n, n, pos_zeroed=False)  # nodes pushed as ABSENT
     heap_size = np.zeros(1, dtype=np.int64)
     counters = new_counters(1)
     wp, goal, hkind = space.wp, space.goal, space.hkind
