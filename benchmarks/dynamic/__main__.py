@@ -96,19 +96,10 @@ def _print_table(table: list[dict[str, Any]], by: Sequence[str]) -> None:
         "cost/opt",
     ]
     print("  ".join(f"{h:>12}" for h in head))
+    from gridpilot.benchmarks.dynamic.summary import table_cells
+
     for t in table:
-        ratio = "-" if t["cost_ratio"] is None else f"{t['cost_ratio']:.3f}"
-        cells = [
-            t["planner"],
-            *(t[b] for b in by),
-            f"{t['reached']}/{t['episodes']}",
-            f"{t['total_ms']:.2f}",
-            f"{t['max_move_ms']:.3f}",
-            f"{t['worst_max_move_ms']:.3f}",
-            f"{t['max_later_move_ms']:.3f}",
-            ratio,
-        ]
-        print("  ".join(f"{c!s:>12}" for c in cells))
+        print("  ".join(f"{c:>12}" for c in table_cells(t, by)))
 
 
 def _cmd_summary(args: argparse.Namespace) -> int:

@@ -19,6 +19,7 @@ from gridpilot.benchmarks.dynamic.summary import (
     claims,
     replan_call_floor,
     setting_table,
+    table_cells,
     targets,
 )
 from gridpilot.benchmarks.generators import GenerationFailure, random_instance
@@ -106,19 +107,7 @@ def _md_table(table: list[dict[str, Any]], by: Sequence[str]) -> list[str]:
         "median cost/opt",
     ]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for t in table:
-        ratio = "-" if t["cost_ratio"] is None else f"{t['cost_ratio']:.3f}"
-        cells = [
-            t["planner"],
-            *(str(t[b]) for b in by),
-            f"{t['reached']}/{t['episodes']}",
-            f"{t['total_ms']:.2f}",
-            f"{t['max_move_ms']:.3f}",
-            f"{t['worst_max_move_ms']:.3f}",
-            f"{t['max_later_move_ms']:.3f}",
-            ratio,
-        ]
-        lines.append("| " + " | ".join(cells) + " |")
+    lines.extend("| " + " | ".join(table_cells(t, by)) + " |" for t in table)
     return lines
 
 

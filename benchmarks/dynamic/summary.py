@@ -16,7 +16,13 @@ import numpy as np
 from gridpilot.plugins.contract import Budget, Problem
 from gridpilot.plugins.registry import Registry
 
-__all__ = ["adstar_first_solution", "replan_call_floor", "setting_table", "targets"]
+__all__ = [
+    "adstar_first_solution",
+    "replan_call_floor",
+    "setting_table",
+    "table_cells",
+    "targets",
+]
 
 
 def _label(setting: Mapping[str, Any]) -> str:
@@ -228,3 +234,18 @@ def claims(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
             }
         )
     return out
+
+
+def table_cells(row: Mapping[str, Any], by: Sequence[str]) -> list[str]:
+    """One :func:`setting_table` row as the printed and the Markdown tables show it."""
+    ratio = "-" if row["cost_ratio"] is None else f"{row['cost_ratio']:.3f}"
+    return [
+        str(row["planner"]),
+        *(str(row[b]) for b in by),
+        f"{row['reached']}/{row['episodes']}",
+        f"{row['total_ms']:.2f}",
+        f"{row['max_move_ms']:.3f}",
+        f"{row['worst_max_move_ms']:.3f}",
+        f"{row['max_later_move_ms']:.3f}",
+        ratio,
+    ]

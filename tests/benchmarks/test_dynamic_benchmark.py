@@ -99,3 +99,18 @@ def test_query_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     url = f"sqlite:///{tmp_path / 'q.sqlite3'}"
     assert main(["--database", url, "query", "--json"]) == 0
     assert capsys.readouterr().out.strip() == "[]"
+
+
+def test_summary_and_report_tables_share_their_cells() -> None:
+    from gridpilot.benchmarks.dynamic.report import _md_table
+    from gridpilot.benchmarks.dynamic.summary import table_cells
+
+    row = {
+        "planner": "dstar_lite", "radius": 3, "reached": 2, "episodes": 3, "total_ms": 1.234,
+        "max_move_ms": 0.5, "worst_max_move_ms": 0.75, "max_later_move_ms": 0.25,
+        "cost_ratio": None,
+    }  # fmt: skip
+    cells = ["dstar_lite", "3", "2/3", "1.23", "0.500", "0.750", "0.250", "-"]
+    assert table_cells(row, ["radius"]) == cells
+    assert _md_table([row], ["radius"])[2] == "| " + " | ".join(cells) + " |"
+    assert table_cells({**row, "cost_ratio": 1.0456}, ["radius"])[-1] == "1.046"
