@@ -255,7 +255,10 @@ def start_server(workdir: Path, env_extra: dict[str, str]) -> tuple[subprocess.P
     """``gridpilot serve`` on a free loopback port in ``workdir`` (not waited for)."""
     port = _free_port()
     env = {k: v for k, v in os.environ.items() if k != "GRIDPILOT_DATABASE_URL"}
-    env.update({"GRIDPILOT_MAX_TIME_LIMIT_MS": str(MAX_TIME_LIMIT_MS), **env_extra})
+    # The rate limits are a policy for strangers; this measures what the server can do.
+    env.update({"GRIDPILOT_MAX_TIME_LIMIT_MS": str(MAX_TIME_LIMIT_MS),
+                "GRIDPILOT_RATE_LIMIT_KEY": "", "GRIDPILOT_RATE_LIMIT_ADDRESS": "",
+                **env_extra})  # fmt: skip
     cmd = [sys.executable, "-m", "gridpilot.service.cli", "serve", "--port", str(port),
            "--log-level", "warning"]  # fmt: skip
     log = (workdir / "serve.log").open("wb")
