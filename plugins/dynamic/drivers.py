@@ -1,11 +1,16 @@
 """How each kind of planner drives the agent, chosen from its declarations alone.
 
 * ``SessionKind.MOVING_START`` (D*, D* Lite, AD*): one session for the whole
-  episode; every batch of belief changes and the agent's new cell go to
-  ``replan(changes, start)``, so the planner repairs its search.
+  episode. Like the one-shot baseline, it replans when an observation invalidates
+  the rest of its path; changes that do not are kept and handed over with the next
+  ``replan(changes, start)``, so the planner repairs its search once for all of
+  them. (Unknown terrain only ever blocks cells, so a path no change touched stays
+  optimal in the belief; in a changing world a freed cell off the path may offer a
+  shorter one, which the one-shot baseline ignores too: ``replan_every_move`` asks
+  every planner for a fresh decision at every move.)
 * ``SessionKind.FIXED_START`` (LPA*): the search is rooted at the start, which cannot
-  move. While the agent has not moved since the session opened, changes go to
-  ``replan(changes)``; once it has, a new session is opened from the agent's cell
+  move. While the agent has not moved since the session opened, the kept changes go
+  to ``replan(changes)``; once it has, a new session is opened from the agent's cell
   (LPA*'s documented re-rooting), which is a search from scratch and is counted so.
 * :class:`~gridpilot.plugins.kernels.realtime_agent.SteppingPlanner` (LRTA*, RTAA*):
   one lookahead at a time with the learned h kept; the agent follows the returned
@@ -127,28 +132,31 @@ class SessionDriver(Driver):
         self._fixed = fixed_start
         self._session: PlannerSession | None = None
         self._root: Cell | None = None
+        #: Belief changes seen since the last replan that did not break the path, in
+        #: the order seen (a cell may change more than once).
+        self._kept: list[CellChange] = []
 
     def decide(
         self, belief: Belief, agent: Cell, changes: Sequence[CellChange], budget: Budget,
         *, every_move: bool,
     ) -> Decision:  # fmt: skip
         if self._session is not None and self.path and agent in self.path and not every_move:
-            if not changes:
+            rest = self.path[self.path.index(agent) :]
+            if not path_broken(rest, changes, self.movement):
+                self._kept.extend(changes)
                 return self._follow(agent)
-            moved = self._fixed and agent != self._root
-            if moved and not path_broken(self.path, changes, self.movement):
-                # A moved LPA* agent re-roots only when it must (the new session is
-                # built on the belief of that moment, so nothing is lost by waiting).
-                return self._follow(agent)
+        pending = [*self._kept, *changes]
+        self._kept.clear()
         t0 = self.clock()
         if self._session is None or (self._fixed and agent != self._root):
+            # A new session is built on the belief as it stands: nothing is pending.
             self._session = self.planner.open_session(self._problem(belief, agent), self.params)
             self._root = agent
             result = self._session.replan(budget=budget)
         elif self._fixed:
-            result = self._session.replan(changes, budget=budget)
+            result = self._session.replan(pending, budget=budget)
         else:
-            result = self._session.replan(changes, agent, budget)
+            result = self._session.replan(pending, agent, budget)
         ns = self.clock() - t0
         return self._fresh(result.status, _cells(result.path), ns, result.expansions)
 
