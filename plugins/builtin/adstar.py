@@ -61,9 +61,11 @@ class ADStarSession:
         self._start, self._goal = problem.start, problem.goal
         self._grid: Grid | None = problem.grid
         n = space.size
-        self._g = np.full(n, np.inf, dtype=np.float64)
-        self._rhs = np.full(n, np.inf, dtype=np.float64)
-        self._bp = np.full(n, -1, dtype=np.int32)
+        # g, rhs and bp are written before they are read (``seen``: see the kernels).
+        self._seen = np.zeros(n, dtype=np.uint8)
+        self._g = np.empty(n, dtype=np.float64)
+        self._rhs = np.empty(n, dtype=np.float64)
+        self._bp = np.empty(n, dtype=np.int32)
         self._closed = np.zeros(n, dtype=np.int32)
         self._incons_flag = np.zeros(n, dtype=np.uint8)
         self._incons = np.empty(n, dtype=np.int32)
@@ -79,6 +81,7 @@ class ADStarSession:
         self._pass = 1
         self._searches = 0
         goal = space.goal
+        k.init_state(self._seen, self._g, self._rhs, goal)
         self._rhs[goal] = 0.0
         self._update(goal)
 
@@ -100,7 +103,7 @@ class ADStarSession:
             sp.free, sp.offsets, sp.costs, sp.side_a, sp.side_b, sp.wp, sp.hkind, sp.goal,
             sp.index(self._start), self._epsilon, self._pass, s, self._g, self._rhs, self._bp,
             self._closed, self._incons_flag, self._incons, self._k1, self._k2, self._items,
-            self._pos, self._counters,
+            self._pos, self._counters, self._seen,
         )  # fmt: skip
 
     def _rekey(self) -> None:
@@ -167,7 +170,7 @@ class ADStarSession:
                         sp.free, sp.offsets, sp.costs, sp.side_a, sp.side_b, sp.wp, sp.hkind,
                         sp.goal, target, eps, mark, self._g, self._rhs, self._bp,
                         self._closed, self._incons_flag, self._incons, self._k1, self._k2,
-                        self._items, self._pos, c, limit,
+                        self._items, self._pos, c, self._seen, limit,
                     )
                 )  # fmt: skip
 

@@ -22,6 +22,13 @@ of cost at most ``epsilon`` times the optimum (the paper's Theorem 2).
 Costs are compared within :data:`gridpilot.plugins.kernels.space.COST_EPS`, as the
 incremental kernels do. Working arrays come from the caller (numpy), so the kernels
 resume where they paused (:mod:`gridpilot.plugins.kernels.slicing`).
+
+No array is initialised in O(cells): ``g``, ``rhs`` and ``bp`` may be ``np.empty``.
+A cell reads as ``g = rhs = inf`` until ``seen`` (``np.zeros``, whose pages the OS
+maps only when first written) says it was written (:func:`init_state`); every read
+of a cell that may never have been written goes through that test. A first pass that
+expands a few hundred cells of a 512x512 map then costs what it touches: filling
+``g``, ``rhs`` and ``bp`` with ``np.full`` took about 1 ms there, more than the pass.
 """
 
 from __future__ import annotations
@@ -34,7 +41,7 @@ from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push, heap_rem
 from gridpilot.plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
 from gridpilot.plugins.kernels.space import COST_EPS, costs_differ, heuristic
 
-__all__ = ["improve_path", "key_of", "rekey", "trace", "update_state"]
+__all__ = ["improve_path", "init_state", "key_of", "rekey", "trace", "update_state"]
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
@@ -44,6 +51,15 @@ U8 = NDArray[np.uint8]
 # Slots of the int64 ``counters`` array: expansions, generated, peak OPEN, heap size.
 EXPANSIONS, GENERATED, PEAK_OPEN, SIZE, N_INCONS = range(5)
 N_COUNTERS = 5
+
+
+@njit(cache=True, nogil=True, inline="always")
+def init_state(seen: U8, g: F64, rhs: F64, s: int) -> None:
+    """Give ``s`` its initial ``g = rhs = inf`` the first time anything touches it."""
+    if seen[s] == 0:
+        g[s] = np.inf
+        rhs[s] = np.inf
+        seen[s] = 1
 
 
 @njit(cache=True, inline="always")
@@ -56,28 +72,13 @@ def key_of(
     return g[s] + h, g[s]
 
 
-@njit(cache=True, nogil=True)
-def update_state(
-    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
-    goal: int, start: int, eps: float, pass_id: int, s: int,
-    g: F64, rhs: F64, bp: I32, closed: I32, incons_flag: U8, incons: I32,
+@njit(cache=True, nogil=True, inline="always")
+def place_state(
+    wp: int, hkind: int, start: int, eps: float, pass_id: int, s: int,
+    g: F64, rhs: F64, closed: I32, incons_flag: U8, incons: I32,
     k1: F64, k2: F64, items: I32, pos: I32, counters: I64,
 ) -> None:  # fmt: skip
-    """UpdateState(s): recompute ``rhs(s)`` and ``bp(s)``, then queue it where it belongs."""
-    if s != goal:
-        best = np.inf
-        arg = -1
-        if free[s] != 0:
-            for k in range(offsets.shape[0]):
-                q = s + offsets[k]
-                if free[q] == 0 or free[s + side_a[k]] == 0 or free[s + side_b[k]] == 0:
-                    continue
-                v = costs[k] + g[q]
-                if v < best:
-                    best = v
-                    arg = q
-        rhs[s] = best
-        bp[s] = arg
+    """The second half of UpdateState(s): queue ``s`` where its ``g`` and ``rhs`` put it."""
     size = counters[SIZE]
     if costs_differ(g[s], rhs[s]):
         # Only an over-consistent closed cell waits in INCONS (ARA*'s deferral, which
@@ -98,18 +99,48 @@ def update_state(
     counters[SIZE] = size
 
 
+@njit(cache=True, nogil=True, inline="always")
+def update_state(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
+    goal: int, start: int, eps: float, pass_id: int, s: int,
+    g: F64, rhs: F64, bp: I32, closed: I32, incons_flag: U8, incons: I32,
+    k1: F64, k2: F64, items: I32, pos: I32, counters: I64, seen: U8,
+) -> None:  # fmt: skip
+    """UpdateState(s): recompute ``rhs(s)`` and ``bp(s)``, then queue it where it belongs."""
+    init_state(seen, g, rhs, s)
+    if s != goal:
+        best = np.inf
+        arg = -1
+        if free[s] != 0:
+            for k in range(offsets.shape[0]):
+                q = s + offsets[k]
+                if free[q] == 0 or free[s + side_a[k]] == 0 or free[s + side_b[k]] == 0:
+                    continue
+                if seen[q] == 0:
+                    continue  # g(q) = inf
+                v = costs[k] + g[q]
+                if v < best:
+                    best = v
+                    arg = q
+        rhs[s] = best
+        bp[s] = arg
+    place_state(wp, hkind, start, eps, pass_id, s, g, rhs, closed, incons_flag, incons,
+                k1, k2, items, pos, counters)  # fmt: skip
+
+
 @njit(cache=True, nogil=True)
 def improve_path(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
     goal: int, start: int, eps: float, pass_id: int,
     g: F64, rhs: F64, bp: I32, closed: I32, incons_flag: U8, incons: I32,
-    k1: F64, k2: F64, items: I32, pos: I32, counters: I64, limit: int,
+    k1: F64, k2: F64, items: I32, pos: I32, counters: I64, seen: U8, limit: int,
 ) -> int:  # fmt: skip
     """ComputeOrImprovePath for at most ``limit`` expansions: FOUND, EXHAUSTED or PAUSED.
 
     FOUND means the pass ended (``g(start)`` may still be ``inf``: no path); EXHAUSTED
     is not returned, the caller reads ``g(start)``.
     """
+    init_state(seen, g, rhs, start)
     done = 0
     n_moves = offsets.shape[0]
     while counters[SIZE] > 0:
@@ -127,28 +158,42 @@ def improve_path(
         done += 1
         counters[EXPANSIONS] += 1
         if g[s] > rhs[s]:
-            g[s] = rhs[s]
+            gs = rhs[s]
+            g[s] = gs
             closed[s] = pass_id
+            # Only g(s) fell, so rhs(q) = min(rhs(q), c(q, s) + g(s)) for each neighbour
+            # q (the optimized form of D* Lite): no neighbour's rhs is recomputed over
+            # its own neighbours. The graph is symmetric: the move s -> q has the side
+            # cells of q -> s, and s is free (its rhs is finite).
             for k in range(n_moves):
                 q = s + offsets[k]
-                if free[q] == 0 and q != goal:
-                    continue  # a blocked cell's rhs stays inf whatever s does
-                update_state(free, offsets, costs, side_a, side_b, wp, hkind, goal, start,
-                             eps, pass_id, q, g, rhs, bp, closed, incons_flag, incons,
-                             k1, k2, items, pos, counters)  # fmt: skip
+                if (
+                    q == goal
+                    or free[q] == 0
+                    or free[s + side_a[k]] == 0
+                    or free[s + side_b[k]] == 0
+                ):
+                    continue
+                init_state(seen, g, rhs, q)
+                v = costs[k] + gs
+                if v < rhs[q]:
+                    rhs[q] = v
+                    bp[q] = s
+                    place_state(wp, hkind, start, eps, pass_id, q, g, rhs, closed,
+                                incons_flag, incons, k1, k2, items, pos, counters)  # fmt: skip
         else:
             g[s] = np.inf
             closed[s] = 0  # reopened: once over-consistent it may be expanded again
             update_state(free, offsets, costs, side_a, side_b, wp, hkind, goal, start,
                          eps, pass_id, s, g, rhs, bp, closed, incons_flag, incons,
-                         k1, k2, items, pos, counters)  # fmt: skip
+                         k1, k2, items, pos, counters, seen)  # fmt: skip
             for k in range(n_moves):
                 q = s + offsets[k]
                 if free[q] == 0:
                     continue
                 update_state(free, offsets, costs, side_a, side_b, wp, hkind, goal, start,
                              eps, pass_id, q, g, rhs, bp, closed, incons_flag, incons,
-                             k1, k2, items, pos, counters)  # fmt: skip
+                             k1, k2, items, pos, counters, seen)  # fmt: skip
     return FOUND if not costs_differ(g[start], rhs[start]) else EXHAUSTED
 
 
