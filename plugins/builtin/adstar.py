@@ -33,7 +33,13 @@ from gridpilot.plugins.kernels.changes import (
     max_affected_vertices,
 )
 from gridpilot.plugins.kernels.slicing import BUDGET, run_in_slices
-from gridpilot.plugins.kernels.space import SearchSpace
+from gridpilot.plugins.kernels.space import (
+    STEP_DX,
+    STEP_DY,
+    STRAIGHT_SIDES,
+    SearchSpace,
+    movement_mode,
+)
 
 __all__ = ["ADStarPlanner", "ADStarSession"]
 
@@ -58,6 +64,7 @@ class ADStarSession:
         self._planner, self._params = planner, params
         self._movement, self._heuristic = problem.movement, problem.heuristic
         self._space = space = SearchSpace.from_problem(problem)
+        self._mode = movement_mode(space)
         self._start, self._goal = problem.start, problem.goal
         self._grid: Grid | None = problem.grid
         n = space.size
@@ -170,7 +177,8 @@ class ADStarSession:
                         sp.free, sp.offsets, sp.costs, sp.side_a, sp.side_b, sp.wp, sp.hkind,
                         sp.goal, target, eps, mark, self._g, self._rhs, self._bp,
                         self._closed, self._incons_flag, self._incons, self._k1, self._k2,
-                        self._items, self._pos, c, self._seen, limit,
+                        self._items, self._pos, c, self._seen, self._mode,
+                        STRAIGHT_SIDES, STEP_DX, STEP_DY, limit,
                     )
                 )  # fmt: skip
 

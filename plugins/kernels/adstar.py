@@ -39,7 +39,13 @@ from numpy.typing import NDArray
 
 from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push, heap_remove
 from gridpilot.plugins.kernels.slicing import EXHAUSTED, FOUND, PAUSED
-from gridpilot.plugins.kernels.space import COST_EPS, costs_differ, heuristic
+from gridpilot.plugins.kernels.space import (
+    COST_EPS,
+    MODE_OCTILE,
+    costs_differ,
+    heuristic,
+    heuristic_xy,
+)
 
 __all__ = ["improve_path", "init_state", "key_of", "rekey", "trace", "update_state"]
 
@@ -133,14 +139,19 @@ def improve_path(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, hkind: int,
     goal: int, start: int, eps: float, pass_id: int,
     g: F64, rhs: F64, bp: I32, closed: I32, incons_flag: U8, incons: I32,
-    k1: F64, k2: F64, items: I32, pos: I32, counters: I64, seen: U8, limit: int,
+    k1: F64, k2: F64, items: I32, pos: I32, counters: I64, seen: U8, mode: int,
+    sides: I64, dxs: I64, dys: I64, limit: int,
 ) -> int:  # fmt: skip
     """ComputeOrImprovePath for at most ``limit`` expansions: FOUND, EXHAUSTED or PAUSED.
 
     FOUND means the pass ended (``g(start)`` may still be ``inf``: no path); EXHAUSTED
-    is not returned, the caller reads ``g(start)``.
+    is not returned, the caller reads ``g(start)``. ``mode`` is the table's
+    :func:`~gridpilot.plugins.kernels.space.movement_mode`; ``sides``, ``dxs`` and
+    ``dys`` are ``STRAIGHT_SIDES``, ``STEP_DX`` and ``STEP_DY``.
     """
     init_state(seen, g, rhs, start)
+    ty = start // wp
+    tx = start - ty * wp
     done = 0
     n_moves = offsets.shape[0]
     while counters[SIZE] > 0:
@@ -163,24 +174,54 @@ def improve_path(
             closed[s] = pass_id
             # Only g(s) fell, so rhs(q) = min(rhs(q), c(q, s) + g(s)) for each neighbour
             # q (the optimized form of D* Lite): no neighbour's rhs is recomputed over
-            # its own neighbours. The graph is symmetric: the move s -> q has the side
-            # cells of q -> s, and s is free (its rhs is finite).
-            for k in range(n_moves):
+            # its own neighbours, and only a drop beyond COST_EPS counts (as in the
+            # incremental kernels). Legality is read as there, each cell once: the
+            # straight moves (k < 4) leave their freeness as bits for the diagonals;
+            # s itself is free (its rhs is finite). The heap size and the counters
+            # stay in locals while the neighbours are placed.
+            sy = s // wp
+            sx = s - sy * wp
+            size = counters[SIZE]
+            generated = 0
+            peak = counters[PEAK_OPEN]
+            straight = 0
+            for k in range(n_moves if free[s] != 0 else 0):
                 q = s + offsets[k]
-                if (
-                    q == goal
-                    or free[q] == 0
-                    or free[s + side_a[k]] == 0
-                    or free[s + side_b[k]] == 0
-                ):
+                if free[q] == 0:
+                    continue
+                if k < 4:
+                    straight |= 1 << k
+                elif mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
+                    continue
+                if q == goal:
                     continue
                 init_state(seen, g, rhs, q)
-                v = costs[k] + gs
-                if v < rhs[q]:
-                    rhs[q] = v
-                    bp[q] = s
-                    place_state(wp, hkind, start, eps, pass_id, q, g, rhs, closed,
-                                incons_flag, incons, k1, k2, items, pos, counters)  # fmt: skip
+                c = costs[k] + gs
+                if not c < rhs[q] - COST_EPS:
+                    continue
+                rhs[q] = c
+                bp[q] = s
+                gq = g[q]
+                if costs_differ(gq, c):
+                    if closed[q] != pass_id or gq < c:
+                        h = heuristic_xy(sx + dxs[k] - tx, sy + dys[k] - ty, hkind)
+                        if gq > c:
+                            key1, key2 = c + eps * h, c
+                        else:
+                            key1, key2 = gq + h, gq
+                        size = heap_push(k1, k2, items, pos, size, q, key1, key2, pos[q])
+                        generated += 1
+                        if size > peak:
+                            peak = size
+                    elif incons_flag[q] == 0:
+                        incons_flag[q] = 1
+                        incons[counters[N_INCONS]] = q
+                        counters[N_INCONS] += 1
+                elif pos[q] > 0:
+                    size = heap_remove(k1, k2, items, pos, size, q)
+            counters[SIZE] = size
+            counters[GENERATED] += generated
+            counters[PEAK_OPEN] = peak
         else:
             g[s] = np.inf
             closed[s] = 0  # reopened: once over-consistent it may be expanded again
