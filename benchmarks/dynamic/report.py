@@ -39,7 +39,7 @@ METRICS = (
 def measure_extras(movingai: Path | None) -> dict[str, Any]:
     """AD*'s first solution on the 512² maps, and the replan-call floor."""
     registry = default_registry()
-    problems = []
+    problems, names = [], []
     for path in sorted(movingai.rglob("*.map")) if movingai else []:
         scen = path.with_name(path.name + ".scen")
         grid = read_movingai_map(path)
@@ -47,12 +47,13 @@ def measure_extras(movingai: Path | None) -> dict[str, Any]:
             continue
         row = max(read_scenarios(scen, grid), key=lambda s: s.optimal_length)
         problems.append(Problem(grid, row.start, row.goal))
+        names.append(path.stem)
     inst = random_instance(256, 0.25, 180, 0)
     if isinstance(inst, GenerationFailure):
         raise RuntimeError(f"cannot make the floor's instance: {inst}")
     floor = replan_call_floor(registry, Problem(inst.grid, inst.start, inst.goal))
     return {
-        "adstar": adstar_first_solution(registry, problems),
+        "adstar": adstar_first_solution(registry, problems, names=names),
         "floor": ", ".join(f"{k} {v * 1000:.1f} µs" for k, v in floor.items()),
         "floor_ms": floor,
     }

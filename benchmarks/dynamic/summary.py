@@ -133,24 +133,34 @@ def _cpu_ms(fn: Any) -> tuple[float, Any]:
 
 
 def adstar_first_solution(
-    registry: Registry, problems: Sequence[Problem], repeats: int = 3
+    registry: Registry,
+    problems: Sequence[Problem],
+    repeats: int = 3,
+    names: Sequence[str] | None = None,
 ) -> dict[str, Any]:
-    """AD*'s first solution against D* Lite's (optimal) plan, interleaved runs."""
+    """AD*'s first solution against D* Lite's (optimal) plan, interleaved runs.
+
+    The first solution is timed as a user gets it: a ``plan()`` call whose schedule
+    stops after its first pass (``final_epsilon = initial_epsilon``), set-up
+    included, in CPU time like D* Lite's call. The full schedule runs beside it
+    to check that its last solution is optimal.
+    """
     ad, lite = registry.get("adstar"), registry.get("dstar_lite")
     ad_p, lite_p = ad.parse_params({}), lite.parse_params({})
+    first_p = ad.parse_params({"final_epsilon": ad_p.initial_epsilon})
     ratios, optimal = [], True
     per = []
     for problem in problems:
-        ad.plan(problem, ad_p, Budget())  # warm-up
+        for warm in (first_p, ad_p):
+            ad.plan(problem, warm, Budget())
         lite.plan(problem, lite_p, Budget())
         firsts, lites = [], []
         for _ in range(repeats):
-            t_ad, res = _cpu_ms(lambda p=problem: ad.plan(p, ad_p, Budget()))
-            first = res.solutions[0]
-            # The solution's own clock is wall time; scale to the CPU time of the run.
-            firsts.append(first.elapsed_ms * t_ad / max(res.solutions[-1].elapsed_ms, 1e-9))
+            t_first, res_first = _cpu_ms(lambda p=problem: ad.plan(p, first_p, Budget()))
+            firsts.append(t_first)
             t_lite, ref = _cpu_ms(lambda p=problem: lite.plan(p, lite_p, Budget()))
             lites.append(t_lite)
+            res = ad.plan(problem, ad_p, Budget())
             final_cost = res.solutions[-1].cost
             d = np.abs(np.diff(ref.path, axis=0))
             ref_cost = float(len(d) - np.count_nonzero(d[:, 0] & d[:, 1])) + 2**0.5 * float(
@@ -159,14 +169,19 @@ def adstar_first_solution(
             optimal &= abs(final_cost - ref_cost) <= 1e-6 * max(1.0, ref_cost)
         f, lt = statistics.median(firsts), statistics.median(lites)
         ratios.append(lt / f if f > 0 else float("inf"))
-        per.append((f, lt))
+        per.append((f, lt, res_first.expansions, ref.expansions))
+    labels = list(names) if names is not None else [f"#{i}" for i in range(len(per))]
     med = statistics.median(ratios) if ratios else float("nan")
     return {
         "target": "adstar first solution >= 3x sooner than dstar_lite's optimal one (512² maps), "
         "final solution optimal",
         "measured": f"median dstar_lite/adstar-first = {med:.2f}x over {len(ratios)} maps; "
-        f"final solutions optimal: {optimal}; per map (first ms, dstar_lite ms): "
-        + ", ".join(f"({a:.2f}, {b:.2f})" for a, b in per),
+        f"final solutions optimal: {optimal}; per map (first ms, dstar_lite ms, first "
+        "pass expansions, dstar_lite expansions): "
+        + ", ".join(
+            f"{name} ({a:.2f}, {b:.2f}, {ea}, {eb})"
+            for name, (a, b, ea, eb) in zip(labels, per, strict=True)
+        ),
         "met": bool(ratios) and med >= 3.0 and optimal,
     }
 
