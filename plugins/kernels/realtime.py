@@ -61,7 +61,17 @@ from gridpilot.plugins.kernels.slicing import (
     run_in_slices,
     search_result,
 )
-from gridpilot.plugins.kernels.space import SQRT2, SearchSpace, heuristic
+from gridpilot.plugins.kernels.space import (
+    MODE_OCTILE,
+    SQRT2,
+    STEP_DX,
+    STEP_DY,
+    STRAIGHT_SIDES,
+    SearchSpace,
+    heuristic,
+    heuristic_xy,
+    movement_mode,
+)
 
 __all__ = [
     "LEARN_DIJKSTRA",
@@ -207,9 +217,14 @@ def _iterate(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, wp: int, goal: int,
     hkind: int, rule: int, limit: int, h: F64, g: F64, parent: I32, state: U8, k1: F64,
     k2: F64, items: I32, pos: I32, touched: I32, closed: I32, saved: F64, trajectory: I64,
-    counters: I64, mark: U8, queue: I32, flood: I64, flood_limit: int,
+    counters: I64, mark: U8, queue: I32, flood: I64, flood_limit: int, mode: int,
+    sides: I64, dxs: I64, dys: I64,
 ) -> int:  # fmt: skip
-    """One lookahead iteration: A* of at most ``limit`` expansions, learn, move."""
+    """One lookahead iteration: A* of at most ``limit`` expansions, learn, move.
+
+    ``mode`` is the table's :func:`~gridpilot.plugins.kernels.space.movement_mode`;
+    ``sides``, ``dxs`` and ``dys`` are ``STRAIGHT_SIDES``, ``STEP_DX`` and ``STEP_DY``.
+    """
     s = counters[AGENT]
     g[s] = 0.0
     parent[s] = -1
@@ -221,7 +236,15 @@ def _iterate(
     n_closed = 0
     n_moves = offsets.shape[0]
     peak = 1
+    gy = goal // wp
+    gx = goal - gy * wp
+    generated = 0
+    seen = 0
     # A* lookahead. Ties on f go to the deeper state (smaller h), as in best_first.
+    # Legality is read as best_first reads it, each cell once: the straight moves
+    # (k < 4) leave their freeness as bits for the diagonals; a new state's
+    # heuristic comes from its coordinates (no division), the counters stay in
+    # locals.
     while size > 0:
         if items[0] == goal or n_closed >= limit:
             break
@@ -230,9 +253,16 @@ def _iterate(
         closed[n_closed] = p
         n_closed += 1
         gp = g[p]
+        py = p // wp
+        px = p - py * wp
+        straight = 0
         for k in range(n_moves):
             q = p + offsets[k]
-            if free[q] == 0 or free[p + side_a[k]] == 0 or free[p + side_b[k]] == 0:
+            if free[q] == 0:
+                continue
+            if k < 4:
+                straight |= 1 << k
+            elif mode == MODE_OCTILE and (straight & sides[k]) != sides[k]:
                 continue
             sq = state[q]
             if sq == _CLOSED:
@@ -247,11 +277,17 @@ def _iterate(
                 continue
             g[q] = gq
             parent[q] = p
-            hq = _h(h, q, goal, wp, hkind, counters)
+            hq = h[q]
+            if hq == 0.0 and q != goal:  # never seen: fill in the heuristic
+                hq = heuristic_xy(px + dxs[k] - gx, py + dys[k] - gy, hkind)
+                h[q] = hq
+                seen += 1
             size = heap_push(k1, k2, items, pos, size, q, gq + hq, hq, pos[q])
-            counters[GENERATED] += 1
+            generated += 1
         if size > peak:
             peak = size
+    counters[GENERATED] += generated
+    counters[TOUCHED] += seen
     counters[EXPANSIONS] += n_closed
     counters[ITER_EXPANSIONS] = n_closed
     if peak > counters[PEAK_OPEN]:
@@ -413,6 +449,7 @@ def realtime_search(
         queue[n - 1] = space.goal
         flood[F_TAIL_S] = flood[F_TAIL_G] = 1
     flood_limit = max(1, lookahead // 4)
+    mode = movement_mode(space)
     # iterations, most expansions of one, longest one (ns)
     stats = [0, 0, 0]
 
@@ -426,7 +463,8 @@ def realtime_search(
             space.free, space.offsets, space.costs, space.side_a, space.side_b,
             space.wp, space.goal, space.hkind, rule, min(limit, lookahead),
             h, g, parent, state, k1, k2, items, pos, touched, closed, saved,
-            traj, counters, mark, queue, flood, flood_limit,
+            traj, counters, mark, queue, flood, flood_limit, mode, STRAIGHT_SIDES,
+            STEP_DX, STEP_DY,
         )  # fmt: skip
         stats[0] += 1
         stats[1] = max(stats[1], int(counters[ITER_EXPANSIONS]))

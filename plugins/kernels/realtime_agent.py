@@ -29,7 +29,13 @@ from gridpilot.plugins.contract import CellChange, Planner, Problem
 from gridpilot.plugins.grid import Cell
 from gridpilot.plugins.kernels import realtime as rt
 from gridpilot.plugins.kernels.slicing import EXPANSIONS, new_counters
-from gridpilot.plugins.kernels.space import SearchSpace
+from gridpilot.plugins.kernels.space import (
+    STEP_DX,
+    STEP_DY,
+    STRAIGHT_SIDES,
+    SearchSpace,
+    movement_mode,
+)
 
 __all__ = ["LookaheadStep", "RealtimeAgent", "SteppingPlanner"]
 
@@ -64,6 +70,7 @@ class RealtimeAgent:
             raise ValueError("lookahead must be at least 1")
         problem.check()
         self._space = space = SearchSpace.from_problem(problem)
+        self._mode = movement_mode(space)
         self._rule, self._lookahead = rule, lookahead
         n = space.size
         cap = min(n, 8 * lookahead + 1)
@@ -130,6 +137,7 @@ class RealtimeAgent:
             self._h, self._g, self._parent, self._state, self._k1, self._k2, self._items,
             self._pos, self._touched, self._closed, self._saved, self._trajectory, c,
             self._mark, self._queue, self._flood, max(1, self._lookahead // 4),
+            self._mode, STRAIGHT_SIDES, STEP_DX, STEP_DY,
         )  # fmt: skip
         expansions = int(c[EXPANSIONS]) - before
         self.expansions += expansions
