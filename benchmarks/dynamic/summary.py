@@ -1,6 +1,7 @@
-"""Tables and the issue's targets from episode rows, and the two measurements the
-rows cannot give: AD*'s first solution against D* Lite's optimal plan, and the
-fixed cost of one incremental replan call (the floor of the total-time target).
+"""Tables and the issue's targets from episode rows, and the measurements the rows
+cannot give: AD*'s first solution against D* Lite's optimal plan, the fixed cost of
+one incremental replan call (the floor of the total-time target), and the clock's
+own noise (the floor of every "maximum move time" figure).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from gridpilot.plugins.registry import Registry
 
 __all__ = [
     "adstar_first_solution",
+    "clock_noise",
     "replan_call_floor",
     "setting_table",
     "table_cells",
@@ -264,3 +266,28 @@ def table_cells(row: Mapping[str, Any], by: Sequence[str]) -> list[str]:
         f"{row['max_later_move_ms']:.3f}",
         ratio,
     ]
+
+
+def clock_noise(samples: int = 3000, size: int = 8192) -> dict[str, float]:
+    """The same fixed piece of work (sorting a copy of ``size`` random floats, about
+    0.1 ms) timed ``samples`` times with the moves' clock (this thread's CPU time).
+
+    The work never changes, so its spread is the machine's: on a virtual machine the
+    host's interruptions are counted as the guest thread's CPU time. The maximum of
+    ``samples`` timings is what a "maximum move time" over as many moves carries
+    even when every move does the same work.
+    """
+    data = np.random.default_rng(0).random(size)
+    np.sort(data.copy())
+    times = []
+    for _ in range(samples):
+        t, _out = _cpu_ms(lambda: np.sort(data.copy()))
+        times.append(t)
+    arr = np.asarray(times)
+    return {
+        "median_ms": float(np.median(arr)),
+        "p99_ms": float(np.percentile(arr, 99)),
+        "p999_ms": float(np.percentile(arr, 99.9)),
+        "max_ms": float(arr.max()),
+        "max_over_median": float(arr.max() / np.median(arr)),
+    }
