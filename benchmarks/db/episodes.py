@@ -45,6 +45,7 @@ class EpisodeRecord(Base):
     total_planning_ms: Mapped[float] = mapped_column(Float)
     max_move_planning_ms: Mapped[float] = mapped_column(Float)
     max_later_move_ms: Mapped[float] = mapped_column(Float)  #: moves after the first
+    first_move_ms: Mapped[float | None] = mapped_column(Float, default=None)  #: the first
     p95_move_planning_ms: Mapped[float] = mapped_column(Float)
     replans: Mapped[int] = mapped_column(Integer)
     expansions: Mapped[int] = mapped_column(BigInteger)

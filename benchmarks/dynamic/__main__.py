@@ -117,9 +117,10 @@ def _cmd_summary(args: argparse.Namespace) -> int:
         _print_table(setting_table(changes, ["k"]), ["k"])
     extras = measure_extras(_movingai())
     print("\ntargets (unknown terrain, random 256² d=0.25 and the 512² maps, r = 1, 3, 7)")
-    for t in [*targets(unknown), extras["adstar"]]:
+    for t in [*targets(unknown, extras["floor_ms"]), extras["adstar"]]:
         print(f"  [{'met' if t['met'] else 'NOT met'}] {t['target']}: {t['measured']}")
     print(f"  floor: one replan call with nothing to repair costs {extras['floor']}")
+    print(f"  clock noise: {extras['noise']}")
     print("\nclaims")
     for c in claims(rows):
         print(f"  [{'holds' if c['holds'] else 'does NOT hold'}] {c['claim']}: {c['measured']}")

@@ -168,7 +168,7 @@ def write_report(rows: Sequence[Mapping[str, Any]], out: Path, *, movingai: Path
     if changes:
         figs.append(_figure(changes, "k", "cells toggled every 5 moves", out, "changes.png"))
     extras = measure_extras(movingai)
-    found = [*targets(unknown), extras["adstar"]]
+    found = [*targets(unknown, extras["floor_ms"]), extras["adstar"]]
     text = (out / "NOTES.md").read_text() if (out / "NOTES.md").exists() else ""
     lines = [
         "# Dynamic terrain: navigation episodes",

@@ -80,17 +80,53 @@ def _target_rows(rows: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
     return out
 
 
-def targets(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """The issue's targets on unknown terrain (random 256² d=0.25 and 512² maps, r 1-7)."""
+def _floor_bounds(
+    rows: Iterable[Mapping[str, Any]], planner: str, floor_ms: float
+) -> list[float]:
+    """Per case, repeated A*'s total over the least ``planner`` could have taken: its
+    own first move (the initial search) plus every later replan at the call floor."""
+    by_case: dict[str, dict[str, Mapping[str, Any]]] = defaultdict(dict)
+    for row in rows:
+        by_case[row["case_key"]][row["planner"]] = row
+    out = []
+    for case in by_case.values():
+        mine, astar = case.get(planner), case.get("astar")
+        if mine is None or astar is None or mine.get("first_move_ms") is None:
+            continue
+        least = float(mine["first_move_ms"]) + max(0, int(mine["replans"]) - 1) * floor_ms
+        if least > 0:
+            out.append(float(astar["total_planning_ms"]) / least)
+    return out
+
+
+def targets(
+    rows: Iterable[Mapping[str, Any]], floor_ms: Mapping[str, float] | None = None
+) -> list[dict[str, Any]]:
+    """The issue's targets on unknown terrain (random 256² d=0.25 and 512² maps, r 1-7).
+
+    With ``floor_ms`` (a replan call's fixed cost per planner, see
+    :func:`replan_call_floor`), the total-time targets also say how far the ratio
+    could go if every repair cost nothing beyond that floor.
+    """
     chosen = _target_rows(rows)
     out = []
     for planner in ("dstar_lite", "dstar"):
         ratios = _paired(chosen, "astar", planner, "total_planning_ms")
         med = statistics.median(ratios) if ratios else float("nan")
+        measured = f"median A*/{planner} = {med:.2f}x over {len(ratios)} cases"
+        if floor_ms is not None and planner in floor_ms:
+            bounds = _floor_bounds(chosen, planner, floor_ms[planner])
+            if bounds:
+                measured += (
+                    f"; at most {statistics.median(bounds):.1f}x (median; "
+                    f"{sum(b >= 10.0 for b in bounds)} of {len(bounds)} cases reach 10x) even "
+                    f"if every replan after the first cost only the call floor of "
+                    f"{floor_ms[planner] * 1000:.1f} µs"
+                )
         out.append(
             {
                 "target": f"{planner} total planning time >= 10x less than repeated A*",
-                "measured": f"median A*/{planner} = {med:.2f}x over {len(ratios)} cases",
+                "measured": measured,
                 "met": bool(ratios) and med >= 10.0,
             }
         )
@@ -114,14 +150,21 @@ def targets(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
         worst_all = max(r["max_move_planning_ms"] for r in mine)
         worst_later = max(r["max_later_move_ms"] for r in mine)
         med_later = statistics.median(r["max_later_move_ms"] for r in mine)
+        measured = (
+            f"moves after the first: median over episodes {med_later:.3f} ms, worst "
+            f"{worst_later:.3f} ms; with the first (agent set-up): worst {worst_all:.3f} ms"
+        )
         out.append(
             {
-                "target": f"{planner} (lookahead 250) max move time <= 0.2 ms",
-                "measured": (
-                    f"moves after the first: median {med_later:.3f} ms, worst "
-                    f"{worst_later:.3f} ms; with the first (agent set-up): worst "
-                    f"{worst_all:.3f} ms"
-                ),
+                "target": f"{planner} (lookahead 250) max move time <= 0.2 ms, median episode",
+                "measured": measured,
+                "met": med_later <= 0.2,
+            }
+        )
+        out.append(
+            {
+                "target": f"{planner} (lookahead 250) max move time <= 0.2 ms, every episode",
+                "measured": measured,
                 "met": worst_later <= 0.2,
             }
         )

@@ -43,6 +43,7 @@ def episode_row(
         "total_planning_ms": m.total_planning_ms,
         "max_move_planning_ms": m.max_move_planning_ms,
         "max_later_move_ms": max(later, default=0.0),
+        "first_move_ms": result.moves[0].planning_ms if result.moves else 0.0,
         "p95_move_planning_ms": m.p95_move_planning_ms,
         "replans": m.replans,
         "expansions": m.expansions,

@@ -75,7 +75,34 @@ def test_targets_pair_by_case() -> None:
     found = {t["target"]: t for t in targets(rows)}
     lite = found["dstar_lite total planning time >= 10x less than repeated A*"]
     assert lite["met"] and "12.50x over 2 cases" in lite["measured"]
-    assert found["rtaastar (lookahead 250) max move time <= 0.2 ms"]["met"] is True
+    assert "call floor" not in lite["measured"]  # no floor given, no bound
+    assert found["rtaastar (lookahead 250) max move time <= 0.2 ms, median episode"]["met"]
+    assert found["rtaastar (lookahead 250) max move time <= 0.2 ms, every episode"]["met"]
+
+
+def test_total_time_target_bounds_the_ratio_by_the_call_floor() -> None:
+    # Case a: A* took 100 ms; D* Lite's first move took 4 ms and it replanned 11
+    # times, so even at a 1 ms floor per later replan it needs 4 + 10 = 14 ms (7.1x).
+    # Case b: 2 ms first move, 1 replan: at most 100 / 2 = 50x.
+    rows = [_row("a", "astar", 100, 10, 1.1),
+            {**_row("a", "dstar_lite", 20, 4, 1.1), "first_move_ms": 4.0, "replans": 11},
+            _row("b", "astar", 100, 10, 1.1),
+            {**_row("b", "dstar_lite", 20, 2, 1.1), "first_move_ms": 2.0, "replans": 1},
+            {**_row("c", "dstar_lite", 20, 2, 1.1), "first_move_ms": None,
+             "replans": 1}]  # fmt: skip
+    found = {t["target"]: t for t in targets(rows, {"dstar_lite": 1.0})}
+    lite = found["dstar_lite total planning time >= 10x less than repeated A*"]
+    assert "at most 28.6x (median; 1 of 2 cases reach 10x)" in lite["measured"]
+    assert "1000.0 µs" in lite["measured"]
+
+
+def test_realtime_target_is_judged_on_the_median_and_on_every_episode() -> None:
+    rows = [{**_row(c, "rtaastar", 9, 0.6, 1.3), "max_later_move_ms": t}
+            for c, t in (("a", 0.1), ("b", 0.15), ("c", 0.5))]  # fmt: skip
+    found = {t["target"]: t for t in targets(rows)}
+    assert found["rtaastar (lookahead 250) max move time <= 0.2 ms, median episode"]["met"]
+    every = found["rtaastar (lookahead 250) max move time <= 0.2 ms, every episode"]
+    assert not every["met"] and "worst 0.500 ms" in every["measured"]
 
 
 def test_fit_dynamic_ranks_complete_planners_only() -> None:
