@@ -294,6 +294,26 @@ def _modify_cell(
 
 
 @njit(cache=True, nogil=True)
+def _modify_cells(
+    free: U8, offsets: I64, side_a: I64, side_b: I64, wp: int, hkind: int, robot: int,
+    focus_id: int, d_curr: float, h: F64, kk: F64, tag: U8, r: I32, k1: F64, k2: F64,
+    items: I32, pos: I32, heap_size: I64, counters: I64, cells: I64, blocked: U8,
+    affected: I64,
+) -> int:  # fmt: skip
+    """:func:`_modify_cell` for each of ``cells`` that changes, in order; how many did."""
+    changed = 0
+    for i in range(cells.shape[0]):
+        now_free = 0 if blocked[i] != 0 else 1
+        if free[cells[i]] == now_free:
+            continue
+        _modify_cell(free, offsets, side_a, side_b, wp, hkind, robot, focus_id, d_curr,
+                     h, kk, tag, r, k1, k2, items, pos, heap_size, counters, cells[i],
+                     now_free, affected)  # fmt: skip
+        changed += 1
+    return changed
+
+
+@njit(cache=True, nogil=True)
 def _trace(
     free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, h: F64, b: I32,
     robot: int, goal: int, out: I64,
@@ -387,19 +407,17 @@ class DStarSession(SearchSession):
             self._d_curr += float(_g(old, new, self._space.wp, self._hkind)) + BIAS_EPSILON
             self._focus_id += 1
 
-    def _apply_change(self, p: int, blocked: bool) -> bool:
+    def _apply_changes(self, flat: I64, blocked: U8) -> bool:
         space = self._space
-        now_free = 0 if blocked else 1
-        if space.free[p] == now_free:
-            return False
-        _modify_cell(
-            space.free, space.offsets, space.side_a, space.side_b, space.wp,
-            self._hkind, space.index(self._start), self._focus_id, self._d_curr,
-            self._h, self._k, self._tag, self._r, self._k1, self._k2, self._items,
-            self._pos, self._heap_size, self._counters, p, now_free,
-            self._affected,
+        return bool(
+            _modify_cells(
+                space.free, space.offsets, space.side_a, space.side_b, space.wp,
+                self._hkind, space.index(self._start), self._focus_id, self._d_curr,
+                self._h, self._k, self._tag, self._r, self._k1, self._k2, self._items,
+                self._pos, self._heap_size, self._counters, flat, blocked,
+                self._affected,
+            )
         )  # fmt: skip
-        return True
 
     def _step(self, limit: int) -> int:
         space = self._space

@@ -62,6 +62,7 @@ __all__ = [
     "TRACE_NO_PATH",
     "IncrementalSession",
     "apply_cell_change",
+    "apply_cell_changes",
     "compute_shortest_path",
     "trace_path",
 ]
@@ -370,6 +371,25 @@ def apply_cell_change(
 
 
 @njit(cache=True, nogil=True)
+def apply_cell_changes(
+    free: U8, offsets: I64, costs: F64, side_a: I64, side_b: I64, mode: int, sides: I64,
+    wp: int, hkind: int, source: int, target: int, km: float, g: F64, rhs: F64, k1: F64,
+    k2: F64,
+    items: I32, pos: I32, heap_size: I64, counters: I64, stamp: I32, mark: int,
+    cells: I64, blocked: U8, scratch: I64,
+) -> int:  # fmt: skip
+    """:func:`apply_cell_change` for each of ``cells`` in order; how many changed a cell."""
+    changed = 0
+    for i in range(cells.shape[0]):
+        if apply_cell_change(free, offsets, costs, side_a, side_b, mode, sides, wp, hkind,
+                             source, target, km, g, rhs, k1, k2, items, pos, heap_size,
+                             counters, stamp, mark, cells[i], blocked[i] != 0,
+                             scratch) > 0:  # fmt: skip
+            changed += 1
+    return changed
+
+
+@njit(cache=True, nogil=True)
 def trace_path(
     free: U8, offsets: I64, costs: F64, mode: int, sides: I64, g: F64, stamp: I32,
     source: int, target: int, out: I64,
@@ -454,15 +474,15 @@ class IncrementalSession(SearchSession):
         space = self._space
         self._km += float(heuristic(old, new, space.wp, space.hkind))
 
-    def _apply_change(self, p: int, blocked: bool) -> bool:
+    def _apply_changes(self, flat: I64, blocked: U8) -> bool:
         space = self._space
         return bool(
-            apply_cell_change(
+            apply_cell_changes(
                 space.free, space.offsets, space.costs, space.side_a, space.side_b,
                 self._mode, STRAIGHT_SIDES, space.wp, space.hkind, self._source(),
                 self._target(), self._km, self._g, self._rhs, self._k1, self._k2,
                 self._items, self._pos, self._heap_size, self._counters, self._stamp,
-                self._searches + 1, p, blocked, self._scratch,
+                self._searches + 1, flat, blocked, self._scratch,
             )
         )  # fmt: skip
 

@@ -6,7 +6,7 @@ A session (:class:`~gridpilot.plugins.contract.PlannerSession`) owns a
 applying any of it, move the start, apply the cell changes, continue the family's
 sliced search from the state the last call left (also after one that ran out of
 budget), and shape the result. A family supplies only what differs, in four hooks:
-:meth:`~SearchSession._move_start`, :meth:`~SearchSession._apply_change`,
+:meth:`~SearchSession._move_start`, :meth:`~SearchSession._apply_changes`,
 :meth:`~SearchSession._step` and :meth:`~SearchSession._path`. D*, LPA* and
 D* Lite are built on it; sessions of other families are meant to be too.
 """
@@ -118,9 +118,17 @@ class SearchSession:
         if new_start != self._start:
             self._move_start(space.index(self._start), space.index(new_start))
             self._start = new_start
-        for change in changes:
-            p = space.index((int(change.cell[0]), int(change.cell[1])))
-            if self._apply_change(p, bool(change.blocked)):
+        if changes:
+            # One kernel call for the whole batch: a call from Python with the search
+            # arrays costs about 5 us of dispatch, more than repairing one cell.
+            flat = np.fromiter(
+                (space.index((int(c.cell[0]), int(c.cell[1]))) for c in changes),
+                dtype=np.int64, count=len(changes),
+            )  # fmt: skip
+            blocked = np.fromiter(
+                (bool(c.blocked) for c in changes), dtype=np.uint8, count=len(changes)
+            )
+            if self._apply_changes(flat, blocked):
                 self._grid = None
         code = run_in_slices(self._step, self._counters, budget, deadline)
         replans = self._searches
@@ -133,8 +141,9 @@ class SearchSession:
         """The start moves from flat index ``old`` to ``new`` (before the changes)."""
         raise NotImplementedError
 
-    def _apply_change(self, p: int, blocked: bool) -> bool:
-        """Set flat index ``p`` blocked or free; ``True`` if the grid changed."""
+    def _apply_changes(self, flat: NDArray[np.int64], blocked: NDArray[np.uint8]) -> bool:
+        """Set each flat index ``flat[i]`` blocked (``blocked[i]``) or free, in order;
+        ``True`` if the grid changed."""
         raise NotImplementedError
 
     def _step(self, limit: int) -> int:
