@@ -115,6 +115,14 @@ def count_path(parent: NDArray[np.int32], goal: int) -> int:
 
 
 @njit(cache=True, nogil=True)
+def _unflatten(flat: NDArray[np.int64], wp: int, out: NDArray[np.int64]) -> None:
+    for i in range(flat.shape[0]):
+        y = flat[i] // wp
+        out[i, 0] = flat[i] - y * wp - 1
+        out[i, 1] = y - 1
+
+
+@njit(cache=True, nogil=True)
 def fill_path(parent: NDArray[np.int32], goal: int, wp: int, out: NDArray[np.int64]) -> None:
     """Write the chain ending at ``goal`` into ``out`` as ``(x, y)``, root first."""
     p = goal
@@ -219,8 +227,7 @@ class SearchSpace:
     def cells(self, flat: NDArray[np.int64]) -> NDArray[np.int64]:
         """The ``(k, 2)`` array of ``(x, y)`` cells of padded flat indices ``flat``."""
         out = np.empty((len(flat), 2), dtype=np.int64)
-        out[:, 0] = flat % self.wp - 1
-        out[:, 1] = flat // self.wp - 1
+        _unflatten(flat, self.wp, out)  # one compiled loop: six numpy passes took ~12 us
         return out
 
     def table(
