@@ -80,9 +80,7 @@ def _target_rows(rows: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
     return out
 
 
-def _floor_bounds(
-    rows: Iterable[Mapping[str, Any]], planner: str, floor_ms: float
-) -> list[float]:
+def _floor_bounds(rows: Iterable[Mapping[str, Any]], planner: str, floor_ms: float) -> list[float]:
     """Per case, repeated A*'s total over the least ``planner`` could have taken: its
     own first move (the initial search) plus every later replan at the call floor."""
     by_case: dict[str, dict[str, Mapping[str, Any]]] = defaultdict(dict)
