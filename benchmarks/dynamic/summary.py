@@ -214,10 +214,19 @@ def adstar_first_solution(
         ratios.append(lt / f if f > 0 else float("inf"))
         per.append((f, lt, res_first.expansions, ref.expansions))
     labels = list(names) if names is not None else [f"#{i}" for i in range(len(per))]
-    med = statistics.median(ratios) if ratios else float("nan")
+    target = (
+        "adstar first solution >= 3x sooner than dstar_lite's optimal one (512² maps), "
+        "final solution optimal"
+    )
+    if not ratios:
+        return {
+            "target": target,
+            "measured": "not measured: no 512x512 MovingAI map (set GRIDPILOT_MOVINGAI_DIR)",
+            "met": False,
+        }
+    med = statistics.median(ratios)
     return {
-        "target": "adstar first solution >= 3x sooner than dstar_lite's optimal one (512² maps), "
-        "final solution optimal",
+        "target": target,
         "measured": f"median dstar_lite/adstar-first = {med:.2f}x over {len(ratios)} maps; "
         f"final solutions optimal: {optimal}; per map (first ms, dstar_lite ms, first "
         "pass expansions, dstar_lite expansions): "
