@@ -178,7 +178,10 @@ def improve_path(
             # incremental kernels). Legality is read as there, each cell once: the
             # straight moves (k < 4) leave their freeness as bits for the diagonals;
             # s itself is free (its rhs is finite). The heap size and the counters
-            # stay in locals while the neighbours are placed.
+            # stay in locals while the neighbours are placed, and place_state is
+            # written out below for them (as D* Lite's kernel writes UpdateVertex
+            # out): calling it through a helper that takes and returns the locals
+            # made the first pass about 1.5x slower.
             sy = s // wp
             sx = s - sy * wp
             size = counters[SIZE]
