@@ -134,6 +134,10 @@ class PlanResult:
     replans: int = 0
     solutions: tuple[Solution, ...] = ()
     extras: Mapping[str, float] = field(default_factory=dict)
+    #: Bytes of the working arrays this call used, by the planner's own accounting
+    #: (exact for a compiled kernel's numpy arrays); ``None``: it keeps no account,
+    #: and the harness measures memory with tracemalloc in a run of its own.
+    memory_bytes: int | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from gridpilot.plugins.contract import Budget, Planner, PlanResult, Problem
 from gridpilot.plugins.grid import SQRT2
+from gridpilot.plugins.kernels import workspace
 from gridpilot.plugins.kernels.heap import ABSENT, heap_arrays, heap_lower, heap_pop, heap_push
 from gridpilot.plugins.kernels.slicing import (
     EXHAUSTED,
@@ -59,7 +60,8 @@ F64 = NDArray[np.float64]
 def _best_first_kernel(
     free: U8, wp: int, mode: int, goal: int, hkind: int, weight: float,
     dxs: I64, dys: I64, sides: I64, g: F64, parent: I32,
-    k1: F64, k2: F64, items: I32, pos: I32, heap_size: I64, counters: I64, limit: int,
+    k1: F64, k2: F64, items: I32, pos: I32, seen: I32, heap_size: I64, counters: I64,
+    limit: int,
 ) -> int:  # fmt: skip
     # One compiled function: the heap's functions are inline="always" (heap.py says
     # what keeps them as fast as the loops written out). Straight moves need no side
@@ -73,6 +75,7 @@ def _best_first_kernel(
     gx = goal % wp
     gy = goal // wp
     n_moves = 4 if mode == MODE_FOUR else 8
+    record = seen.shape[0]  # 0: a set used once, whose touched states need no list
     done = 0
     code = EXHAUSTED
     while size > 0:
@@ -115,6 +118,8 @@ def _best_first_kernel(
             h = heuristic_xy(px + dx - gx, py + dy - gy, hkind)
             f = gq + weight * h
             if pq == UNSEEN:
+                if touched < record:
+                    seen[touched] = q
                 touched += 1
             # g only drops, h is fixed: the key of a queued state only drops.
             size = heap_lower(k1, k2, items, pos, size, q, f, h, pq)
@@ -127,6 +132,43 @@ def _best_first_kernel(
     counters[2] = peak
     counters[3] = touched
     return code
+
+
+@njit(cache=True, nogil=True)
+def _unmark(pos: I32, seen: I32, count: int) -> None:
+    # The reset of a reused set: every state the search gave a pos to is in seen.
+    for i in range(count):
+        pos[seen[i]] = UNSEEN
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _Arrays:
+    """One search's working arrays (:mod:`~gridpilot.plugins.kernels.workspace`)."""
+
+    g: F64
+    parent: I32
+    k1: F64
+    k2: F64
+    items: I32
+    pos: I32
+    seen: I32  #: the states given a pos, in order (empty: not recorded)
+
+    @classmethod
+    def make(cls, capacity: int, kept: bool) -> _Arrays:
+        k1, k2, items, pos = heap_arrays(capacity, capacity)
+        g = np.empty(capacity, dtype=np.float64)
+        parent = np.empty(capacity, dtype=np.int32)
+        seen = np.empty(capacity if kept else 0, dtype=np.int32)
+        return cls(g, parent, k1, k2, items, pos, seen)
+
+    def nbytes(self, n: int) -> int:
+        """Bytes of the arrays a search over ``n`` cells uses."""
+        per_cell = sum(a.itemsize for a in (self.g, self.parent, self.k1, self.k2,
+                                            self.items, self.pos))  # fmt: skip
+        return n * per_cell + (n * self.seen.itemsize if len(self.seen) else 0)
+
+
+_KIND = "best_first"
 
 
 @dataclass(frozen=True, slots=True)
@@ -187,20 +229,37 @@ def best_first_search(
     ``deadline_ns`` (absolute ``perf_counter_ns``) replaces the budget's time limit
     counted from here: a planner passes the one it took at ``plan()`` entry, so the
     allocations count against the limit.
+
+    The outcome owns its arrays; :func:`plan_best_first` instead borrows its thread's
+    reused set (:mod:`~gridpilot.plugins.kernels.workspace`) for the search.
     """
+    arrays = _Arrays.make(space.size, False)
+    return _search(space, budget, arrays, new_counters(), weight=weight,
+                   use_heuristic=use_heuristic, deadline_ns=deadline_ns)  # fmt: skip
+
+
+def _search(
+    space: SearchSpace,
+    budget: Budget,
+    arrays: _Arrays,
+    counters: NDArray[np.int64],
+    *,
+    weight: float,
+    use_heuristic: bool,
+    deadline_ns: int | None,
+) -> BestFirstOutcome:
     if deadline_ns is None:
         deadline_ns = budget.deadline_ns()
-    n = space.size
     mode = movement_mode(space)
-    g = np.empty(n, dtype=np.float64)
-    parent = np.empty(n, dtype=np.int32)
-    k1, k2, items, pos = heap_arrays(n, n)
-    counters = new_counters()
+    g, parent, k1, k2, items, pos, seen = (arrays.g, arrays.parent, arrays.k1, arrays.k2,
+                                           arrays.items, arrays.pos, arrays.seen)  # fmt: skip
     hkind = space.hkind if use_heuristic else H_ZERO
     start = space.start
     h0 = heuristic(start, space.goal, space.wp, hkind)
     g[start] = 0.0
     parent[start] = -1
+    if len(seen):
+        seen[0] = start
     heap_size = np.zeros(1, dtype=np.int64)
     heap_size[0] = heap_push(k1, k2, items, pos, 0, start, weight * h0, h0, int(pos[start]))
     counters[1:] = 1
@@ -210,7 +269,7 @@ def best_first_search(
             _best_first_kernel(
                 space.free, space.wp, mode, space.goal, hkind, weight, STEP_DX, STEP_DY,
                 STRAIGHT_SIDES,
-                g, parent, k1, k2, items, pos, heap_size, counters, limit,
+                g, parent, k1, k2, items, pos, seen, heap_size, counters, limit,
             )
         )  # fmt: skip
 
@@ -218,11 +277,20 @@ def best_first_search(
     return BestFirstOutcome(code=code, g_raw=g, parent=parent, pos=pos, counters=counters)
 
 
-def plan_result(space: SearchSpace, outcome: BestFirstOutcome) -> PlanResult:
-    """Shape a best-first outcome as a :class:`PlanResult`."""
+def plan_result(
+    space: SearchSpace, outcome: BestFirstOutcome, *, memory_bytes: int | None = None
+) -> PlanResult:
+    """Shape a best-first outcome as a :class:`PlanResult`.
+
+    ``memory_bytes`` (the search's arrays) defaults to those of
+    :func:`best_first_search`; the space, the counters and the path are added.
+    """
+    if memory_bytes is None:  # best_first_search's arrays, seen not recorded
+        memory_bytes = _Arrays.make(0, False).nbytes(space.size)
     return search_result(
-        outcome.code, outcome.counters, lambda: space.path(outcome.parent, space.goal)
-    )
+        outcome.code, outcome.counters, lambda: space.path(outcome.parent, space.goal),
+        memory_bytes=memory_bytes + space.nbytes + outcome.counters.nbytes + 8,  # + heap size
+    )  # fmt: skip
 
 
 def plan_best_first(
@@ -240,8 +308,16 @@ def plan_best_first(
     """
     deadline = budget.deadline_ns()
     planner.check_problem(problem)
-    space = SearchSpace.from_problem(problem)
-    outcome = best_first_search(
-        space, budget, weight=weight, use_heuristic=use_heuristic, deadline_ns=deadline
-    )
-    return plan_result(space, outcome)
+    space = SearchSpace.for_plan(problem)
+    n = space.size
+    arrays, kept = workspace.acquire(_KIND, n, _Arrays.make)
+    counters = new_counters()  # TOUCHED: how many of arrays.seen to reset, at any point
+    try:
+        outcome = _search(space, budget, arrays, counters, weight=weight,
+                          use_heuristic=use_heuristic, deadline_ns=deadline)  # fmt: skip
+        return plan_result(space, outcome, memory_bytes=arrays.nbytes(n))
+    finally:
+        if kept:
+            workspace.release(
+                _KIND, arrays, lambda: _unmark(arrays.pos, arrays.seen, int(counters[TOUCHED]))
+            )

@@ -37,11 +37,14 @@ shared slots with ``touched`` = nodes, then the cells scanned by jumps).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
 from gridpilot.plugins.contract import Budget, Planner, PlanResult, Problem
+from gridpilot.plugins.kernels import workspace
 from gridpilot.plugins.kernels.heap import ABSENT, heap_arrays, heap_pop, heap_push
 from gridpilot.plugins.kernels.slicing import (
     EXHAUSTED,
@@ -297,31 +300,82 @@ def fill_jump_path(parent: I32, cell: I32, node: int, wp: int, out: I64) -> None
         p = q
 
 
+@njit(cache=True, nogil=True)
+def _unmark(slot_of: I32, cell: I32, nodes: int) -> None:
+    # The reset of a reused set: the node table lists every cell given a slot.
+    for i in range(nodes):
+        slot_of[cell[i]] = 0
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _Arrays:
+    """One search's arrays (module docstring): ``slot_of`` per cell, the rest per node."""
+
+    slot_of: I32
+    cell: I32
+    g: F64
+    parent: I32
+    k1: F64
+    k2: F64
+    items: I32
+    pos: I32
+
+    @classmethod
+    def make(cls, capacity: int, kept: bool) -> _Arrays:
+        # kept or not, the node table already lists the touched cells
+        slot_of = np.zeros(capacity, dtype=np.int32)
+        cell = np.empty(capacity, dtype=np.int32)
+        g = np.empty(capacity, dtype=np.float64)
+        parent = np.empty(capacity, dtype=np.int32)
+        k1, k2, items, pos = heap_arrays(capacity, capacity, pos_zeroed=False)
+        return cls(slot_of, cell, g, parent, k1, k2, items, pos)
+
+    def nbytes(self, n: int) -> int:
+        """Bytes of the arrays a search over ``n`` cells uses."""
+        arrays = (self.slot_of, self.cell, self.g, self.parent,
+                  self.k1, self.k2, self.items, self.pos)  # fmt: skip
+        return n * sum(int(a.itemsize) for a in arrays)
+
+
+_KIND = "jps"
+
+
 def plan_jps(planner: Planner, problem: Problem, budget: Budget) -> PlanResult:
     """The whole ``plan()`` of JPS: input checks, working arrays, the sliced search.
 
     ``extras['scanned']`` counts the cells the jumps stepped over (JPS's real work).
+    The arrays are the thread's reused set (:mod:`~gridpilot.plugins.kernels.workspace`).
     """
     deadline = budget.deadline_ns()  # the limit counts from the call, setup included
     planner.check_problem(problem)
-    space = SearchSpace.from_problem(problem)
+    space = SearchSpace.for_plan(problem)
     n = space.size
+    arrays, kept = workspace.acquire(_KIND, n, _Arrays.make)
+    counters = new_counters(1)  # counters[3]: the nodes, that is the cells to reset
+    try:
+        return _search(space, budget, deadline, arrays, counters)
+    finally:
+        if kept:
+            workspace.release(
+                _KIND, arrays, lambda: _unmark(arrays.slot_of, arrays.cell, int(counters[3]))
+            )
+
+
+def _search(
+    space: SearchSpace, budget: Budget, deadline: int | None, arrays: _Arrays, counters: I64
+) -> PlanResult:
     # Per-node arrays (see the module docstring): only ``slot_of`` is per cell.
-    slot_of = np.zeros(n, dtype=np.int32)
-    cell = np.empty(n, dtype=np.int32)
-    g = np.empty(n, dtype=np.float64)
-    parent = np.empty(n, dtype=np.int32)
-    k1, k2, items, pos = heap_arrays(n, n, pos_zeroed=False)  # nodes pushed as ABSENT
+    slot_of, cell, g, parent = arrays.slot_of, arrays.cell, arrays.g, arrays.parent
+    k1, k2, items, pos = arrays.k1, arrays.k2, arrays.items, arrays.pos
     heap_size = np.zeros(1, dtype=np.int64)
-    counters = new_counters(1)
     wp, goal, hkind = space.wp, space.goal, space.hkind
     slot_of[space.start] = 1  # node 0: the start
     cell[0] = space.start
+    counters[1:4] = 1  # generated, peak open, nodes: the start
     g[0] = 0.0
     parent[0] = -1
     h0 = heuristic(space.start, goal, wp, hkind)
     heap_size[0] = heap_push(k1, k2, items, pos, 0, 0, h0, h0, ABSENT)
-    counters[1:4] = 1  # generated, peak open, nodes: the start
 
     def step(limit: int) -> int:
         return int(
@@ -338,4 +392,7 @@ def plan_jps(planner: Planner, problem: Problem, budget: Budget) -> PlanResult:
         return out
 
     code = run_in_slices(step, counters, budget, deadline)
-    return search_result(code, counters, path, extras={"scanned": float(counters[SCANNED])})
+    used = arrays.nbytes(space.size) + space.nbytes + counters.nbytes + heap_size.nbytes
+    return search_result(
+        code, counters, path, extras={"scanned": float(counters[SCANNED])}, memory_bytes=used
+    )

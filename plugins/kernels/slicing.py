@@ -104,18 +104,22 @@ def search_result(
     replans: int = 0,
     solutions: tuple[Solution, ...] = (),
     extras: Mapping[str, float] | None = None,
+    memory_bytes: int | None = None,
 ) -> PlanResult:
     """A search's :class:`PlanResult` from its driver code and counters.
 
     ``path()`` is called only when there is a path to report: on FOUND, and on
     BUDGET with ``path_on_budget`` (a real-time search's trajectory so far).
     ``touched`` replaces the counter slot for a kernel that counts it otherwise.
+    ``memory_bytes``, the kernel's accounting of its working arrays, gets the path's
+    bytes added (``None``: the kernel keeps no account).
     """
     status = status_of(code)
     has_path = status is Status.FOUND or (path_on_budget and status is Status.BUDGET_EXHAUSTED)
+    route = path() if has_path else EMPTY_PATH
     return PlanResult(
         status=status,
-        path=path() if has_path else EMPTY_PATH,
+        path=route,
         expansions=int(counters[EXPANSIONS]),
         generated=int(counters[GENERATED]),
         touched=int(counters[TOUCHED]) if touched is None else touched,
@@ -124,4 +128,5 @@ def search_result(
         replans=replans,
         solutions=solutions,
         extras={} if extras is None else extras,
+        memory_bytes=None if memory_bytes is None else memory_bytes + int(route.nbytes),
     )

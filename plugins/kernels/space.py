@@ -15,11 +15,20 @@ Kernels that want each cell read once specialise on the movement model instead:
 ``MODE_OCTILE``, ``MODE_CUTTING``) and :data:`STEP_DX`, :data:`STEP_DY`,
 :data:`STRAIGHT_SIDES` describe its directions, so a kernel can keep the four
 straight neighbours' freeness as bits and test a diagonal's sides from them.
+
+Padding a grid costs O(cells) (about a millisecond at 512 x 512), far more than a
+short query's search. :meth:`SearchSpace.shared` therefore takes the padded grid
+and neighbour table from a small cache keyed by the grid's content hash and the
+movement model (bounded, thread-safe; :func:`layout_cache_info`), so the queries
+of one map pad it once. A shared space is read-only by contract: sessions, which
+change cells, build their own with :meth:`SearchSpace.from_problem`.
 """
 
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +37,7 @@ from numpy.typing import NDArray
 
 from gridpilot.plugins.contract import Problem
 from gridpilot.plugins.grid import Cell, Heuristic, Movement
+from gridpilot.plugins.kernels import workspace
 
 __all__ = [
     "COST_EPS",
@@ -46,6 +56,7 @@ __all__ = [
     "fill_path",
     "heuristic",
     "heuristic_xy",
+    "layout_cache_info",
     "movement_mode",
     "neighbour_table",
 ]
@@ -62,6 +73,8 @@ SQRT2 = math.sqrt(2.0)
 #: routes do not start waves of ulp-sized "changes" through the incremental searches.
 COST_EPS = 1e-7
 MODE_FOUR, MODE_OCTILE, MODE_CUTTING = 0, 1, 2
+_MODE_OF = {Movement.FOUR: MODE_FOUR, Movement.OCTILE: MODE_OCTILE,
+            Movement.OCTILE_CORNER_CUTTING: MODE_CUTTING}  # fmt: skip
 # Direction k of neighbour_table's order: E, W, S, N, then SE, NE, SW, NW.
 STEP_DX = np.array([1, -1, 0, 0, 1, 1, -1, -1], dtype=np.int64)
 STEP_DY = np.array([0, 0, 1, -1, 1, -1, 1, -1], dtype=np.int64)
@@ -172,27 +185,55 @@ class SearchSpace:
     start: int
     goal: int
     hkind: int
+    #: The padded grid and table come from the layout cache (:meth:`shared`): never
+    #: change them (:meth:`set_blocked` refuses).
+    is_shared: bool = False
+    #: Where the padded grid and table came from (for :func:`movement_mode`'s fast path).
+    layout: _Layout | None = None
 
     @classmethod
     def from_problem(cls, problem: Problem) -> SearchSpace:
-        """Pad the grid and build the neighbour table; allocations count to the caller."""
-        grid = problem.grid
-        wp = grid.width + 2
-        padded = np.zeros((grid.height + 2, wp), dtype=np.uint8)
-        padded[1:-1, 1:-1] = ~grid.blocked
-        offsets, costs, side_a, side_b = neighbour_table(wp, problem.movement)
+        """Pad the grid and build the neighbour table; allocations count to the caller.
+
+        The space is the caller's own (a session may change its cells).
+        """
+        return cls._of(_Layout.build(problem), problem, shared=False)
+
+    @classmethod
+    def shared(cls, problem: Problem) -> SearchSpace:
+        """The problem's space on the padded grid of the layout cache (module docstring).
+
+        The first query of a grid and movement model pads it; later ones reuse it.
+        """
+        key = (problem.grid.content_hash, problem.movement)
+        layout = _LAYOUTS.get(key)
+        if layout is None:
+            layout = _LAYOUTS.put(key, _Layout.build(problem))
+        return cls._of(layout, problem, shared=True)
+
+    @classmethod
+    def for_plan(cls, problem: Problem) -> SearchSpace:
+        """:meth:`shared`, or inside :func:`~gridpilot.plugins.kernels.workspace.fresh`
+        (the harness's memory run) a new one, so tracemalloc sees the padded grid."""
+        return cls.shared(problem) if workspace.reusing() else cls.from_problem(problem)
+
+    @classmethod
+    def _of(cls, layout: _Layout, problem: Problem, *, shared: bool) -> SearchSpace:
+        wp = layout.wp
         return cls(
-            free=padded.reshape(-1),
-            width=grid.width,
-            height=grid.height,
+            free=layout.free,
+            width=layout.width,
+            height=layout.height,
             wp=wp,
-            offsets=offsets,
-            costs=costs,
-            side_a=side_a,
-            side_b=side_b,
-            start=cls._index(problem.start, wp),
-            goal=cls._index(problem.goal, wp),
+            offsets=layout.offsets,
+            costs=layout.costs,
+            side_a=layout.side_a,
+            side_b=layout.side_b,
+            start=(problem.start[1] + 1) * wp + problem.start[0] + 1,
+            goal=(problem.goal[1] + 1) * wp + problem.goal[0] + 1,
             hkind=_H_KIND[problem.heuristic],
+            is_shared=shared,
+            layout=layout,
         )
 
     @staticmethod
@@ -231,7 +272,101 @@ class SearchSpace:
 
     def set_blocked(self, cell: Cell, blocked: bool) -> None:
         """Change one cell in place (sessions only: the space is theirs alone)."""
+        if self.is_shared:
+            raise ValueError(
+                "a shared search space (SearchSpace.shared) is read-only; a session that "
+                "changes cells needs its own (SearchSpace.from_problem)"
+            )
         self.free[self.index(cell)] = 0 if blocked else 1
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the padded grid and the neighbour table (the memory accounting's share)."""
+        return int(
+            self.free.nbytes + self.offsets.nbytes + self.costs.nbytes
+            + self.side_a.nbytes + self.side_b.nbytes
+        )  # fmt: skip
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _Layout:
+    """The per-grid part of a space: padded cells, neighbour table, movement mode."""
+
+    free: NDArray[np.uint8]
+    width: int
+    height: int
+    wp: int
+    offsets: NDArray[np.int64]
+    costs: NDArray[np.float64]
+    side_a: NDArray[np.int64]
+    side_b: NDArray[np.int64]
+    mode: int  #: the movement model's MODE_* (its table is the standard one)
+
+    @classmethod
+    def build(cls, problem: Problem) -> _Layout:
+        grid = problem.grid
+        wp = grid.width + 2
+        padded = np.zeros((grid.height + 2, wp), dtype=np.uint8)
+        padded[1:-1, 1:-1] = ~grid.blocked
+        offsets, costs, side_a, side_b = neighbour_table(wp, problem.movement)
+        return cls(padded.reshape(-1), grid.width, grid.height, wp,
+                   offsets, costs, side_a, side_b, _MODE_OF[problem.movement])  # fmt: skip
+
+
+class _LayoutCache:
+    """Least recently used layouts, at most ``max_layouts`` and ``max_bytes`` of cells."""
+
+    def __init__(self, max_layouts: int, max_bytes: int) -> None:
+        self.max_layouts = max_layouts
+        self.max_bytes = max_bytes
+        self._items: OrderedDict[tuple[str, Movement], _Layout] = OrderedDict()
+        self._lock = threading.Lock()
+        self.hits = self.misses = 0
+
+    def get(self, key: tuple[str, Movement]) -> _Layout | None:
+        with self._lock:
+            layout = self._items.get(key)
+            if layout is None:
+                self.misses += 1
+                return None
+            self._items.move_to_end(key)
+            self.hits += 1
+            return layout
+
+    def put(self, key: tuple[str, Movement], layout: _Layout) -> _Layout:
+        """Keep ``layout`` (or the one another thread put first); returns the one kept."""
+        with self._lock:
+            kept = self._items.setdefault(key, layout)
+            self._items.move_to_end(key)
+            while len(self._items) > 1 and (
+                len(self._items) > self.max_layouts or self._bytes() > self.max_bytes
+            ):
+                self._items.popitem(last=False)
+            return kept
+
+    def _bytes(self) -> int:
+        return sum(int(v.free.nbytes) for v in self._items.values())
+
+    def clear(self) -> None:
+        with self._lock:
+            self._items.clear()
+            self.hits = self.misses = 0
+
+
+#: A service plans on a few stored maps: 16 layouts, 256 MiB of padded cells at most
+#: (the largest grid accepted, 4 Mi cells, pads to about 4 MiB).
+_LAYOUTS = _LayoutCache(max_layouts=16, max_bytes=256 * 1024 * 1024)
+
+
+def layout_cache_info() -> dict[str, int]:
+    """Layouts held, their bytes, hits and misses (for tests and diagnostics)."""
+    with _LAYOUTS._lock:
+        return {
+            "layouts": len(_LAYOUTS._items),
+            "bytes": _LAYOUTS._bytes(),
+            "hits": _LAYOUTS.hits,
+            "misses": _LAYOUTS.misses,
+        }
 
 
 def movement_mode(space: SearchSpace) -> int:
@@ -243,6 +378,12 @@ def movement_mode(space: SearchSpace) -> int:
         The space's neighbour table is not one :func:`neighbour_table` builds (a
         kernel specialised on the standard order would search the wrong graph).
     """
+    lay = space.layout
+    if lay is not None and all(  # the table it was built with: known, no comparison
+        a is b for a, b in zip(space.table(), (lay.offsets, lay.costs, lay.side_a, lay.side_b),
+                               strict=True)
+    ):  # fmt: skip
+        return lay.mode
     for movement, mode in ((Movement.FOUR, MODE_FOUR), (Movement.OCTILE, MODE_OCTILE),
                            (Movement.OCTILE_CORNER_CUTTING, MODE_CUTTING)):  # fmt: skip
         table = neighbour_table(space.wp, movement)
