@@ -17,7 +17,7 @@ import math
 import statistics
 import time
 import tracemalloc
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,21 +25,31 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gridpilot.plugins.contract import Budget, Planner, PlanResult, Problem, Solution, Status
-from gridpilot.plugins.errors import PlannerFault
+from gridpilot.plugins.errors import BudgetExceededError, GridpilotError, PlannerFault
 from gridpilot.plugins.grid import Movement, moves_cost
+from gridpilot.plugins.kernels import workspace
 from gridpilot.plugins.kernels.flood import reachable
+from gridpilot.plugins.kernels.pathcheck import (
+    CUT_CORNER,
+    NOT_ADJACENT,
+    ON_BLOCKED,
+    OUTSIDE,
+    check_moves,
+)
 
 __all__ = [
     "Metrics",
     "PlanOutcome",
     "measure",
     "path_cost",
+    "plan_many",
     "plan_once",
     "plan_paper",
     "validate_path",
 ]
 
 _NO_LIMITS = Budget()  # frozen, so one shared default is safe
+_MODE = {Movement.FOUR: 0, Movement.OCTILE: 1, Movement.OCTILE_CORNER_CUTTING: 2}
 
 
 def _cell(row: NDArray[np.int64]) -> tuple[int, int]:
@@ -58,40 +68,25 @@ def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") 
         raise PlannerFault(planner, f"path must be a (k, 2) array, got shape {path.shape}")
     if len(path) == 0:
         return 0.0
+    if path.dtype.kind not in "iu":
+        raise PlannerFault(planner, f"path must hold integer cells, got dtype {path.dtype}")
     grid = problem.grid
-    xs, ys = path[:, 0], path[:, 1]
-    outside = (xs < 0) | (xs >= grid.width) | (ys < 0) | (ys >= grid.height)
-    if outside.any():
-        i = int(np.argmax(outside))
-        raise PlannerFault(planner, f"path step {i} {_cell(path[i])} is outside the grid")
-    on_blocked = grid.blocked[ys, xs]
-    if on_blocked.any():
-        i = int(np.argmax(on_blocked))
-        raise PlannerFault(planner, f"path step {i} {_cell(path[i])} is on a blocked cell")
-    d = np.diff(path, axis=0)
-    adx, ady = np.abs(d[:, 0]), np.abs(d[:, 1])
-    not_adjacent = np.maximum(adx, ady) != 1
-    if problem.movement is Movement.FOUR:
-        not_adjacent |= (adx + ady) != 1
-    if not_adjacent.any():
-        i = int(np.argmax(not_adjacent))
+    steps = np.ascontiguousarray(path, dtype=np.int64)
+    code, i, n_diag = check_moves(grid.blocked, steps, _MODE[problem.movement])
+    if code == OUTSIDE:
+        raise PlannerFault(planner, f"path step {i} {_cell(steps[i])} is outside the grid")
+    if code == ON_BLOCKED:
+        raise PlannerFault(planner, f"path step {i} {_cell(steps[i])} is on a blocked cell")
+    if code == NOT_ADJACENT:
         raise PlannerFault(
-            planner, f"path moves from {_cell(path[i])} to {_cell(path[i + 1])}, not a neighbour"
+            planner, f"path moves from {_cell(steps[i])} to {_cell(steps[i + 1])}, not a neighbour"
         )
-    diagonal = (adx == 1) & (ady == 1)
-    if problem.movement is Movement.OCTILE and diagonal.any():
-        src = path[:-1]
-        side_x = grid.blocked[src[:, 1], src[:, 0] + d[:, 0]]
-        side_y = grid.blocked[src[:, 1] + d[:, 1], src[:, 0]]
-        cut = diagonal & (side_x | side_y)
-        if cut.any():
-            i = int(np.argmax(cut))
-            raise PlannerFault(
-                planner,
-                f"path cuts a corner from {_cell(path[i])} to {_cell(path[i + 1])}",
-            )
-    n_diag = int(diagonal.sum())
-    return moves_cost(len(d) - n_diag, n_diag)
+    if code == CUT_CORNER:
+        raise PlannerFault(
+            planner, f"path cuts a corner from {_cell(steps[i])} to {_cell(steps[i + 1])}"
+        )
+    n_moves = len(steps) - 1
+    return moves_cost(n_moves - int(n_diag), int(n_diag))
 
 
 def validate_path(problem: Problem, result: PlanResult, *, planner: str = "?") -> float:
@@ -188,14 +183,16 @@ def _timed(
 def _traced(
     planner: Planner, problem: Problem, params: Any, budget: Budget
 ) -> tuple[PlanResult, float]:
-    # One call under tracemalloc: its result and the peak KB it allocated.
+    # One call under tracemalloc: its result and the peak KB it allocated. The
+    # kernels allocate their working arrays anew inside fresh(), as on a first call.
     was_tracing = tracemalloc.is_tracing()
     if not was_tracing:
         tracemalloc.start()
     try:
         tracemalloc.reset_peak()
         before = tracemalloc.get_traced_memory()[0]
-        result = planner.plan(problem, params, budget)
+        with workspace.fresh():
+            result = planner.plan(problem, params, budget)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         if not was_tracing:
@@ -314,11 +311,49 @@ ONE_RUN: Mapping[str, str] = {
     "expansions": _COUNTED,
 }
 _MEMORY_RUN = "peak allocation under tracemalloc in one further run of its own"
+#: ``memory_kb`` of a planner that accounts for its working arrays (``memory_bytes``).
+ACCOUNTED = (
+    "bytes of the working arrays the planner's kernel used in this run, by its own "
+    "accounting (exact for its numpy arrays; Python objects not counted); no further run"
+)
 PAPER_RUNS: Mapping[str, str] = {
     **ONE_RUN,
     "solving_time_ms": "median wall time of plan() over the repeats, after one warm-up call",
     "memory_kb": _MEMORY_RUN,
 }
+#: :data:`ONE_RUN` for a planner that accounts for its memory.
+ONE_RUN_ACCOUNTED: Mapping[str, str] = {**ONE_RUN, "memory_kb": ACCOUNTED}
+_ONE_RUN_TRACED: Mapping[str, str] = {**ONE_RUN, "memory_kb": _MEMORY_RUN}
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def _once_metrics(result: PlanResult, cost: float, ms: float) -> dict[str, Any]:
+    # The keys of Metrics.as_dict() less the protocol-only ones, in the same order.
+    return {
+        "path_cost": _finite(cost),
+        "path_length": len(result.path),
+        "solving_time_ms": ms,
+        "memory_kb": None if result.memory_bytes is None else result.memory_bytes / 1024.0,
+        "expansions": result.expansions,
+        "generated": result.generated,
+        "touched": result.touched,
+        "peak_open": result.peak_open,
+        "lookahead_iterations": result.lookahead_iterations,
+        "replans": result.replans,
+        "solutions": [
+            {
+                "epsilon": x.epsilon,
+                "cost": _finite(x.cost),
+                "elapsed_ms": x.elapsed_ms,
+                "expansions": x.expansions,
+            }
+            for x in result.solutions
+        ],
+        "extras": {k: _finite(v) for k, v in result.extras.items()},
+    }
 
 
 def plan_once(
@@ -328,30 +363,91 @@ def plan_once(
     budget: Budget = _NO_LIMITS,
     *,
     memory: bool = False,
+    checked: bool = False,
 ) -> PlanOutcome:
     """Run ``planner`` once (no warm-up, no repeats) and measure it, as a plan request does.
 
-    With ``memory``, ``memory_kb`` is measured in one further call of its own, within
-    what is left of the budget's time limit; a figure that cannot be had is ``None``.
+    ``memory_kb`` is the planner's own accounting of its working arrays when it keeps
+    one (``PlanResult.memory_bytes``: no further run). Otherwise, with ``memory``,
+    it is measured under tracemalloc in one further call of its own, within what is
+    left of the budget's time limit; a figure that cannot be had is ``None``.
+    ``checked`` says ``problem.check()`` has passed already (a batch checks once).
     """
     started = time.perf_counter_ns()
-    measured = measure(planner, problem, params, budget, warmup=False, memory=False)
-    metrics = {k: v for k, v in measured.metrics.as_dict().items() if k not in _PROTOCOL_ONLY}
-    status = measured.metrics.status
+    if not checked:
+        problem.check()
+    name = getattr(planner, "name", type(planner).__name__)
+    result, ms = _timed(planner, problem, params, budget)
+    if not isinstance(result, PlanResult):
+        raise PlannerFault(name, f"plan() returned {type(result).__name__}, not a PlanResult")
+    cost = validate_path(problem, result, planner=name)
+    metrics = _once_metrics(result, cost, ms)
+    status = result.status
+    path = np.ascontiguousarray(result.path, dtype=np.int32)
+    if result.memory_bytes is not None:
+        return PlanOutcome(status, path, metrics, ONE_RUN_ACCOUNTED)
+    how = ONE_RUN
     if memory and status is not Status.BUDGET_EXHAUSTED:
         limit = budget.time_limit_ms
         remaining = None if limit is None else limit - (time.perf_counter_ns() - started) / 1e6
         if remaining is None or remaining > 0:
             memory_budget = Budget(time_limit_ms=remaining, max_expansions=budget.max_expansions)
             metrics["memory_kb"] = _memory_of_same_outcome(planner, problem, params, memory_budget)
-    for key, value in list(metrics.items()):
-        if isinstance(value, float) and not math.isfinite(value):
-            metrics[key] = None
-    path = np.ascontiguousarray(measured.result.path, dtype=np.int32)
-    how = dict(ONE_RUN)
-    if metrics.get("memory_kb") is not None:
-        how["memory_kb"] = _MEMORY_RUN
-    return PlanOutcome(status, path, metrics, how)
+            if metrics["memory_kb"] is not None:
+                how = _ONE_RUN_TRACED
+    return PlanOutcome(status, path, metrics, dict(how))
+
+
+def plan_many(
+    planner: Planner,
+    problems: Sequence[Problem],
+    params: Any,
+    budget: Budget = _NO_LIMITS,
+    *,
+    deadline_ns: int | None = None,
+    checked: bool = False,
+) -> list[PlanOutcome | GridpilotError]:
+    """:func:`plan_once` for each problem in turn on this thread (many queries, one planner).
+
+    Each query has ``budget`` of its own and fails alone: its typed error takes its
+    place. ``deadline_ns`` (absolute ``perf_counter_ns``) bounds the whole run: a
+    query not finished by then gets a :class:`BudgetExceededError`, and the rest are
+    not started. The planners' reused working arrays (one set per thread) and the
+    shared padded grid make the queries after the first cost what they search.
+    """
+    out: list[PlanOutcome | GridpilotError] = []
+    for i, problem in enumerate(problems):
+        query_budget = budget
+        if deadline_ns is not None:
+            left_ms = (deadline_ns - time.perf_counter_ns()) / 1e6
+            if left_ms <= 0:
+                out.extend(_late(len(problems) - i))
+                break
+            if budget.time_limit_ms is None or left_ms < budget.time_limit_ms:
+                query_budget = Budget(left_ms, budget.max_expansions, budget.cancelled)
+        try:
+            outcome = plan_once(planner, problem, params, query_budget, checked=checked)
+        except GridpilotError as exc:
+            out.append(exc)
+            continue
+        if (
+            query_budget is not budget
+            and outcome.status is Status.BUDGET_EXHAUSTED
+            and deadline_ns is not None
+            and time.perf_counter_ns() >= deadline_ns
+        ):
+            out.extend(_late(1))  # stopped by the whole run's bound, not its own limit
+        else:
+            out.append(outcome)
+    return out
+
+
+def _late(count: int) -> list[GridpilotError]:
+    error = BudgetExceededError(
+        "the batch's overall time limit passed before this query finished; send fewer "
+        "queries per request or a larger time limit"
+    )
+    return [error] * count
 
 
 def plan_paper(
