@@ -28,7 +28,7 @@ import pydantic
 from gridpilot.plugins.capabilities import Execution
 from gridpilot.plugins.contract import Budget, Problem
 from gridpilot.plugins.errors import BudgetExceededError, GridpilotError
-from gridpilot.plugins.harness import PlanOutcome
+from gridpilot.plugins.harness import PlanOutcome, plan_many
 from gridpilot.plugins.registry import Registry
 from gridpilot.service.pool import WorkerPool
 from gridpilot.service.problems import ServiceUnavailableError
@@ -38,6 +38,10 @@ from gridpilot.service.worker import PlanJob, execute, pack_grid
 __all__ = ["PlanExecutor", "PlanTask"]
 
 log = logging.getLogger("gridpilot.executor")
+
+#: A batch is cut into about this many chunks per planning thread (so the threads
+#: stay busy when queries differ in size), of at least _MIN_CHUNK queries each.
+_CHUNKS_PER_THREAD, _MIN_CHUNK = 4, 16
 
 
 @dataclass(frozen=True, slots=True)
@@ -190,6 +194,84 @@ class PlanExecutor:
             except GridpilotError as exc:
                 out.append(exc)
         return out
+
+    async def run_batch(
+        self,
+        planner: str,
+        problems: Sequence[Problem],
+        params: pydantic.BaseModel,
+        budget: Budget,
+        *,
+        deadline_ns: int,
+    ) -> list[PlanOutcome | GridpilotError]:
+        """Many checked problems for one planner, in order; a failing one fails alone.
+
+        A THREAD planner runs them in chunks on the planning threads, each chunk one
+        :func:`~gridpilot.plugins.harness.plan_many` call (so a thread reuses its
+        working arrays and the map's padded grid from query to query); ``deadline_ns``
+        bounds them all. Any other planner's queries go to the worker pool one by one.
+        """
+        if not problems:
+            return []
+        try:
+            self.warmup.check(planner)
+        except GridpilotError as exc:
+            return [exc] * len(problems)
+        if self.mode(planner) is not Execution.THREAD:
+            limit = budget.time_limit_ms
+            assert limit is not None, "the service always sets a time limit"
+            tasks = [PlanTask(planner, p, params, limit, budget.max_expansions) for p in problems]
+            return list(await asyncio.gather(*(self._submit(t) for t in tasks)))
+        chunk = max(_MIN_CHUNK, -(-len(problems) // (_CHUNKS_PER_THREAD * self.threads)))
+        loop = asyncio.get_running_loop()
+        queued = time.perf_counter_ns()
+        futures = [
+            loop.run_in_executor(
+                self._threads,
+                self._run_chunk,
+                planner,
+                problems[i : i + chunk],
+                params,
+                budget,
+                deadline_ns,
+                queued,
+            )
+            for i in range(0, len(problems), chunk)
+        ]
+        timeout = max(0.0, (deadline_ns - time.perf_counter_ns()) / 1e9) + self.grace_ms / 1000
+        try:
+            parts = await asyncio.wait_for(asyncio.shield(asyncio.gather(*futures)), timeout)
+        except TimeoutError:
+            log.warning("planner %s overran a batch's time limit in a thread", planner)
+            raise BudgetExceededError(
+                f"planner {planner!r} did not stop at the batch's time limit; the request "
+                f"was answered after {timeout:.3f} s"
+            ) from None
+        return [outcome for part in parts for outcome in part]
+
+    async def _submit(self, task: PlanTask) -> PlanOutcome | GridpilotError:
+        try:
+            return await self.run(task)
+        except GridpilotError as exc:
+            return exc
+
+    def _run_chunk(
+        self,
+        planner: str,
+        problems: Sequence[Problem],
+        params: pydantic.BaseModel,
+        budget: Budget,
+        deadline_ns: int,
+        queued_ns: int,
+    ) -> list[PlanOutcome | GridpilotError]:
+        waited_ms = (time.perf_counter_ns() - queued_ns) / 1e6
+        if waited_ms > self.queue_timeout_ms:
+            busy = ServiceUnavailableError(
+                f"every planning thread stayed busy for {waited_ms / 1000:.1f} s; retry later"
+            )
+            return [busy] * len(problems)
+        chosen = self.registry.get(planner)
+        return plan_many(chosen, problems, params, budget, deadline_ns=deadline_ns, checked=True)
 
     def close(self) -> None:
         self._threads.shutdown(wait=False, cancel_futures=True)
