@@ -22,6 +22,8 @@ from gridpilot.plugins.capabilities import Capabilities, by_field
 from gridpilot.plugins.errors import (
     BadParametersError,
     BlockedEndpointError,
+    BudgetExceededError,
+    GridpilotError,
     OutOfBoundsError,
     UnsupportedChangeError,
 )
@@ -40,6 +42,7 @@ __all__ = [
     "Problem",
     "Solution",
     "Status",
+    "Timed",
 ]
 
 ENTRY_POINT_GROUP = "gridpilot.planners"
@@ -141,6 +144,15 @@ class PlanResult:
 
 
 @dataclass(frozen=True, slots=True)
+class Timed:
+    """One answer of :meth:`Planner.plan_many`: the result and the wall time behind it."""
+
+    result: PlanResult
+    elapsed_ms: float
+    clock: str = "the one plan() call that produced this path"  #: what was timed, in words
+
+
+@dataclass(frozen=True, slots=True)
 class CellChange:
     """Set ``cell`` to blocked (``True``) or free (``False``)."""
 
@@ -218,6 +230,39 @@ class Planner(ABC, Generic[P]):
     def plan(self, problem: Problem, params: P, budget: Budget) -> PlanResult:
         """Solve ``problem``; must call :meth:`check_problem` before any search."""
 
+    def plan_many(
+        self, problems: Sequence[Problem], params: P, budget: Budget, deadline_ns: int | None
+    ) -> list[Timed | GridpilotError]:
+        """Solve each problem with a ``budget`` of its own, in order, all by ``deadline_ns``
+        (absolute ``perf_counter_ns``; ``None``: no bound). A query's typed error takes
+        its place; one the deadline stops or never reaches is a ``BudgetExceededError``.
+        This default times one :meth:`plan` call per query; a planner with a compiled
+        batch path overrides it.
+        """
+        out: list[Timed | GridpilotError] = []
+        for problem in problems:
+            mine = budget
+            if deadline_ns is not None:
+                left_ms = (deadline_ns - time.perf_counter_ns()) / 1e6
+                if left_ms <= 0:
+                    out.append(BudgetExceededError(LATE))
+                    continue
+                if budget.time_limit_ms is None or left_ms < budget.time_limit_ms:
+                    mine = Budget(left_ms, budget.max_expansions, budget.cancelled)
+            t0 = time.perf_counter_ns()
+            try:
+                result = self.plan(problem, params, mine)
+            except GridpilotError as exc:
+                out.append(exc)
+                continue
+            t1 = time.perf_counter_ns()
+            cut = mine is not budget and deadline_ns is not None and t1 >= deadline_ns
+            if cut and isinstance(result, PlanResult) and result.status is Status.BUDGET_EXHAUSTED:
+                out.append(BudgetExceededError(LATE))  # stopped by the batch's bound
+            else:
+                out.append(Timed(result, (t1 - t0) / 1e6))
+        return out
+
     def open_session(self, problem: Problem, params: P) -> PlannerSession:
         """Start a session; planners whose ``capabilities.session`` is not ``none`` do."""
         raise UnsupportedChangeError(
@@ -226,3 +271,9 @@ class Planner(ABC, Generic[P]):
 
 
 Planner.Params = PlannerParams  # type: ignore[misc]  # the no-parameter default
+
+#: The error of a batch query that its batch's deadline stopped or never reached.
+LATE = (
+    "the batch's overall time limit passed before this query finished; send fewer "
+    "queries per request or a larger time limit"
+)

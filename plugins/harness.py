@@ -19,13 +19,21 @@ import time
 import tracemalloc
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
-from gridpilot.plugins.contract import Budget, Planner, PlanResult, Problem, Solution, Status
-from gridpilot.plugins.errors import BudgetExceededError, GridpilotError, PlannerFault
+from gridpilot.plugins.contract import (
+    Budget,
+    Planner,
+    PlanResult,
+    Problem,
+    Solution,
+    Status,
+    Timed,
+)
+from gridpilot.plugins.errors import GridpilotError, PlannerFault
 from gridpilot.plugins.grid import Movement, moves_cost
 from gridpilot.plugins.kernels import workspace
 from gridpilot.plugins.kernels.flood import reachable
@@ -34,6 +42,7 @@ from gridpilot.plugins.kernels.pathcheck import (
     NOT_ADJACENT,
     ON_BLOCKED,
     OUTSIDE,
+    check_many,
     check_moves,
 )
 
@@ -405,49 +414,96 @@ def plan_many(
     budget: Budget = _NO_LIMITS,
     *,
     deadline_ns: int | None = None,
-    checked: bool = False,
 ) -> list[PlanOutcome | GridpilotError]:
-    """:func:`plan_once` for each problem in turn on this thread (many queries, one planner).
+    """Many problems for one planner (:meth:`Planner.plan_many`), each checked and
+    measured as :func:`plan_once` does; a query's typed error takes its place (a
+    :class:`PlannerFault` too: an illegal path fails its query alone).
 
-    Each query has ``budget`` of its own and fails alone: its typed error takes its
-    place. ``deadline_ns`` (absolute ``perf_counter_ns``) bounds the whole run: a
-    query not finished by then gets a :class:`BudgetExceededError`, and the rest are
-    not started. The planners' reused working arrays (one set per thread) and the
-    shared padded grid make the queries after the first cost what they search.
+    Each query has ``budget`` of its own; ``deadline_ns`` (absolute
+    ``perf_counter_ns``) bounds them all. ``solving_time_ms`` is the wall time the
+    planner's batch path took for that query (``measured`` says what was timed).
+    The paths' moves are checked in one compiled pass over all of them.
     """
+    name = getattr(planner, "name", type(planner).__name__)
+    answers = planner.plan_many(problems, params, budget, deadline_ns)
+    costs = _checked_costs(problems, answers, name)
     out: list[PlanOutcome | GridpilotError] = []
-    for i, problem in enumerate(problems):
-        query_budget = budget
-        if deadline_ns is not None:
-            left_ms = (deadline_ns - time.perf_counter_ns()) / 1e6
-            if left_ms <= 0:
-                out.extend(_late(len(problems) - i))
-                break
-            if budget.time_limit_ms is None or left_ms < budget.time_limit_ms:
-                query_budget = Budget(left_ms, budget.max_expansions, budget.cancelled)
-        try:
-            outcome = plan_once(planner, problem, params, query_budget, checked=checked)
-        except GridpilotError as exc:
-            out.append(exc)
+    how_of: dict[tuple[str, bool], dict[str, str]] = {}
+    for answer, cost in zip(answers, costs, strict=True):
+        if not isinstance(answer, Timed):
+            out.append(answer)
             continue
-        if (
-            query_budget is not budget
-            and outcome.status is Status.BUDGET_EXHAUSTED
-            and deadline_ns is not None
-            and time.perf_counter_ns() >= deadline_ns
-        ):
-            out.extend(_late(1))  # stopped by the whole run's bound, not its own limit
-        else:
-            out.append(outcome)
+        if isinstance(cost, GridpilotError):
+            out.append(cost)
+            continue
+        result = answer.result
+        accounted = result.memory_bytes is not None
+        how = how_of.get((answer.clock, accounted))
+        if how is None:
+            how = dict(ONE_RUN_ACCOUNTED if accounted else ONE_RUN)
+            how["solving_time_ms"] = f"wall time of {answer.clock} (no warm-up)"
+            how_of[answer.clock, accounted] = how
+        path = np.ascontiguousarray(result.path, dtype=np.int32)
+        metrics = _once_metrics(result, cost, answer.elapsed_ms)
+        out.append(PlanOutcome(result.status, path, metrics, how))
     return out
 
 
-def _late(count: int) -> list[GridpilotError]:
-    error = BudgetExceededError(
-        "the batch's overall time limit passed before this query finished; send fewer "
-        "queries per request or a larger time limit"
-    )
-    return [error] * count
+def _checked_costs(
+    problems: Sequence[Problem], answers: Sequence[Timed | GridpilotError], planner: str
+) -> list[float | GridpilotError]:
+    # validate_path for each answer; the found paths of one grid checked in one pass
+    # (moves and endpoints), the rest, and any path that fails, one by one (for the
+    # fault's message).
+    costs: list[float | GridpilotError | None] = [None] * len(answers)
+    found: list[int] = []
+    for i, answer in enumerate(answers):
+        if not isinstance(answer, Timed):
+            costs[i] = math.nan
+            continue
+        result = answer.result
+        if not isinstance(result, PlanResult):
+            kind = type(result).__name__
+            costs[i] = PlannerFault(planner, f"plan() returned {kind}, not a PlanResult")
+            continue
+        path = result.path
+        if (
+            result.status is Status.FOUND
+            and isinstance(path, np.ndarray)
+            and path.ndim == 2
+            and path.shape[1] == 2
+            and len(path)
+            and path.dtype.kind in "iu"
+            and problems[i].grid is problems[0].grid
+            and problems[i].movement is problems[0].movement
+        ):
+            found.append(i)
+    if found:
+        paths = [cast(Timed, answers[i]).result.path for i in found]
+        lengths = np.fromiter((len(p) for p in paths), dtype=np.int64, count=len(paths))
+        path_at = np.zeros(len(paths) + 1, dtype=np.int64)
+        np.cumsum(lengths, out=path_at[1:])
+        flat = np.ascontiguousarray(np.concatenate(paths), dtype=np.int64)
+        first = problems[found[0]]
+        rows = check_many(first.grid.blocked, flat, path_at, _MODE[first.movement])
+        ends = np.array([problems[i].start + problems[i].goal for i in found], dtype=np.int64)
+        ok = (
+            (rows[:, 0] == 0)
+            & (flat[path_at[:-1]] == ends[:, :2]).all(axis=1)
+            & (flat[path_at[1:] - 1] == ends[:, 2:]).all(axis=1)
+        )
+        for j, i in enumerate(found):
+            if ok[j]:
+                diagonals = int(rows[j, 2])
+                costs[i] = moves_cost(int(lengths[j]) - 1 - diagonals, diagonals)
+    for i, answer in enumerate(answers):
+        if costs[i] is None:
+            assert isinstance(answer, Timed)
+            try:
+                costs[i] = validate_path(problems[i], answer.result, planner=planner)
+            except GridpilotError as exc:
+                costs[i] = exc
+    return [c for c in costs if c is not None]
 
 
 def plan_paper(

@@ -21,6 +21,7 @@ from typing import Any
 from gridpilot.plugins.contract import Budget, Problem
 from gridpilot.plugins.errors import GridpilotError
 from gridpilot.plugins.harness import PlanOutcome
+from gridpilot.plugins.kernels.space import endpoint_cells, usable_endpoints
 from gridpilot.selector import Selector
 from gridpilot.service.planning import load_map, selector_for, time_limit
 from gridpilot.service.problems import BatchTooLargeError, problem_of
@@ -78,16 +79,20 @@ async def plan_batch(state: ServiceState, map_id: str, request: BatchRequest) ->
     grid, _ = await load_map(state, map_id)
     limit_ms = time_limit(state, request.time_limit_ms)
     deadline_ns = started + int(state.settings.max_time_limit_ms * 1e6)
+    movement, heuristic = request.movement, request.heuristic
+    queries = [
+        Problem(grid, (q.start.x, q.start.y), (q.goal.x, q.goal.y), movement, heuristic)
+        for q in request.queries
+    ]
+    usable = usable_endpoints(grid.blocked, endpoint_cells(queries)).tolist() if queries else []
     problems: list[Problem | GridpilotError] = []
-    for q in request.queries:
-        problem = Problem(
-            grid, (q.start.x, q.start.y), (q.goal.x, q.goal.y), request.movement, request.heuristic
-        )
-        try:
-            problem.check()
-        except GridpilotError as exc:
-            problems.append(exc)
-            continue
+    for problem, ok in zip(queries, usable, strict=True):
+        if not ok:  # the typed error of its bad endpoint
+            try:
+                problem.check()
+            except GridpilotError as exc:
+                problems.append(exc)
+                continue
         problems.append(problem)
     answers: list[PlanOutcome | GridpilotError | None] = [None] * len(problems)
     names = _planners(state, request, problems)

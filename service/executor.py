@@ -271,7 +271,7 @@ class PlanExecutor:
             )
             return [busy] * len(problems)
         chosen = self.registry.get(planner)
-        return plan_many(chosen, problems, params, budget, deadline_ns=deadline_ns, checked=True)
+        return plan_many(chosen, problems, params, budget, deadline_ns=deadline_ns)
 
     def close(self) -> None:
         self._threads.shutdown(wait=False, cancel_futures=True)

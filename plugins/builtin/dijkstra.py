@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import ClassVar
 
 from gridpilot.plugins.capabilities import Capabilities, Execution
@@ -12,8 +13,11 @@ from gridpilot.plugins.contract import (
     PlannerParams,
     PlanResult,
     Problem,
+    Timed,
 )
+from gridpilot.plugins.errors import GridpilotError
 from gridpilot.plugins.kernels.best_first import plan_best_first
+from gridpilot.plugins.kernels.best_first_batch import can_batch, plan_best_first_many
 
 __all__ = ["DijkstraPlanner"]
 
@@ -36,3 +40,18 @@ class DijkstraPlanner(Planner[PlannerParams]):
 
     def plan(self, problem: Problem, params: PlannerParams, budget: Budget) -> PlanResult:
         return plan_best_first(self, problem, budget, weight=1.0, use_heuristic=False)
+
+    def plan_many(
+        self,
+        problems: Sequence[Problem],
+        params: PlannerParams,
+        budget: Budget,
+        deadline_ns: int | None,
+    ) -> list[Timed | GridpilotError]:
+        """All queries in one compiled call when they share a grid (see
+        :mod:`~gridpilot.plugins.kernels.best_first_batch`), else one plan() each."""
+        if can_batch(problems, budget):
+            return plan_best_first_many(
+                self, problems, budget, deadline_ns, weight=1.0, use_heuristic=False
+            )
+        return super().plan_many(problems, params, budget, deadline_ns)

@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["CUT_CORNER", "NOT_ADJACENT", "ON_BLOCKED", "OUTSIDE", "check_moves"]
+__all__ = ["CUT_CORNER", "NOT_ADJACENT", "ON_BLOCKED", "OUTSIDE", "check_many", "check_moves"]
 
 OK, OUTSIDE, ON_BLOCKED, NOT_ADJACENT, CUT_CORNER = 0, 1, 2, 3, 4
 _FOUR, _OCTILE = 0, 1  # the movement modes of kernels.space (corner cutting is 2)
@@ -50,3 +50,22 @@ def check_moves(
             if dx != 0 and dy != 0 and (blocked[y, x + dx] or blocked[y + dy, x]):
                 return CUT_CORNER, i, 0
     return OK, 0, diagonals
+
+
+@njit(cache=True, nogil=True)
+def check_many(
+    blocked: NDArray[np.bool_], paths: NDArray[np.int64], path_at: NDArray[np.int64], mode: int
+) -> NDArray[np.int64]:
+    """:func:`check_moves` of each path ``paths[path_at[i]:path_at[i + 1]]``: a
+    ``(count, 3)`` array of ``(code, step, diagonals)`` rows."""
+    count = path_at.shape[0] - 1
+    out = np.zeros((count, 3), dtype=np.int64)
+    for i in range(count):
+        a = path_at[i]
+        b = path_at[i + 1]
+        if b > a:
+            code, step, diagonals = check_moves(blocked, paths[a:b], mode)
+            out[i, 0] = code
+            out[i, 1] = step
+            out[i, 2] = diagonals
+    return out

@@ -88,9 +88,12 @@ def run_in_slices(
             return BUDGET
 
 
+_STATUS = {FOUND: Status.FOUND, EXHAUSTED: Status.NO_PATH, BUDGET: Status.BUDGET_EXHAUSTED}
+
+
 def status_of(code: int) -> Status:
     """The contract status for a driver code."""
-    return {FOUND: Status.FOUND, EXHAUSTED: Status.NO_PATH, BUDGET: Status.BUDGET_EXHAUSTED}[code]
+    return _STATUS[code]
 
 
 def search_result(

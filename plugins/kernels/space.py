@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import OrderedDict
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,12 +54,14 @@ __all__ = [
     "SearchSpace",
     "costs_differ",
     "count_path",
+    "endpoint_cells",
     "fill_path",
     "heuristic",
     "heuristic_xy",
     "layout_cache_info",
     "movement_mode",
     "neighbour_table",
+    "usable_endpoints",
 ]
 
 H_ZERO, H_OCTILE, H_EUCLIDEAN = 0, 1, 2
@@ -137,6 +140,24 @@ def fill_path(parent: NDArray[np.int32], goal: int, wp: int, out: NDArray[np.int
         out[i, 1] = p // wp - 1
         i -= 1
         p = parent[p]
+
+
+def endpoint_cells(problems: Sequence[Problem]) -> NDArray[np.int64]:
+    """``(count, 4)``: start x, y and goal x, y of each problem."""
+    flat = [c for p in problems for c in (p.start[0], p.start[1], p.goal[0], p.goal[1])]
+    return np.array(flat, dtype=np.int64).reshape(-1, 4)
+
+
+def usable_endpoints(blocked: NDArray[np.bool_], cells: NDArray[np.int64]) -> NDArray[np.bool_]:
+    """Whether both endpoints of each row of :func:`endpoint_cells` are in bounds and
+    free: :meth:`Problem.check` for many queries of one grid at once (a row that
+    fails it gets its typed error from ``Problem.check`` itself)."""
+    h, w = blocked.shape
+    xs, ys = cells[:, 0::2], cells[:, 1::2]
+    inside = ((xs >= 0) & (xs < w) & (ys >= 0) & (ys < h)).all(axis=1)
+    free = ~blocked[np.clip(ys, 0, h - 1), np.clip(xs, 0, w - 1)].any(axis=1)
+    usable: NDArray[np.bool_] = inside & free
+    return usable
 
 
 def neighbour_table(
