@@ -3,7 +3,7 @@
 :func:`load_scen_pair` reads a map and its scenario file, naming the file at fault
 (a missing file, the two given in the wrong order, a row outside the map);
 :func:`check_scenarios` runs the planner once per chosen scenario through the
-measuring harness and says, row by row, whether its path cost agrees with the
+measuring harness's batch path and says, row by row, whether its path cost agrees with the
 file's length. Rows whose start or goal is not passable (the legacy Warcraft III
 rows for other kinds of unit) are skipped, not failed. ``gridpilot scen`` is a thin
 printer over these two.
@@ -11,7 +11,6 @@ printer over these two.
 
 from __future__ import annotations
 
-import math
 import statistics
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -19,11 +18,11 @@ from pathlib import Path
 from typing import Any
 
 from gridpilot.plugins.contract import Budget, Planner, Problem, Status
-from gridpilot.plugins.errors import GridFormatError, PlannerFault
+from gridpilot.plugins.errors import GridFormatError, GridpilotError, PlannerFault
 from gridpilot.plugins.formats import Scenario, load_grid_file, parse_scenarios
 from gridpilot.plugins.formats import spread_over_buckets as _spread
 from gridpilot.plugins.grid import DEFAULT_MAX_CELLS, Grid
-from gridpilot.plugins.harness import measure
+from gridpilot.plugins.harness import PlanOutcome, memory_peak_kb, plan_many
 
 __all__ = ["OUTCOMES", "ScenCheck", "check_scenarios", "load_scen_pair"]
 
@@ -112,9 +111,7 @@ class ScenCheck:
         }
 
 
-def _check_row(
-    planner: Planner, params: Any, budget: Budget, grid: Grid, sc: Scenario, memory: bool
-) -> dict[str, Any]:
+def _head(grid: Grid, sc: Scenario) -> dict[str, Any]:
     row: dict[str, Any] = {
         "line": sc.line,
         "bucket": sc.bucket,
@@ -125,33 +122,38 @@ def _check_row(
     blocked = [w for w, c in (("start", sc.start), ("goal", sc.goal)) if not grid.is_free(c)]
     if blocked:
         row.update(outcome="skipped", reason=f"{' and '.join(blocked)} not passable")
-        return row
-    try:
-        m = measure(
-            planner,
-            Problem(grid, sc.start, sc.goal),
-            params,
-            budget,
-            repeats=1,
-            warmup=False,
-            memory=memory,
-            optimal_cost=sc.optimal_length,
-        )
-    except PlannerFault as exc:
-        row.update(outcome="disagree", status="fault", cost=None, reason=str(exc))
-        return row
-    cost = m.metrics.path_cost
-    ok = m.metrics.status is Status.FOUND and sc.agrees(cost)
+    return row
+
+
+def _fill(
+    row: dict[str, Any],
+    sc: Scenario,
+    answer: PlanOutcome | GridpilotError,
+    memory_kb: float | None,
+    memory: bool,
+) -> None:
+    if isinstance(answer, PlannerFault):
+        row.update(outcome="disagree", status="fault", cost=None, reason=str(answer))
+        return
+    if isinstance(answer, GridpilotError):
+        row.update(outcome="disagree", status="error", cost=None, reason=str(answer))
+        return
+    m = answer.metrics
+    cost = m["path_cost"]
+    ok = answer.status is Status.FOUND and cost is not None and sc.agrees(cost)
     row.update(
         outcome="agree" if ok else "disagree",
-        status=str(m.metrics.status),
-        cost=None if math.isnan(cost) else cost,
-        time_ms=m.metrics.solving_time_ms,
-        expansions=m.metrics.expansions,
+        status=str(answer.status),
+        cost=cost,
+        time_ms=m["solving_time_ms"],
+        expansions=m["expansions"],
     )
     if memory:
-        row["memory_kb"] = m.metrics.memory_kb
-    return row
+        row["memory_kb"] = memory_kb
+
+
+#: Scenarios per batch: rows are reported (``on_row``) a batch at a time.
+BATCH = 256
 
 
 def check_scenarios(
@@ -167,7 +169,11 @@ def check_scenarios(
 ) -> ScenCheck:
     """Run ``planner`` on at most ``limit`` scenarios, spread evenly over the buckets.
 
-    ``on_row`` sees each row as soon as it is done (for progress output).
+    The scenarios run in batches through :func:`~gridpilot.plugins.harness.plan_many`
+    (the path of the service's batch queries): each once, each checked and measured
+    by the harness. With ``memory``, ``memory_kb`` is the planner's own accounting
+    where it keeps one, else a tracemalloc run of its own per scenario. ``on_row``
+    sees each row as soon as its batch is done (for progress output).
     """
     chosen = _spread(scenarios, limit)
     # One uncounted warm-up (JIT load, caches), then one timed run per scenario:
@@ -177,9 +183,21 @@ def check_scenarios(
             planner.plan(Problem(grid, sc.start, sc.goal), params, budget)
             break
     check = ScenCheck(planner.name, len(scenarios))
-    for sc in chosen:
-        row = _check_row(planner, params, budget, grid, sc, memory)
-        check.rows.append(row)
-        if on_row is not None:
-            on_row(row)
+    for at in range(0, len(chosen), BATCH):
+        part = chosen[at : at + BATCH]
+        rows = [_head(grid, sc) for sc in part]
+        runnable = [i for i, row in enumerate(rows) if "outcome" not in row]
+        problems = [Problem(grid, part[i].start, part[i].goal) for i in runnable]
+        answers = plan_many(planner, problems, params, budget)
+        for i, problem, answer in zip(runnable, problems, answers, strict=True):
+            memory_kb = None
+            if memory and isinstance(answer, PlanOutcome):
+                memory_kb = answer.metrics["memory_kb"]
+                if memory_kb is None and answer.status is not Status.BUDGET_EXHAUSTED:
+                    memory_kb = memory_peak_kb(planner, problem, params, budget)
+            _fill(rows[i], part[i], answer, memory_kb, memory)
+        for row in rows:
+            check.rows.append(row)
+            if on_row is not None:
+                on_row(row)
     return check

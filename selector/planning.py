@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from gridpilot.plugins.contract import Budget, Problem, Status
 from gridpilot.plugins.errors import GridpilotError, InputError
 from gridpilot.plugins.grid import Cell, Grid, Heuristic, Movement
-from gridpilot.plugins.harness import PlanOutcome, plan_once
+from gridpilot.plugins.harness import PlanOutcome, plan_many, plan_once
 from gridpilot.plugins.registry import Registry
 from gridpilot.selector.calibrated import CalibratedSelector, CalibrationModel
 from gridpilot.selector.paper import Decision, PaperSelector, Priority, Selector
@@ -192,13 +192,15 @@ def plan_batch(
 ) -> list[PlanReport | GridpilotError]:
     """Many ``(start, goal)`` queries on one grid, in order: a report each, or the typed
     error of a query that cannot be planned (it fails alone). Params are parsed once
-    per planner."""
+    per planner, and each planner's queries run as one batch through the harness's
+    :func:`~gridpilot.plugins.harness.plan_many` (the path of the service's batch
+    route)."""
     if (planner is None) == (priority is None):
         raise InputError("give exactly one of planner= (a name) or priority= (for the selector)")
     chosen_selector = selector or default_selector()
-    parsed: dict[str, Any] = {}
-    out: list[PlanReport | GridpilotError] = []
-    for start, goal in queries:
+    out: list[PlanReport | GridpilotError | None] = [None] * len(queries)
+    groups: dict[str, list[tuple[int, Problem, Decision | None]]] = {}
+    for i, (start, goal) in enumerate(queries):
         problem = Problem(grid, start, goal, movement, heuristic)
         try:
             problem.check()
@@ -208,12 +210,23 @@ def plan_batch(
                 decision = chosen_selector.select(problem, Priority(priority))
                 name = decision.planner
             assert name is not None
-            chosen = registry.get(name)
-            if name not in parsed:
-                parsed[name] = chosen.parse_params(dict(params or {}))
-            outcome = plan_once(chosen, problem, parsed[name], budget or Budget())
         except GridpilotError as exc:
-            out.append(exc)
+            out[i] = exc
             continue
-        out.append(PlanReport.of(name, outcome, decision))
-    return out
+        groups.setdefault(name, []).append((i, problem, decision))
+    for name, members in groups.items():
+        try:
+            chosen = registry.get(name)
+            parsed = chosen.parse_params(dict(params or {}))
+        except GridpilotError as exc:
+            for i, _, _ in members:
+                out[i] = exc
+            continue
+        outcomes = plan_many(chosen, [m[1] for m in members], parsed, budget or Budget())
+        for (i, _, decision), outcome in zip(members, outcomes, strict=True):
+            out[i] = (
+                outcome
+                if isinstance(outcome, GridpilotError)
+                else PlanReport.of(name, outcome, decision)
+            )
+    return [r for r in out if r is not None]
