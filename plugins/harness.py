@@ -47,6 +47,7 @@ from gridpilot.plugins.kernels.pathcheck import (
 )
 
 __all__ = [
+    "ACCOUNTED",
     "Metrics",
     "PlanOutcome",
     "measure",
