@@ -10,6 +10,7 @@ a first run; ``/readyz`` tells what is still compiling. It all stops with the ap
 from __future__ import annotations
 
 import asyncio
+import gc
 import logging
 import os
 import sys
@@ -160,6 +161,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             state.pool.size,
             state.engine.url.render_as_string(hide_password=True),
         )
+        # What is loaded by now lives as long as the process: take it out of the
+        # cyclic collector's full passes, which walked some 200k objects (100-700 ms
+        # pauses on 2 busy cores) every few large replies, such as a 1000-query batch.
+        gc.freeze()
         supervisor = asyncio.create_task(supervise(state.pool))
         try:
             yield
