@@ -23,7 +23,7 @@ from gridpilot.plugins.capabilities import Execution
 from gridpilot.plugins.contract import Budget, Planner, Problem
 from gridpilot.plugins.errors import GridpilotError, InputError
 from gridpilot.plugins.grid import Grid, Heuristic, Movement
-from gridpilot.plugins.harness import PlanOutcome, measure, plan_once, plan_paper
+from gridpilot.plugins.harness import PlanOutcome, measure, plan_many, plan_once, plan_paper
 from gridpilot.plugins.registry import BrokenPlugin, PlannerInfo, Registry, load_registry
 
 __all__ = [
@@ -114,10 +114,12 @@ def warm_planner(planner: Planner) -> str:
         params = planner.Params()
         warmed = 0
         for problem in _warm_problems():
+            budget = Budget(time_limit_ms=60_000)
             try:
-                measure(planner, problem, params, Budget(time_limit_ms=60_000), warmup=False)
+                measure(planner, problem, params, budget, warmup=False)
             except InputError:
                 continue  # e.g. a movement model this planner does not handle
+            plan_many(planner, [problem], params, budget)  # its batch path's kernels too
             warmed += 1
         return "ok" if warmed else "no warm-up problem suits this planner"
     except Exception as exc:
