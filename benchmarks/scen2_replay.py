@@ -27,8 +27,9 @@ from typing import Any
 
 from gridpilot.plugins.capabilities import SessionKind
 from gridpilot.plugins.contract import Budget, Planner, Problem, Status
-from gridpilot.plugins.errors import EndpointChangeError, PlannerFault
+from gridpilot.plugins.errors import EndpointChangeError, GridpilotError, PlannerFault
 from gridpilot.plugins.grid import Grid
+from gridpilot.plugins.harness import plan_many
 from gridpilot.plugins.patches import apply_patches
 from gridpilot.plugins.replanner import Replan, Replanner
 from gridpilot.plugins.scen2 import DynamicScenario, Paste, Query
@@ -138,13 +139,67 @@ class _Replayer:
         )  # fmt: skip
         self.out.queries.append(row)
 
+    def queries(self, commands: list[Query]) -> None:
+        """Queries with no paste between them, for a planner that keeps no session: one
+        batch through :func:`~gridpilot.plugins.harness.plan_many` (the path of the
+        service's batch route), each query checked and measured as one."""
+        rows: list[dict[str, Any]] = []
+        runnable: list[tuple[dict[str, Any], Query, float | None, float]] = []
+        for c in commands:
+            ref, tol = self.sc.reference(c)
+            row: dict[str, Any] = {
+                "line": c.line, "snapshot": c.snapshot, "start": list(c.start),
+                "goal": list(c.goal), "reference": ref,
+            }  # fmt: skip
+            rows.append(row)
+            if not (self.grid.is_free(c.start) and self.grid.is_free(c.goal)):
+                row.update(status="no_path", cost=None, query_ms=0.0, reused_state=False)
+                row["outcome"] = "agree" if ref is None else "disagree"
+            else:
+                runnable.append((row, c, ref, tol))
+        problems = [Problem(self.grid, c.start, c.goal) for _, c, _, _ in runnable]
+        answers = plan_many(self.planner, problems, self.params, self.budget)
+        for (row, _, ref, tol), answer in zip(runnable, answers, strict=True):
+            if isinstance(answer, GridpilotError):
+                fault = "fault" if isinstance(answer, PlannerFault) else "error"
+                row.update(status=fault, cost=None, query_ms=0.0, reason=str(answer))
+                row["outcome"] = "disagree"
+                continue
+            status = answer.status
+            cost = answer.metrics["path_cost"]
+            if status is Status.FOUND:
+                ok = ref is not None and cost is not None and abs(cost - ref) <= tol
+            else:
+                ok = status is Status.NO_PATH and ref is None
+            ms = answer.metrics["solving_time_ms"]
+            row.update(
+                status=str(status), cost=cost, query_ms=ms, first20_ms=ms,
+                expansions=answer.metrics["expansions"], reused_state=False,
+                outcome="agree" if ok else "disagree",
+            )  # fmt: skip
+        self.out.queries.extend(rows)
+
 
 def replay(scenario: DynamicScenario, planner: Planner, params: Any, budget: Budget) -> Replay:
-    """Replay ``scenario`` with ``planner``; every query is run once, none is skipped."""
+    """Replay ``scenario`` with ``planner``; every query is run once, none is skipped.
+
+    A planner that keeps no session runs each stretch of queries between two pastes
+    as one batch (:meth:`_Replayer.queries`); the others go query by query, so that
+    a kept session can absorb each paste.
+    """
     r = _Replayer(scenario, planner, params, budget)
+    batch = planner.capabilities.session is SessionKind.NONE
+    pending: list[Query] = []
     for command in scenario.commands:
         if isinstance(command, Paste):
+            if pending:
+                r.queries(pending)
+                pending = []
             r.paste(command)
+        elif batch:
+            pending.append(command)
         else:
             r.query(command)
+    if pending:
+        r.queries(pending)
     return r.out

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 from testkit.scen2 import random_scenario
 
-from gridpilot.benchmarks.scen2_replay import replay
+from gridpilot.benchmarks.scen2_replay import _Replayer, replay
 from gridpilot.plugins.capabilities import SessionKind
 from gridpilot.plugins.contract import Budget, CellChange, Family
 from gridpilot.plugins.errors import GridFormatError, PatchOutOfBoundsError
@@ -188,3 +189,24 @@ def test_doors_on_a_base_map(planner: str) -> None:
     chosen = default_registry().get(planner)
     summary = replay(scenario, chosen, chosen.Params(), Budget()).summary()
     assert summary["disagree"] == 0 and summary["run"] > 0
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_one_shot_planners_batches_are_its_query_by_query_answers(seed: int) -> None:
+    # replay() batches the queries between pastes for a planner without sessions;
+    # each row must be what the query-by-query path gives, times aside.
+    scenario = random_scenario(seed)
+    chosen = default_registry().get("astar")
+    batched = replay(scenario, chosen, chosen.Params(), Budget())
+    one_by_one = _Replayer(scenario, chosen, chosen.Params(), Budget())
+    for command in scenario.commands:
+        if isinstance(command, Paste):
+            one_by_one.paste(command)
+        else:
+            one_by_one.query(command)
+    timeless = ("query_ms", "first20_ms")
+
+    def rows(out: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        return [{k: v for k, v in r.items() if k not in timeless} for r in out]
+
+    assert rows(batched.queries) == rows(one_by_one.out.queries)
