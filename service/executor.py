@@ -221,7 +221,10 @@ class PlanExecutor:
             limit = budget.time_limit_ms
             assert limit is not None, "the service always sets a time limit"
             tasks = [PlanTask(planner, p, params, limit, budget.max_expansions) for p in problems]
-            return list(await asyncio.gather(*(self._submit(t) for t in tasks)))
+            turns = asyncio.Semaphore(
+                max(1, self.pool.size)
+            )  # a job waits for a worker, not a queue
+            return list(await asyncio.gather(*(self._submit(t, turns) for t in tasks)))
         chunk = max(_MIN_CHUNK, -(-len(problems) // (_CHUNKS_PER_THREAD * self.threads)))
         loop = asyncio.get_running_loop()
         queued = time.perf_counter_ns()
@@ -249,11 +252,14 @@ class PlanExecutor:
             ) from None
         return [outcome for part in parts for outcome in part]
 
-    async def _submit(self, task: PlanTask) -> PlanOutcome | GridpilotError:
-        try:
-            return await self.run(task)
-        except GridpilotError as exc:
-            return exc
+    async def _submit(
+        self, task: PlanTask, turns: asyncio.Semaphore
+    ) -> PlanOutcome | GridpilotError:
+        async with turns:
+            try:
+                return await self.run(task)
+            except GridpilotError as exc:
+                return exc
 
     def _run_chunk(
         self,

@@ -273,3 +273,25 @@ def test_the_padded_grid_is_shared_per_content_and_bounded() -> None:
     for seed in range(20):
         SearchSpace.shared(Problem(Grid.empty(5 + seed, 5), (0, 0), (1, 1)))
     assert layout_cache_info()["layouts"] <= 16
+
+
+@pytest.mark.parametrize("name", ["astar", "dijkstra"])
+def test_paths_longer_than_the_batch_buffer_guessed(name: str) -> None:
+    # A serpentine: start and goal a few cells apart across walls, the path some
+    # thousands of cells; the kernel's path buffer (sized from straight-line
+    # distances) runs out, grows, and the query runs again with the same answer.
+    side = 60
+    blocked = np.zeros((side, side), dtype=np.bool_)
+    for i, x in enumerate(range(2, side - 1, 2)):  # walls open at the bottom, top, ...
+        if i % 2:
+            blocked[1:, x] = True
+        else:
+            blocked[:-1, x] = True
+    grid = Grid(blocked)
+    problems = [Problem(grid, (0, 0), (side - 1, side - 1)), Problem(grid, (1, 0), (3, 0))] * 3
+    planner = _planner(name)
+    outcomes = plan_many(planner, problems, planner.Params(), Budget())
+    assert len(outcomes[0].path) > 1500  # type: ignore[union-attr]
+    for problem, outcome in zip(problems, outcomes, strict=True):
+        assert isinstance(outcome, PlanOutcome) and outcome.status is Status.FOUND
+        _same_as_single(planner, problem, outcome, Budget())
