@@ -16,8 +16,8 @@ from gridpilot.plugins.contract import (
     Timed,
 )
 from gridpilot.plugins.errors import GridpilotError
+from gridpilot.plugins.kernels.batch import can_batch, plan_best_first_many
 from gridpilot.plugins.kernels.best_first import plan_best_first
-from gridpilot.plugins.kernels.best_first_batch import can_batch, plan_best_first_many
 
 __all__ = ["DijkstraPlanner"]
 
@@ -49,7 +49,7 @@ class DijkstraPlanner(Planner[PlannerParams]):
         deadline_ns: int | None,
     ) -> list[Timed | GridpilotError]:
         """All queries in one compiled call when they share a grid (see
-        :mod:`~gridpilot.plugins.kernels.best_first_batch`), else one plan() each."""
+        :mod:`~gridpilot.plugins.kernels.batch`), else one plan() each."""
         if can_batch(problems, budget):
             return plan_best_first_many(
                 self, problems, budget, deadline_ns, weight=1.0, use_heuristic=False

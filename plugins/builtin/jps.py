@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import ClassVar
 
 from gridpilot.plugins.capabilities import Capabilities, Execution
@@ -12,8 +13,11 @@ from gridpilot.plugins.contract import (
     PlannerParams,
     PlanResult,
     Problem,
+    Timed,
 )
+from gridpilot.plugins.errors import GridpilotError
 from gridpilot.plugins.grid import Movement
+from gridpilot.plugins.kernels.batch import can_batch, plan_jps_many
 from gridpilot.plugins.kernels.jps import plan_jps
 
 __all__ = ["JPSPlanner"]
@@ -49,3 +53,16 @@ class JPSPlanner(Planner[PlannerParams]):
 
     def plan(self, problem: Problem, params: PlannerParams, budget: Budget) -> PlanResult:
         return plan_jps(self, problem, budget)
+
+    def plan_many(
+        self,
+        problems: Sequence[Problem],
+        params: PlannerParams,
+        budget: Budget,
+        deadline_ns: int | None,
+    ) -> list[Timed | GridpilotError]:
+        """All queries in one compiled call when they share a grid (see
+        :mod:`~gridpilot.plugins.kernels.batch`), else one plan() each."""
+        if can_batch(problems, budget):
+            return plan_jps_many(self, problems, budget, deadline_ns)
+        return super().plan_many(problems, params, budget, deadline_ns)

@@ -41,7 +41,14 @@ from gridpilot.plugins.kernels.space import (
     movement_mode,
 )
 
-__all__ = ["BestFirstOutcome", "best_first_search", "plan_best_first", "plan_result"]
+__all__ = [
+    "KIND",
+    "Arrays",
+    "BestFirstOutcome",
+    "best_first_search",
+    "plan_best_first",
+    "plan_result",
+]
 
 #: ``pos[p]`` says what a state is: ``UNSEEN`` (the heap's ``ABSENT``, 0, so
 #: ``np.zeros`` initialises it without touching memory), ``CLOSED``, or the heap's
@@ -142,7 +149,7 @@ def _unmark(pos: I32, seen: I32, count: int) -> None:
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class _Arrays:
+class Arrays:
     """One search's working arrays (:mod:`~gridpilot.plugins.kernels.workspace`)."""
 
     g: F64
@@ -154,7 +161,7 @@ class _Arrays:
     seen: I32  #: the states given a pos, in order (empty: not recorded)
 
     @classmethod
-    def make(cls, capacity: int, kept: bool) -> _Arrays:
+    def make(cls, capacity: int, kept: bool) -> Arrays:
         k1, k2, items, pos = heap_arrays(capacity, capacity)
         g = np.empty(capacity, dtype=np.float64)
         parent = np.empty(capacity, dtype=np.int32)
@@ -168,7 +175,8 @@ class _Arrays:
         return n * per_cell + (n * self.seen.itemsize if len(self.seen) else 0)
 
 
-_KIND = "best_first"
+#: The workspace kind of these arrays (:mod:`~gridpilot.plugins.kernels.workspace`).
+KIND = "best_first"
 
 
 @dataclass(frozen=True, slots=True)
@@ -233,7 +241,7 @@ def best_first_search(
     The outcome owns its arrays; :func:`plan_best_first` instead borrows its thread's
     reused set (:mod:`~gridpilot.plugins.kernels.workspace`) for the search.
     """
-    arrays = _Arrays.make(space.size, False)
+    arrays = Arrays.make(space.size, False)
     return _search(space, budget, arrays, new_counters(), weight=weight,
                    use_heuristic=use_heuristic, deadline_ns=deadline_ns)  # fmt: skip
 
@@ -241,7 +249,7 @@ def best_first_search(
 def _search(
     space: SearchSpace,
     budget: Budget,
-    arrays: _Arrays,
+    arrays: Arrays,
     counters: NDArray[np.int64],
     *,
     weight: float,
@@ -286,7 +294,7 @@ def plan_result(
     :func:`best_first_search`; the space, the counters and the path are added.
     """
     if memory_bytes is None:  # best_first_search's arrays, seen not recorded
-        memory_bytes = _Arrays.make(0, False).nbytes(space.size)
+        memory_bytes = Arrays.make(0, False).nbytes(space.size)
     return search_result(
         outcome.code, outcome.counters, lambda: space.path(outcome.parent, space.goal),
         memory_bytes=memory_bytes + space.nbytes + outcome.counters.nbytes + 8,  # + heap size
@@ -310,7 +318,7 @@ def plan_best_first(
     planner.check_problem(problem)
     space = SearchSpace.for_plan(problem)
     n = space.size
-    arrays, kept = workspace.acquire(_KIND, n, _Arrays.make)
+    arrays, kept = workspace.acquire(KIND, n, Arrays.make)
     counters = new_counters()  # TOUCHED: how many of arrays.seen to reset, at any point
     try:
         outcome = _search(space, budget, arrays, counters, weight=weight,
@@ -319,5 +327,5 @@ def plan_best_first(
     finally:
         if kept:
             workspace.release(
-                _KIND, arrays, lambda: _unmark(arrays.pos, arrays.seen, int(counters[TOUCHED]))
+                KIND, arrays, lambda: _unmark(arrays.pos, arrays.seen, int(counters[TOUCHED]))
             )

@@ -56,7 +56,15 @@ from gridpilot.plugins.kernels.slicing import (
 )
 from gridpilot.plugins.kernels.space import SQRT2, SearchSpace, heuristic
 
-__all__ = ["count_jump_path", "fill_jump_path", "jps_search", "plan_jps"]
+__all__ = [
+    "KIND",
+    "Arrays",
+    "count_jump_path",
+    "fill_jump_path",
+    "jps_search",
+    "plan_jps",
+    "unmark",
+]
 
 #: Counter slot after the shared ones: cells the jumps stepped over.
 SCANNED = 4
@@ -301,14 +309,14 @@ def fill_jump_path(parent: I32, cell: I32, node: int, wp: int, out: I64) -> None
 
 
 @njit(cache=True, nogil=True)
-def _unmark(slot_of: I32, cell: I32, nodes: int) -> None:
+def unmark(slot_of: I32, cell: I32, nodes: int) -> None:
     # The reset of a reused set: the node table lists every cell given a slot.
     for i in range(nodes):
         slot_of[cell[i]] = 0
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class _Arrays:
+class Arrays:
     """One search's arrays (module docstring): ``slot_of`` per cell, the rest per node."""
 
     slot_of: I32
@@ -321,7 +329,7 @@ class _Arrays:
     pos: I32
 
     @classmethod
-    def make(cls, capacity: int, kept: bool) -> _Arrays:
+    def make(cls, capacity: int, kept: bool) -> Arrays:
         # kept or not, the node table already lists the touched cells
         slot_of = np.zeros(capacity, dtype=np.int32)
         cell = np.empty(capacity, dtype=np.int32)
@@ -337,7 +345,8 @@ class _Arrays:
         return n * sum(int(a.itemsize) for a in arrays)
 
 
-_KIND = "jps"
+#: The workspace kind of these arrays (:mod:`~gridpilot.plugins.kernels.workspace`).
+KIND = "jps"
 
 
 def plan_jps(planner: Planner, problem: Problem, budget: Budget) -> PlanResult:
@@ -350,19 +359,19 @@ def plan_jps(planner: Planner, problem: Problem, budget: Budget) -> PlanResult:
     planner.check_problem(problem)
     space = SearchSpace.for_plan(problem)
     n = space.size
-    arrays, kept = workspace.acquire(_KIND, n, _Arrays.make)
+    arrays, kept = workspace.acquire(KIND, n, Arrays.make)
     counters = new_counters(1)  # counters[3]: the nodes, that is the cells to reset
     try:
         return _search(space, budget, deadline, arrays, counters)
     finally:
         if kept:
             workspace.release(
-                _KIND, arrays, lambda: _unmark(arrays.slot_of, arrays.cell, int(counters[3]))
+                KIND, arrays, lambda: unmark(arrays.slot_of, arrays.cell, int(counters[3]))
             )
 
 
 def _search(
-    space: SearchSpace, budget: Budget, deadline: int | None, arrays: _Arrays, counters: I64
+    space: SearchSpace, budget: Budget, deadline: int | None, arrays: Arrays, counters: I64
 ) -> PlanResult:
     # Per-node arrays (see the module docstring): only ``slot_of`` is per cell.
     slot_of, cell, g, parent = arrays.slot_of, arrays.cell, arrays.g, arrays.parent

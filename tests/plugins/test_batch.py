@@ -26,7 +26,7 @@ from gridpilot.plugins.kernels.space import SearchSpace, layout_cache_info
 from gridpilot.plugins.registry import load_registry
 
 REGISTRY = load_registry()
-#: The planners with a compiled batch path, and JPS on the contract's default one.
+#: The planners with a compiled batch path.
 BATCHED = ["astar", "dijkstra", "jps"]
 
 
@@ -42,6 +42,7 @@ def _same_as_single(
     assert outcome.status is m.status, problem
     for key in ("expansions", "generated", "touched", "peak_open"):
         assert outcome.metrics[key] == getattr(m, key), (key, problem)
+    assert outcome.metrics["extras"] == dict(m.extras)  # JPS's scanned cells
     if math.isnan(m.path_cost):
         assert outcome.metrics["path_cost"] is None
     else:
@@ -295,3 +296,35 @@ def test_paths_longer_than_the_batch_buffer_guessed(name: str) -> None:
     for problem, outcome in zip(problems, outcomes, strict=True):
         assert isinstance(outcome, PlanOutcome) and outcome.status is Status.FOUND
         _same_as_single(planner, problem, outcome, Budget())
+
+
+@pytest.mark.parametrize(
+    ("name", "budget"),
+    [
+        ("arastar", Budget()),  # no batch path: the contract's default, a plan() a query
+        ("astar", Budget(cancelled=lambda: False)),  # a callback: the default path too
+    ],
+    ids=["default-path", "cancellable"],
+)
+def test_the_default_plan_many_is_plan_once_per_query(name: str, budget: Budget) -> None:
+    rng = np.random.default_rng(9)
+    grid = Grid(rng.random((40, 40)) < 0.2)
+    free = np.argwhere(~grid.blocked)
+    picks = free[rng.integers(0, len(free), size=(12, 2))]
+    problems = [Problem(grid, (int(s[1]), int(s[0])), (int(g[1]), int(g[0]))) for s, g in picks]
+    problems.insert(4, Problem(grid, (-1, 0), (3, 3)))
+    planner = _planner(name)
+    out = plan_many(planner, problems, planner.Params(), budget)
+    assert isinstance(out[4], OutOfBoundsError)
+    for problem, outcome in zip(problems, out, strict=True):
+        if problem.start == (-1, 0):
+            continue
+        assert isinstance(outcome, PlanOutcome)
+        assert "plan() call" in outcome.measured["solving_time_ms"]
+        single = plan_once(planner, problem, planner.Params(), budget)
+        assert outcome.status is single.status
+        assert outcome.metrics["expansions"] == single.metrics["expansions"]
+        assert outcome.metrics["path_cost"] == single.metrics["path_cost"]
+    late = plan_many(planner, problems[:3], planner.Params(), budget,
+                     deadline_ns=time.perf_counter_ns())  # fmt: skip
+    assert all(isinstance(o, BudgetExceededError) for o in late)

@@ -32,8 +32,7 @@ def test_batch_results_are_the_harness_figures_of_each_query(
         assert reply.status_code == 200, reply.text
         body = reply.json()
         assert body["measured"]["memory_kb"] == ACCOUNTED  # no second run
-        if name == "astar":
-            assert "batch kernel" in body["measured"]["solving_time_ms"]
+        assert "batch kernel" in body["measured"]["solving_time_ms"]
         planner = load_registry().get(name)
         for sc, result in zip(scens, body["results"], strict=True):
             problem = Problem(grid, sc.start, sc.goal)
