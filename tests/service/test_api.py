@@ -57,16 +57,22 @@ def test_plan_inline_rows(client: InProcess) -> None:
     assert metrics["path_cost"] == pytest.approx(13.0)  # along row 0, down column 9
     assert metrics["path_length"] == len(body["path"])
     assert metrics["expansions"] > 0 and metrics["solving_time_ms"] > 0
-    # One run by default: no memory figure, and the reply says how each one was had.
-    assert metrics["memory_kb"] is None
+    # One run by default; A*'s kernel accounts for its working arrays, so memory needs
+    # no second run, and the reply says how each figure was had.
+    assert metrics["memory_kb"] > 0
     assert "one plan() call" in body["measured"]["solving_time_ms"]
-    assert "not measured" in body["measured"]["memory_kb"]
+    assert "own accounting" in body["measured"]["memory_kb"]
+    assert "no further run" in body["measured"]["memory_kb"]
     assert body["selection"]["method"] == "explicit"
     assert body["map"] is None
 
 
 def test_plan_measures_memory_when_asked(client: InProcess) -> None:
-    body = client.post("/v1/plan", json=plan_body(measure_memory=True)).json()
+    # RTAA* keeps no account of its memory: none by default, a tracemalloc run if asked.
+    plain = client.post("/v1/plan", json=plan_body(planner="rtaastar")).json()
+    assert plain["metrics"]["memory_kb"] is None
+    assert "not measured" in plain["measured"]["memory_kb"]
+    body = client.post("/v1/plan", json=plan_body(planner="rtaastar", measure_memory=True)).json()
     assert body["metrics"]["memory_kb"] > 0
     assert "tracemalloc" in body["measured"]["memory_kb"]
 
