@@ -151,8 +151,9 @@ def fit_dynamic(rows: Iterable[Mapping[str, Any]], *, source: str) -> DynamicRul
     return DynamicRule(MappingProxyType(ranking), MappingProxyType(medians), source)
 
 
-# Fitted by `python -m gridpilot.benchmarks.dynamic fit` on the committed sweep (the full
-# unknown-terrain rows behind docs/dynamic/README.md; CPU milliseconds).
+# Fitted by `python -m gridpilot.benchmarks.dynamic fit` on the unknown-terrain rows of
+# the full sweep behind docs/dynamic/README.md (its "How to reproduce" re-runs it in
+# about four minutes); CPU milliseconds.
 DEFAULT_DYNAMIC_RULE = DynamicRule(
     ranking=MappingProxyType(
         {
