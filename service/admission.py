@@ -50,7 +50,10 @@ class Admission:
         self._users[who] = self._users.get(who, 0) + 1
         try:
             try:
-                await asyncio.wait_for(slot.acquire(), self.wait_s)
+                if slot.locked():  # wait_for wraps the wait in a task: only when waiting
+                    await asyncio.wait_for(slot.acquire(), self.wait_s)
+                else:
+                    await slot.acquire()  # free: returns at once
             except TimeoutError:
                 raise TooManyPlansError(
                     f"this client already runs {self.limit} plan(s) at once and none finished "
