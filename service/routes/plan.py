@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from fastapi import APIRouter, Response
+from fastapi import APIRouter, Request, Response
 
 from gridpilot.selector.planning import selection_json
 from gridpilot.service import planning
 from gridpilot.service.auth import PlanKey
+from gridpilot.service.bodies import body_schema, read_model
 from gridpilot.service.deps import StateDep
 from gridpilot.service.replies import encode_reply
 from gridpilot.service.routes.responses import problems
@@ -24,12 +25,15 @@ router = APIRouter(prefix="/v1", tags=["plan"])
     response_model=PlanResponse,
     summary="Plan a path",
     responses=problems(401, 403, 404, 413, 415, 422, 429, 500, 503, 504),
+    # Read by read_model: one pass of pydantic-core over the bytes (service/bodies.py).
+    openapi_extra=body_schema(PlanRequest),
 )
-async def plan(body: PlanRequest, state: StateDep, caller: PlanKey) -> Response:
+async def plan(request: Request, state: StateDep, caller: PlanKey) -> Response:
     """Plan from start to goal with the named planner, or the selector's pick for the
     priority. Unreachable goals are a normal reply with ``status: no_path``. By default
     the planner runs once; ``measured`` says how each figure was obtained. Each key (or
     keyless address) runs a bounded number of plans at once."""
+    body = await read_model(request, PlanRequest)
     limit_ms = planning.time_limit(state, body.time_limit_ms)
     async with state.admission.admit(caller):
         reply = await planning.plan(state, body)
