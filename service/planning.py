@@ -34,28 +34,28 @@ __all__ = [
 _OFFLOAD_CELLS = 250_000
 
 
-_VALID = np.zeros(256, dtype=np.bool_)
-_BLOCKED = np.zeros(256, dtype=np.bool_)
-_VALID[[ord(c) for c in ".#@"]] = True
-_BLOCKED[[ord(c) for c in "#@"]] = True
+_ROW_CHARS = b".#@"
+_FREE = ord(".")
 
 
 def _rows_fast(rows: list[str], max_cells: int) -> Grid | None:
-    # The hot path of inline plans: one join and two table look-ups over all cells.
+    # The hot path of inline plans: one join, a check that every byte is one of
+    # ".#@" (bytes.translate deletes them all), one comparison over the cells.
     # Anything unusual (ragged rows, odd characters, too many cells) returns None and
     # the full parser reports it with its line and column.
     if not rows or not rows[0]:
         return None
     width = len(rows[0])
-    if width * len(rows) > max_cells or any(len(r) != width for r in rows):
+    if width * len(rows) > max_cells or not all(map(width.__eq__, map(len, rows))):
         return None
     try:
-        data = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8)
+        text = "".join(rows).encode("ascii")
     except UnicodeEncodeError:
         return None
-    if not _VALID[data].all():
+    if text.translate(None, _ROW_CHARS):
         return None
-    return Grid(_BLOCKED[data].reshape(len(rows), width))
+    data = np.frombuffer(text, dtype=np.uint8)
+    return Grid((data != _FREE).reshape(len(rows), width))
 
 
 def decode_grid(spec: RowsGrid | BitsGrid, *, max_cells: int) -> Grid:
