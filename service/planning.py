@@ -1,8 +1,17 @@
 """From a plan request to a reply: resolve the grid, check the problem, choose the
-planner, hand the job to the worker pool, shape the outcome. No algorithm logic."""
+planner, run it where it may run, shape the outcome. No algorithm logic.
+
+A small plan (at most ``loop_plan_cells`` cells, a planner that declares
+``Execution.THREAD``, one run without a memory run) runs on the event loop: such a
+search takes tens of microseconds, less than the hop to a planning thread and back.
+Its time limit there is ``loop_plan_ms``; a search that needs more is run again on
+a planning thread with what is left of the request's limit, so the loop is never
+held longer than that (plus one slice of the planner's work).
+"""
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -10,9 +19,11 @@ from starlette.concurrency import run_in_threadpool
 
 from gridpilot.benchmarks.db.grids import to_grid
 from gridpilot.benchmarks.db.owners import get_map
-from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.capabilities import Execution
+from gridpilot.plugins.contract import Problem, Status
 from gridpilot.plugins.formats import grid_from_rows
 from gridpilot.plugins.grid import Grid
+from gridpilot.plugins.harness import PlanOutcome
 from gridpilot.selector import Decision, PaperSelector, Selector
 from gridpilot.selector.planning import PlanReport
 from gridpilot.service.executor import PlanTask
@@ -25,6 +36,7 @@ __all__ = [
     "load_map",
     "plan",
     "resolve_problem",
+    "run_task",
     "select",
     "selector_for",
     "time_limit",
@@ -145,6 +157,42 @@ def time_limit(state: ServiceState, requested: float | None) -> float:
     return requested
 
 
+def _on_loop(state: ServiceState, task: PlanTask) -> bool:
+    return (
+        task.measure == "once"
+        and not task.memory
+        and task.problem.grid.cells <= state.settings.loop_plan_cells
+        and state.executor.mode(task.planner) is Execution.THREAD
+    )
+
+
+def _limited(task: PlanTask, time_limit_ms: float) -> PlanTask:
+    # Spelled out: dataclasses.replace inspects the fields on every call.
+    return PlanTask(
+        task.planner, task.problem, task.params, time_limit_ms, task.max_expansions,
+        task.measure, task.memory, task.packed,
+    )  # fmt: skip
+
+
+async def run_task(state: ServiceState, task: PlanTask) -> PlanOutcome:
+    """Run ``task``: a small one on the event loop, any other where its planner
+    declares it may run (see the module docstring)."""
+    if not _on_loop(state, task):
+        return await state.executor.run(task)
+    started = time.perf_counter_ns()
+    slice_ms = min(task.time_limit_ms, state.settings.loop_plan_ms)
+    outcome = state.executor.run_sync(_limited(task, slice_ms))
+    if outcome.status is not Status.BUDGET_EXHAUSTED or slice_ms >= task.time_limit_ms:
+        return outcome
+    limit = task.max_expansions
+    if limit is not None and int(outcome.metrics.get("expansions") or 0) >= limit:
+        return outcome  # the expansion limit ended it, not the loop's slice
+    left_ms = task.time_limit_ms - (time.perf_counter_ns() - started) / 1e6
+    if left_ms <= 0:
+        return outcome
+    return await state.executor.run(_limited(task, left_ms))
+
+
 async def plan(state: ServiceState, request: PlanRequest) -> dict[str, Any]:
     """Run the request; returns the reply (see ``PlanResponse``), its path still an
     array: encode it with :func:`gridpilot.service.encoding.json_response`."""
@@ -163,7 +211,7 @@ async def plan(state: ServiceState, request: PlanRequest) -> dict[str, Any]:
         memory=request.measure_memory,
         packed=packed,
     )
-    outcome = await state.executor.run(task)
+    outcome = await run_task(state, task)
     state.telemetry.plans.labels(name, outcome.status).inc()
     reply = PlanReport.of(name, outcome, decision).to_json(path_as_array=True)
     reply["map"] = ref.model_dump() if ref is not None else None

@@ -49,6 +49,23 @@ class Settings(BaseSettings):
         le=256,
         description="Threads for planners that declare Execution.THREAD (in-process).",
     )
+    loop_plan_cells: int = Field(
+        16_384,
+        ge=0,
+        description=(
+            "A plan on a grid of at most this many cells, by a planner that declares "
+            "Execution.THREAD, runs on the event loop: the hop to a thread costs more than "
+            "such a search (0: always a thread)."
+        ),
+    )
+    loop_plan_ms: float = Field(
+        2.0,
+        gt=0,
+        description=(
+            "How long a plan on the event loop may search; one that needs longer is run "
+            "again on a planning thread with the rest of its time limit."
+        ),
+    )
     max_batch_queries: int = Field(
         10_000, ge=1, description="Most queries one POST /v1/maps/{id}/plans may hold."
     )

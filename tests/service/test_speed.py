@@ -4,11 +4,19 @@ refused while compiling, which selector decided, and the pool sizes in /metrics.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
-from service_helpers import InProcess, assert_problem, scenarios_for, upload_map_file
+from service_helpers import (
+    InProcess,
+    assert_problem,
+    make_settings,
+    scenarios_for,
+    upload_map_file,
+)
 
 from gridpilot.plugins.capabilities import Execution
 from gridpilot.plugins.contract import Budget, Problem
@@ -16,6 +24,7 @@ from gridpilot.plugins.formats import read_movingai_map
 from gridpilot.plugins.grid import Grid
 from gridpilot.plugins.harness import measure
 from gridpilot.plugins.registry import load_registry
+from gridpilot.service.app import create_app
 from gridpilot.service.warmup import COMPILING
 
 pytest_plugins = ["service_fixtures"]
@@ -159,3 +168,70 @@ def test_metrics_show_the_pool_sizes(client: InProcess) -> None:
 def test_floor_route_answers_a_constant(client: InProcess) -> None:
     first = client.post("/v1/floor", json={"anything": 1})
     assert first.status_code == 200 and first.content == client.post("/v1/floor").content
+
+
+@pytest.fixture(scope="module")
+def short_loop(tmp_path_factory: pytest.TempPathFactory) -> Iterator[InProcess]:
+    """An app whose event-loop plans may search for a microsecond only."""
+    settings = make_settings(tmp_path_factory.mktemp("loop"), loop_plan_ms=0.001)
+    wrapper = InProcess(create_app(settings))
+    yield wrapper
+    wrapper.close()
+
+
+def _threaded_runs(client: InProcess, body: dict[str, Any]) -> tuple[dict[str, Any], int]:
+    """The reply to ``body`` and how many runs went to a planning thread for it."""
+    executor = client.app.state.gridpilot.executor
+    calls = []
+    run = executor.run
+
+    async def counting(task: Any) -> Any:
+        calls.append(task)
+        return await run(task)
+
+    executor.run = counting
+    try:
+        reply = client.post("/v1/plan", json=body)
+    finally:
+        del executor.run
+    assert reply.status_code == 200, reply.text
+    return reply.json(), len(calls)
+
+
+def _walled_in(side: int) -> dict[str, Any]:
+    blocked = np.zeros((side, side), dtype=bool)
+    blocked[side - 3, side - 3 :] = blocked[side - 3 :, side - 3] = True
+    return {
+        "grid": {"width": side, "height": side, "bits": Grid(blocked).to_bits()},
+        "start": {"x": 0, "y": 0},
+        "goal": {"x": side - 1, "y": side - 1},
+        "planner": "astar",
+    }
+
+
+def test_a_small_plan_runs_on_the_event_loop(short_loop: InProcess) -> None:
+    tiny = {"grid": {"rows": ["...."]}, "start": {"x": 0, "y": 0}, "goal": {"x": 3, "y": 0},
+            "planner": "astar"}  # fmt: skip
+    reply, threaded = _threaded_runs(short_loop, tiny)
+    assert reply["status"] == "found" and threaded == 0
+    # Asked for a memory run or the paper protocol, it goes to a thread.
+    _, threaded = _threaded_runs(short_loop, tiny | {"measure_memory": True})
+    assert threaded == 1
+
+
+def test_a_plan_over_the_loop_cell_limit_runs_on_a_thread(short_loop: InProcess) -> None:
+    limit = short_loop.app.state.gridpilot.settings.loop_plan_cells
+    side = int(limit**0.5) + 1
+    reply, threaded = _threaded_runs(short_loop, _walled_in(side))
+    assert reply["status"] == "no_path" and threaded == 1
+
+
+def test_a_loop_plan_that_needs_longer_finishes_on_a_thread(short_loop: InProcess) -> None:
+    # About 16,000 expansions: more than one slice, so the loop's microsecond ends it
+    # there, and a thread runs it again to its answer (not budget_exhausted).
+    side = int(short_loop.app.state.gridpilot.settings.loop_plan_cells**0.5)
+    reply, threaded = _threaded_runs(short_loop, _walled_in(side))
+    assert reply["status"] == "no_path" and threaded == 1
+    # An expansion limit that ends the loop's run is the answer; no second run.
+    reply, threaded = _threaded_runs(short_loop, _walled_in(side) | {"max_expansions": 50})
+    assert reply["status"] == "budget_exhausted" and threaded == 0
