@@ -8,7 +8,7 @@ from pathlib import Path
 from pydantic import Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from gridpilot.benchmarks.db.base import default_database_url
+from gridpilot.benchmarks.database_url import default_database_url
 
 __all__ = ["Settings"]
 

@@ -8,7 +8,6 @@ schema is owned by the Alembic migrations in ``migrations/`` (see
 
 from __future__ import annotations
 
-import os
 from datetime import UTC, datetime
 from typing import Any
 
@@ -16,6 +15,12 @@ from sqlalchemy import MetaData, event
 from sqlalchemy.engine import URL, Engine, make_url
 from sqlalchemy.orm import DeclarativeBase, Session, sessionmaker
 from sqlalchemy.pool import StaticPool
+
+from gridpilot.benchmarks.database_url import (
+    DATABASE_URL_ENV,
+    DEFAULT_SQLITE_FILE,
+    default_database_url,
+)
 
 __all__ = [
     "DATABASE_URL_ENV",
@@ -27,9 +32,6 @@ __all__ = [
     "utc_iso",
     "utcnow",
 ]
-
-DATABASE_URL_ENV = "GRIDPILOT_DATABASE_URL"
-DEFAULT_SQLITE_FILE = "gridpilot.sqlite3"
 
 #: Constraint names are spelled out so that migrations can drop or alter them by
 #: name on every backend (SQLite batch mode needs names to recreate tables).
@@ -58,14 +60,6 @@ def utc_iso(moment: datetime | None) -> str | None:
     if moment is None:
         return None
     return (moment if moment.tzinfo is not None else moment.replace(tzinfo=UTC)).isoformat()
-
-
-def default_database_url() -> str:
-    """``GRIDPILOT_DATABASE_URL`` if set, else a SQLite file in the working directory."""
-    url = os.environ.get(DATABASE_URL_ENV, "").strip()
-    if url:
-        return url
-    return f"sqlite:///{DEFAULT_SQLITE_FILE}"
 
 
 def _normalise(url: str | URL) -> URL:
