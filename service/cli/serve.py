@@ -84,9 +84,11 @@ def exposure_problem(host: str, *, keys: int, insecure: bool) -> str | None:
 
 
 def serve(args: argparse.Namespace) -> int:
+    # Only what reading the settings and listening need: the application itself is
+    # imported and built behind the open port (service/boot.py).
     import uvicorn
 
-    from gridpilot.service.app import create_app
+    from gridpilot.service.boot import BootApp
     from gridpilot.service.keys import KeyRing
     from gridpilot.service.settings import Settings
 
@@ -114,9 +116,9 @@ def serve(args: argparse.Namespace) -> int:
     if not keys.enabled and not _is_loopback(settings.host):
         log.warning("listening on %s with no API keys (--insecure)", settings.host)
     _log_to_stderr(args.log_level)
-    app = create_app(settings)
+    boot = BootApp(lambda: _build(settings))
     config = uvicorn.Config(
-        app,
+        boot,
         host=settings.host,
         port=settings.port,
         log_level=args.log_level,
@@ -125,17 +127,29 @@ def serve(args: argparse.Namespace) -> int:
         timeout_keep_alive=30,
         timeout_graceful_shutdown=max(1, round(settings.shutdown_grace_s)),
     )
-    _draining_server(config, app.state.drain).run()
+    server = _draining_server(config, boot)
+    boot.on_failure = lambda: setattr(server, "should_exit", True)
+    server.run()
+    if boot.failure is not None:
+        print(f"gridpilot serve: the service failed to start: {boot.failure}", file=sys.stderr)
+        return 1
     return 0
 
 
-def _draining_server(config: Any, drain: Any) -> Any:
+def _build(settings: Any) -> tuple[Any, Any]:
+    from gridpilot.service.app import create_app
+
+    app = create_app(settings)
+    return app, app.state.drain
+
+
+def _draining_server(config: Any, boot: Any) -> Any:
     """uvicorn's server, telling the app to refuse new requests on the exit signal."""
     import uvicorn
 
     class DrainingServer(uvicorn.Server):
         def handle_exit(self, sig: int, frame: FrameType | None) -> None:
-            drain.start()
+            boot.drain()
             super().handle_exit(sig, frame)
 
     return DrainingServer(config)
