@@ -83,12 +83,19 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
             "or start with GRIDPILOT_MIGRATE=true",
             head_revision(),
         )
-    pool = WorkerPool(settings.workers, extra_planners=settings.extra_planners, warm=settings.warm)
     warmup = Warmup(
         registry,
         enabled=settings.warm,
         processes=os.cpu_count() or 1,
         extra_planners=settings.extra_planners,
+    )
+    pool = WorkerPool(
+        settings.workers,
+        spares=settings.spare_workers,
+        extra_planners=settings.extra_planners,
+        warm=settings.warm,
+        # New workers and spares are spawned only once the kernels are warm (below).
+        quiet=warmup.wait,
     )
     if warmup.enabled and kernel_cache_is_cold():
         log.warning(
@@ -96,8 +103,9 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
             "/healthz answers now, /readyz tells the progress",
             FIRST_COMPILE_S,
         )
-    # The worker processes are spawned before the compile threads start: spawning
-    # while a thread compiles kernels crashed the service process twice in the tests.
+    # The worker processes (and the spares) are spawned before the compile threads
+    # start: spawning while a thread compiles kernels crashed the service process
+    # twice in the tests. Later replacements wait for the warm-up to end (quiet).
     fresh = pool.spawn_all()
     warmup.start()
     threading.Thread(
@@ -154,10 +162,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.sweep_jobs = SweepJobs(state.engine)
         await run_in_threadpool(app.state.sweep_jobs.resume_interrupted)
         log.info(
-            "gridpilot accepting connections: %d planners, %d threads, %d workers, database %s",
+            "gridpilot accepting connections: %d planners, %d threads, %d workers "
+            "(and %d spare), database %s",
             len(state.registry.planners),
             state.executor.threads,
             state.pool.size,
+            state.pool.spares,
             state.engine.url.render_as_string(hide_password=True),
         )
         supervisor = asyncio.create_task(supervise(state.pool))

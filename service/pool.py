@@ -6,6 +6,14 @@ A request borrows an idle worker, sends it the job and waits at most
 the background, and the request ends as :class:`BudgetExceededError` (504). The
 waiting happens in a small thread pool (pipes polled with a timeout), so the event
 loop never blocks and the pool works under any event loop (uvicorn, test clients).
+
+Starting a worker takes seconds (a fresh interpreter importing numpy, numba and the
+planners), so the pool keeps ``spares`` warm workers beside its ``size``: a worker
+that dies or is killed is replaced by a spare at once, and a new spare is started
+in the background. New processes are only spawned once ``quiet()`` returns (the
+service passes the kernel warm-up's wait: two unexplained crashes of the service
+process came when workers were spawned while its threads compiled kernels), so
+every process the pool needs during that phase is spawned before it begins.
 """
 
 from __future__ import annotations
@@ -18,7 +26,8 @@ import multiprocessing
 import queue
 import threading
 import time
-from collections.abc import Sequence
+from collections import deque
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
@@ -64,11 +73,16 @@ class WorkerPool:
         self,
         size: int,
         *,
+        spares: int = 1,
         extra_planners: Sequence[str] = (),
         warm: bool = True,
         start_timeout_s: float = 600.0,
+        quiet: Callable[[], object] = lambda: None,
     ) -> None:
         self.size = size
+        #: Warm workers kept ready to replace a lost one (see the module docstring).
+        self.spares = spares
+        self._quiet = quiet
         self._extra = tuple(extra_planners)
         self._warm = warm
         self._start_timeout_s = start_timeout_s
@@ -76,6 +90,8 @@ class WorkerPool:
         self._ctx = multiprocessing.get_context("spawn")
         self._idle: queue.SimpleQueue[_Worker] = queue.SimpleQueue()
         self._workers: set[_Worker] = set()
+        self._spare: deque[_Worker] = deque()
+        self._spares_starting = 0
         self._lock = threading.Lock()
         self._threads = ThreadPoolExecutor(max_workers=4 * size + 4, thread_name_prefix="plan")
         self._closed = False
@@ -109,16 +125,21 @@ class WorkerPool:
         self.warm_report = dict(worker.warm_report)
 
     def spawn_all(self) -> list[_Worker]:
-        """Start every worker process, without waiting for it (see :meth:`start`)."""
-        return [self._spawn() for _ in range(self.size)]
+        """Start every worker and spare process, without waiting (see :meth:`start`)."""
+        return [self._spawn() for _ in range(self.size + self.spares)]
 
     def start(self, fresh: list[_Worker] | None = None) -> None:
-        """Wait until each worker (spawned now, or by :meth:`spawn_all`) is warm (blocking)."""
-        for worker in fresh if fresh is not None else self.spawn_all():
+        """Wait until each process (spawned now, or by :meth:`spawn_all`) is warm
+        (blocking): the first ``size`` serve, the rest are the spares."""
+        for i, worker in enumerate(fresh if fresh is not None else self.spawn_all()):
             self._await_ready(worker)
             with self._lock:
-                self._workers.add(worker)
-            self._idle.put(worker)
+                if i < self.size:
+                    self._workers.add(worker)
+                else:
+                    self._spare.append(worker)
+            if i < self.size:
+                self._idle.put(worker)
 
     def _kill(self, worker: _Worker) -> None:
         if worker.process.is_alive():
@@ -129,13 +150,66 @@ class WorkerPool:
             self._workers.discard(worker)
 
     def _retire(self, worker: _Worker) -> None:
-        """Kill ``worker`` and start one replacement (once, however many callers notice)."""
+        """Kill ``worker`` and replace it (once, however many callers notice): by a
+        spare at once if one is ready, else by a new process started in the background."""
         with self._lock:
             known = worker in self._workers
             self._workers.discard(worker)
         self._kill(worker)
-        if known:
+        if known and not self._swap_in_spare():
             self._replace_later()
+
+    def _swap_in_spare(self) -> bool:
+        while True:
+            with self._lock:
+                if self._closed or not self._spare:
+                    return False
+                spare = self._spare.popleft()
+                alive = spare.process.is_alive()
+                if alive:
+                    self._workers.add(spare)
+                    self.restarts += 1
+            if alive:
+                self._idle.put(spare)
+                log.info("spare worker %d took over; starting a new spare", spare.pid)
+                self._refill_spares()
+                return True
+            self._kill(spare)  # died while waiting: try the next one
+            self._refill_spares()
+
+    def _refill_spares(self) -> None:
+        """Start spares in the background until ``spares`` are ready or starting."""
+        with self._lock:
+            missing = self.spares - len(self._spare) - self._spares_starting
+            if self._closed or missing <= 0:
+                return
+            self._spares_starting += missing
+        for _ in range(missing):
+            threading.Thread(target=self._start_spare, name="gridpilot-spare", daemon=True).start()
+
+    def _start_spare(self) -> None:
+        try:
+            for attempt in range(5):
+                self._quiet()
+                if self._closed:
+                    return
+                try:
+                    spare = self._spawn()
+                    self._await_ready(spare)
+                except Exception:
+                    log.exception("starting a spare worker failed (attempt %d)", attempt + 1)
+                    time.sleep(1.0 + attempt)
+                    continue
+                with self._lock:
+                    keep = not self._closed
+                    if keep:
+                        self._spare.append(spare)
+                if not keep:
+                    self._kill(spare)
+                return
+        finally:
+            with self._lock:
+                self._spares_starting -= 1
 
     def _replace_later(self) -> None:
         with self._lock:
@@ -150,6 +224,7 @@ class WorkerPool:
 
         def attempt_replacement() -> None:
             for attempt in range(5):
+                self._quiet()
                 if self._closed:
                     return
                 try:
@@ -174,7 +249,8 @@ class WorkerPool:
         """Stop every worker (politely, then by force)."""
         with self._lock:
             self._closed = True
-            workers = list(self._workers)
+            workers = list(self._workers) + list(self._spare)
+            self._spare.clear()
         for worker in workers:
             with contextlib.suppress(OSError):
                 worker.conn.send(None)
@@ -189,9 +265,17 @@ class WorkerPool:
         calls this a few times a second); returns how many were found."""
         with self._lock:
             dead = [w for w in self._workers if not w.process.is_alive()]
+            dead_spares = [w for w in self._spare if not w.process.is_alive()]
+            for spare in dead_spares:
+                self._spare.remove(spare)
         for worker in dead:
             log.warning("planning worker %d died: replacing it", worker.pid)
             self._retire(worker)
+        for spare in dead_spares:
+            log.warning("spare worker %d died: starting another", spare.pid)
+            self._kill(spare)
+        if dead_spares:
+            self._refill_spares()
         return len(dead)
 
     # -- state -------------------------------------------------------------------
@@ -205,6 +289,17 @@ class WorkerPool:
     def pids(self) -> list[int]:
         with self._lock:
             return sorted(w.pid for w in self._workers)
+
+    @property
+    def spares_ready(self) -> int:
+        """Spare workers warm and waiting."""
+        with self._lock:
+            return sum(1 for w in self._spare if w.process.is_alive())
+
+    @property
+    def spare_pids(self) -> list[int]:
+        with self._lock:
+            return sorted(w.pid for w in self._spare)
 
     # -- work --------------------------------------------------------------------
 

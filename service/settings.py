@@ -43,6 +43,15 @@ class Settings(BaseSettings):
         le=64,
         description="Worker processes for planners that declare Execution.PROCESS.",
     )
+    spare_workers: int = Field(
+        1,
+        ge=0,
+        le=16,
+        description=(
+            "Warm worker processes kept ready beside WORKERS: one that dies or is killed "
+            "is replaced by a spare at once (a new process takes seconds to start)."
+        ),
+    )
     plan_threads: int = Field(
         default_factory=_default_threads,
         ge=1,

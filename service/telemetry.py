@@ -49,9 +49,14 @@ class Telemetry:
         self.workers_alive = Gauge(
             "gridpilot_workers_alive", "Planning worker processes alive.", registry=self.registry
         )
+        self.workers_spare = Gauge(
+            "gridpilot_workers_spare",
+            "Spare planning worker processes warm and ready to replace a lost one.",
+            registry=self.registry,
+        )
         self.pool_size = Gauge(
             "gridpilot_executor_pool_size",
-            "Configured size of the planning pools, by kind (thread, process).",
+            "Configured size of the planning pools, by kind (thread, process, spare).",
             ["kind"],
             registry=self.registry,
         )

@@ -80,10 +80,13 @@ async def readyz(request: Request) -> Response:
         f"{state.pool.size} worker processes for process planners"
     )
     alive = state.pool.alive
-    # Dead workers leave the count at once (the supervisor retires them); replacements
-    # are named until they are warm, so the figure is never better than the truth.
-    checks["workers"] = f"{alive} of {state.pool.size} alive" + (
-        f", {state.pool.replacing} being replaced" if state.pool.replacing else ""
+    # Dead workers leave the count at once (the supervisor retires them, and a spare
+    # takes over); replacements are named until they are warm, so the figure is never
+    # better than the truth.
+    checks["workers"] = (
+        f"{alive} of {state.pool.size} alive"
+        + (f", {state.pool.replacing} being replaced" if state.pool.replacing else "")
+        + f"; {state.pool.spares_ready} of {state.pool.spares} spare ready"
     )
     if alive == 0:
         failures.append("no planning worker is alive")
@@ -120,8 +123,10 @@ async def metrics(request: Request) -> Response:
         return Response(b"", media_type=CONTENT_TYPE_LATEST)
     state.telemetry.worker_restarts.set(state.pool.restarts)
     state.telemetry.workers_alive.set(state.pool.alive)
+    state.telemetry.workers_spare.set(state.pool.spares_ready)
     state.telemetry.pool_size.labels("thread").set(state.executor.threads)
     state.telemetry.pool_size.labels("process").set(state.pool.size)
+    state.telemetry.pool_size.labels("spare").set(state.pool.spares)
     state.telemetry.compiling.set(len(state.warmup.pending))
     return Response(generate_latest(state.telemetry.registry), media_type=CONTENT_TYPE_LATEST)
 

@@ -79,12 +79,15 @@ class InProcess:
 
 
 def wait_until_warm(app: FastAPI, timeout: float = 600) -> None:
-    """Block until the app's planners are compiled and its worker pool is up (the
-    lifespan starts both in the background)."""
+    """Block until the app's planners are compiled and its worker pool is up, spares
+    included (the lifespan starts them all in the background)."""
     state = app.state.gridpilot
     assert state.warmup.wait(timeout), "planners did not finish compiling"
     deadline = time.monotonic() + timeout
-    while state.pool.alive < state.pool.size and time.monotonic() < deadline:
+    pool = state.pool
+    while (pool.alive < pool.size or pool.spares_ready < pool.spares) and (
+        time.monotonic() < deadline
+    ):
         time.sleep(0.05)
 
 

@@ -11,6 +11,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -28,6 +29,7 @@ from gridpilot.plugins.builtin.arastar import MAX_PASSES, ARAStarPlanner
 from gridpilot.plugins.errors import BudgetExceededError
 from gridpilot.plugins.grid import Grid
 from gridpilot.service.app import create_app
+from gridpilot.service.pool import WorkerPool
 from gridpilot.service.replies import encode_reply, trim_solutions
 
 ROWS = ["....#", ".##.#", "....."]
@@ -221,18 +223,45 @@ def test_a_dead_idle_worker_is_retired_within_1s_and_requests_still_succeed(
     client = InProcess(create_app(make_settings(tmp_path, workers=2, warm=False)))
     try:
         pool = client.app.state.gridpilot.pool
-        victim = pool.pids[0]
+        assert pool.spares == 1 and pool.spares_ready == 1  # the default: one warm spare
+        victim, spare = pool.pids[0], pool.spare_pids[0]
         os.kill(victim, signal.SIGKILL)
-        within(1.0, lambda: victim not in pool.pids)
+        # The supervisor retires the dead worker and the spare takes its place.
+        within(1.0, lambda: victim not in pool.pids and pool.alive == 2)
+        assert spare in pool.pids and pool.restarts == 1
         workers = client.get("/readyz").json()["checks"]["workers"]
-        assert workers.startswith("1 of 2 alive") or workers == "2 of 2 alive", workers
+        assert workers.startswith("2 of 2 alive;"), workers
         for _ in range(4):  # none of them meets the dead worker
             reply = client.post("/v1/plan", json={**PLAN, "planner": "astar"})
             assert reply.status_code == 200, reply.text
-        within(120.0, lambda: pool.alive == 2, every=0.2)
-        assert client.get("/readyz").json()["checks"]["workers"] == "2 of 2 alive"
+        # A new spare is started in the background.
+        within(120.0, lambda: pool.spares_ready == 1, every=0.2)
+        assert spare not in pool.spare_pids
+        ready = client.get("/readyz").json()["checks"]["workers"]
+        assert ready == "2 of 2 alive; 1 of 1 spare ready", ready
+        assert "gridpilot_workers_spare 1.0" in client.get("/metrics").text
     finally:
         client.close()
+
+
+def test_no_spare_is_spawned_until_the_pool_is_told_it_is_quiet() -> None:
+    # The service's quiet() waits for the kernel warm-up: no process is spawned while
+    # its threads compile (see service/pool.py).
+    quiet = threading.Event()
+    pool = WorkerPool(1, spares=1, warm=False, quiet=quiet.wait)
+    try:
+        pool.start()
+        victim, spare = pool.pids[0], pool.spare_pids[0]
+        os.kill(victim, signal.SIGKILL)
+        # What the supervisor does a few times a second: the spare is swapped in at once.
+        within(1.0, lambda: pool.replace_dead() == 1 or pool.pids == [spare])
+        assert pool.pids == [spare] and pool.alive == 1
+        time.sleep(0.5)
+        assert pool.spare_pids == []  # the new spare waits for quiet
+        quiet.set()
+        within(120.0, lambda: pool.spares_ready == 1, every=0.2)
+    finally:
+        pool.close()
 
 
 def test_worker_lost_detail_reads_plainly(tmp_path: Path) -> None:
