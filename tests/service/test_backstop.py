@@ -1,10 +1,9 @@
 """Hard limits: a planner that ignores its budget is killed and replaced; a plan over
-its time limit returns in about its limit; /healthz stays fast while plans run."""
+its time limit returns in about its limit; /healthz answers while plans run."""
 
 from __future__ import annotations
 
 import os
-import statistics
 import time
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -107,7 +106,9 @@ def test_plan_over_its_time_limit_returns_in_about_its_limit(server: str) -> Non
 
 
 @pytest.mark.slow
-def test_healthz_answers_fast_while_long_plans_run(server: str) -> None:
+def test_healthz_answers_while_long_plans_run(server: str) -> None:
+    # That it answers, not how fast: its latency under this load is loadbench's row
+    # "/healthz during 4 long plans".
     body = {
         "grid": _big_empty_bits(2000),
         "start": {"x": 0, "y": 0},
@@ -117,18 +118,14 @@ def test_healthz_answers_fast_while_long_plans_run(server: str) -> None:
         "measure_memory": False,
     }
     with httpx.Client(base_url=server, timeout=60) as http, ThreadPoolExecutor(4) as pool:
-        # Four plans of about a second each keep both workers busy for seconds.
+        # Four plans of about a second each keep both planning threads busy for seconds.
         plans = [pool.submit(http.post, "/v1/plan", json=body) for _ in range(4)]
         time.sleep(0.3)
-        latencies: list[float] = []
-        while not all(p.done() for p in plans) and len(latencies) < 40:
-            started = time.perf_counter()
-            assert http.get("/healthz").status_code == 200
-            latencies.append((time.perf_counter() - started) * 1000)
-            time.sleep(0.05)
+        answered = []
+        while not all(p.done() for p in plans) and len(answered) < 10:
+            answered.append(http.get("/healthz").json())
+        plans_outlived_the_checks = not all(p.done() for p in plans)
         results = [p.result() for p in plans]
     assert all(r.status_code == 200 for r in results)
-    assert len(latencies) >= 10, "the plans ended too soon to measure"
-    fast = sum(ms < 50 for ms in latencies)
-    assert fast >= 0.9 * len(latencies), latencies
-    assert statistics.median(latencies) < 50, latencies
+    assert answered == [{"status": "ok"}] * 10
+    assert plans_outlived_the_checks, "the plans ended before /healthz was asked"
