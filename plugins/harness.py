@@ -47,6 +47,35 @@ def _cell(row: NDArray[np.int64]) -> tuple[int, int]:
     return int(row[0]), int(row[1])
 
 
+#: Paths up to this many cells are checked in plain Python: numpy's cost per call,
+#: not per cell, is what the vectorised check spends on them.
+_SHORT_PATH = 16
+
+
+def _short_path_cost(problem: Problem, path: NDArray[np.int64]) -> float | None:
+    # The same checks as below, cell by cell; None at the first doubt, and the
+    # vectorised check then names the fault.
+    grid, movement = problem.grid, problem.movement
+    blocked, width, height = grid.blocked, grid.width, grid.height
+    straight = diagonal = 0
+    px = py = -1
+    for i, (x, y) in enumerate(path.tolist()):
+        if not (0 <= x < width and 0 <= y < height) or blocked[y, x]:
+            return None
+        if i:
+            adx, ady = abs(x - px), abs(y - py)
+            if max(adx, ady) != 1 or (movement is Movement.FOUR and adx + ady != 1):
+                return None
+            if adx and ady:
+                if movement is Movement.OCTILE and (blocked[py, x] or blocked[y, px]):
+                    return None
+                diagonal += 1
+            else:
+                straight += 1
+        px, py = x, y
+    return moves_cost(straight, diagonal)
+
+
 def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") -> float:
     """Cost of ``path`` under the problem's movement model; :class:`PlannerFault` if illegal.
 
@@ -58,6 +87,10 @@ def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") 
         raise PlannerFault(planner, f"path must be a (k, 2) array, got shape {path.shape}")
     if len(path) == 0:
         return 0.0
+    if len(path) <= _SHORT_PATH and path.dtype.kind in "iu":
+        cost = _short_path_cost(problem, path)
+        if cost is not None:
+            return cost
     grid = problem.grid
     xs, ys = path[:, 0], path[:, 1]
     outside = (xs < 0) | (xs >= grid.width) | (ys < 0) | (ys >= grid.height)

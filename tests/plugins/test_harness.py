@@ -7,7 +7,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from numpy.typing import NDArray
 
+from gridpilot.plugins import harness
 from gridpilot.plugins.builtin.astar import AStarPlanner
 from gridpilot.plugins.contract import (
     Budget,
@@ -20,7 +25,7 @@ from gridpilot.plugins.contract import (
 )
 from gridpilot.plugins.errors import BlockedEndpointError, OutOfBoundsError, PlannerFault
 from gridpilot.plugins.formats import grid_from_rows
-from gridpilot.plugins.grid import SQRT2, Movement
+from gridpilot.plugins.grid import SQRT2, Grid, Movement
 from gridpilot.plugins.harness import measure, path_cost, validate_path
 
 # x: 0123
@@ -192,3 +197,31 @@ def test_metrics_as_dict_is_json_ready() -> None:
     d = m.metrics.as_dict()
     assert d["status"] == "no_path" and d["path_cost"] is None and d["memory_kb"] is None
     json.dumps(d, allow_nan=False)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    blocked=arrays(np.bool_, (5, 6)),
+    start=st.tuples(st.integers(-1, 6), st.integers(-1, 5)),
+    steps=st.lists(st.tuples(st.integers(-2, 2), st.integers(-2, 2)), max_size=20),
+    movement=st.sampled_from(list(Movement)),
+)
+def test_short_and_long_paths_are_checked_alike(
+    blocked: NDArray[np.bool_], start: tuple[int, int], steps: list[tuple[int, int]],
+    movement: Movement,
+) -> None:  # fmt: skip
+    # Paths of up to 16 cells are checked cell by cell in Python, longer ones with
+    # numpy: the same walk gets the same cost, or the same fault, either way.
+    walk = np.cumsum(np.array([start, *steps], dtype=np.int64), axis=0)
+    p = Problem(Grid(blocked), (0, 0), (5, 4), movement)
+
+    def outcome(limit: int) -> float | str:
+        old, harness._SHORT_PATH = harness._SHORT_PATH, limit
+        try:
+            return path_cost(p, walk)
+        except PlannerFault as exc:
+            return str(exc)
+        finally:
+            harness._SHORT_PATH = old
+
+    assert outcome(len(walk)) == outcome(0)
