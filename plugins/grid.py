@@ -83,7 +83,8 @@ class Grid:
     """
 
     blocked: NDArray[np.bool_]
-    _hash: str = field(init=False, repr=False)
+    #: The content hash, computed on first use: a plan on an inline grid never needs it.
+    _hash: str = field(init=False, repr=False, default="")
 
     def __post_init__(self) -> None:
         array = np.ascontiguousarray(self.blocked, dtype=np.bool_)
@@ -93,9 +94,6 @@ class Grid:
             array = array.copy()
         array.flags.writeable = False
         object.__setattr__(self, "blocked", array)
-        h = hashlib.sha256(f"{array.shape[1]}x{array.shape[0]}:".encode())
-        h.update(np.packbits(array, axis=None).tobytes())
-        object.__setattr__(self, "_hash", h.hexdigest())
 
     @classmethod
     def from_array(
@@ -134,6 +132,11 @@ class Grid:
     @property
     def content_hash(self) -> str:
         """SHA-256 over the size and the bit-packed cells: same content, same hash."""
+        if not self._hash:
+            array = self.blocked
+            h = hashlib.sha256(f"{array.shape[1]}x{array.shape[0]}:".encode())
+            h.update(np.packbits(array, axis=None).tobytes())
+            object.__setattr__(self, "_hash", h.hexdigest())
         return self._hash
 
     def in_bounds(self, cell: Cell) -> bool:
@@ -187,12 +190,11 @@ class Grid:
         return [row.tobytes().decode("ascii") for row in chars]
 
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, Grid) and other._hash == self._hash
+        return isinstance(other, Grid) and other.content_hash == self.content_hash
 
     def __hash__(self) -> int:
-        return hash(self._hash)
+        return hash(self.content_hash)
 
     def __repr__(self) -> str:
-        return (
-            f"Grid({self.width}x{self.height}, density={self.density:.3f}, hash={self._hash[:12]})"
-        )
+        size, short = f"{self.width}x{self.height}", self.content_hash[:12]
+        return f"Grid({size}, density={self.density:.3f}, hash={short})"
