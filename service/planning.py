@@ -2,9 +2,9 @@
 planner, run it where it may run, shape the outcome. No algorithm logic.
 
 A small plan (at most ``loop_plan_cells`` cells, a planner that declares
-``Execution.THREAD``, one run without a memory run) runs on the event loop: such a
-search takes tens of microseconds, less than the hop to a planning thread and back.
-Its time limit there is ``loop_plan_ms``; a search that needs more is run again on
+``Execution.THREAD`` and was warmed at start, one run without a memory run) runs on
+the event loop: such a search takes tens of microseconds, less than the hop to a
+planning thread and back. Its time limit there is ``loop_plan_ms``; a search that needs more is run again on
 a planning thread with what is left of the request's limit, so the loop is never
 held longer than that (plus one slice of the planner's work).
 """
@@ -158,8 +158,11 @@ def time_limit(state: ServiceState, requested: float | None) -> float:
 
 
 def _on_loop(state: ServiceState, task: PlanTask) -> bool:
+    # Only with the kernels warmed at start: a first call that compiles (seconds)
+    # must not hold the loop.
     return (
-        task.measure == "once"
+        state.settings.warm
+        and task.measure == "once"
         and not task.memory
         and task.problem.grid.cells <= state.settings.loop_plan_cells
         and state.executor.mode(task.planner) is Execution.THREAD
