@@ -4,9 +4,9 @@ planner, run it where it may run, shape the outcome. No algorithm logic.
 A small plan (at most ``loop_plan_cells`` cells, a planner that declares
 ``Execution.THREAD`` and was warmed at start, one run without a memory run) runs on
 the event loop: such a search takes tens of microseconds, less than the hop to a
-planning thread and back. Its time limit there is ``loop_plan_ms``; a search that needs more is run again on
-a planning thread with what is left of the request's limit, so the loop is never
-held longer than that (plus one slice of the planner's work).
+planning thread and back. Its time limit there is ``loop_plan_ms``; a search that
+needs more is run again on a planning thread with what is left of the request's
+limit, so the loop is never held longer than that (plus one slice of its work).
 """
 
 from __future__ import annotations
