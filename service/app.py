@@ -103,9 +103,9 @@ def _start(settings: Settings, telemetry: Telemetry) -> ServiceState:
             "/healthz answers now, /readyz tells the progress",
             FIRST_COMPILE_S,
         )
-    # The worker processes (and the spares) are spawned before the compile threads
-    # start: spawning while a thread compiles kernels crashed the service process
-    # twice in the tests. Later replacements wait for the warm-up to end (quiet).
+    # The worker processes are spawned before the compile threads start: spawning
+    # while a thread compiles kernels crashed the service process twice in the tests.
+    # The spares and later replacements wait for the warm-up to end (quiet).
     fresh = pool.spawn_all()
     warmup.start()
     threading.Thread(

@@ -10,10 +10,10 @@ loop never blocks and the pool works under any event loop (uvicorn, test clients
 Starting a worker takes seconds (a fresh interpreter importing numpy, numba and the
 planners), so the pool keeps ``spares`` warm workers beside its ``size``: a worker
 that dies or is killed is replaced by a spare at once, and a new spare is started
-in the background. New processes are only spawned once ``quiet()`` returns (the
-service passes the kernel warm-up's wait: two unexplained crashes of the service
-process came when workers were spawned while its threads compiled kernels), so
-every process the pool needs during that phase is spawned before it begins.
+in the background. Spares and replacements are only spawned once ``quiet()``
+returns (the service passes the kernel warm-up's wait: two unexplained crashes of
+the service process came when workers were spawned while its threads compiled
+kernels); the workers themselves are spawned before the warm-up begins.
 """
 
 from __future__ import annotations
@@ -125,21 +125,19 @@ class WorkerPool:
         self.warm_report = dict(worker.warm_report)
 
     def spawn_all(self) -> list[_Worker]:
-        """Start every worker and spare process, without waiting (see :meth:`start`)."""
-        return [self._spawn() for _ in range(self.size + self.spares)]
+        """Start every worker process, without waiting for it (see :meth:`start`)."""
+        return [self._spawn() for _ in range(self.size)]
 
     def start(self, fresh: list[_Worker] | None = None) -> None:
-        """Wait until each process (spawned now, or by :meth:`spawn_all`) is warm
-        (blocking): the first ``size`` serve, the rest are the spares."""
-        for i, worker in enumerate(fresh if fresh is not None else self.spawn_all()):
+        """Wait until each worker (spawned now, or by :meth:`spawn_all`) is warm
+        (blocking), then start the spares in the background once ``quiet()`` returns:
+        on a first run they would take cores from the kernels' compilation."""
+        for worker in fresh if fresh is not None else self.spawn_all():
             self._await_ready(worker)
             with self._lock:
-                if i < self.size:
-                    self._workers.add(worker)
-                else:
-                    self._spare.append(worker)
-            if i < self.size:
-                self._idle.put(worker)
+                self._workers.add(worker)
+            self._idle.put(worker)
+        self._refill_spares()
 
     def _kill(self, worker: _Worker) -> None:
         if worker.process.is_alive():

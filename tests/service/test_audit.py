@@ -251,6 +251,11 @@ def test_no_spare_is_spawned_until_the_pool_is_told_it_is_quiet() -> None:
     pool = WorkerPool(1, spares=1, warm=False, quiet=quiet.wait)
     try:
         pool.start()
+        time.sleep(0.5)
+        assert pool.spare_pids == []  # the first spare, too, waits for quiet
+        quiet.set()
+        within(120.0, lambda: pool.spares_ready == 1, every=0.2)
+        quiet.clear()
         victim, spare = pool.pids[0], pool.spare_pids[0]
         os.kill(victim, signal.SIGKILL)
         # What the supervisor does a few times a second: the spare is swapped in at once.
