@@ -5,7 +5,8 @@ the rounds: the floor (``POST /v1/floor``, a constant body of a small plan reply
 size), a 1x4 A* plan, 100x100 A* plans (random, density 0.25, start-goal distance
 about 70), batches of MovingAI scenarios (bucket <= 10) on a 512x512 sample map,
 and ``/healthz`` while four plans run to the server's maximum time limit.
-``--fresh-start`` also times a start with an empty numba cache. The load client is
+``--fresh-start`` also times a start with an empty numba cache. A started server is
+measured once ready and its spare workers are up. The load client is
 a minimal asyncio HTTP/1.1 client (pre-encoded requests on keep-alive connections),
 so the client costs little of the cores it shares with the server. A route the
 server lacks (an older version) is reported as such. ``--help`` for the options.
@@ -281,6 +282,31 @@ def _wait(port: int, path: str, timeout: float, body: Any = None) -> float | Non
     return None
 
 
+def _metric(text: str, name: str) -> float | None:
+    for line in text.splitlines():
+        if line.startswith(name + " "):
+            return float(line.split()[-1])
+    return None
+
+
+def _wait_settled(port: int, timeout: float) -> None:
+    """Wait until the server's spare workers are up: they start after the warm-up,
+    and a process importing numba would share the cores with the first workloads."""
+    started = time.monotonic()
+    while time.monotonic() - started < timeout:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=2) as s:
+                s.sendall(b"GET /metrics HTTP/1.1\r\nHost: bench\r\nConnection: close\r\n\r\n")
+                text = b"".join(iter(lambda: s.recv(65536), b"")).decode(errors="replace")
+        except OSError:
+            text = ""
+        wanted = _metric(text, 'gridpilot_executor_pool_size{kind="spare"}')
+        ready = _metric(text, "gridpilot_workers_spare")
+        if wanted is not None and ready is not None and ready >= wanted:
+            return
+        time.sleep(0.2)
+
+
 def fresh_start(workdir: Path) -> str:
     """Time ``gridpilot serve`` with an empty numba cache: /healthz, then an A* plan."""
     cache = workdir / "numba-cache"
@@ -329,6 +355,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             if _wait(port, "/readyz", 1200) is None:
                 process.kill()
                 raise SystemExit("the server did not become ready")
+            _wait_settled(port, 60)
         try:
             rows = asyncio.run(run(host, port, args))
         finally:
