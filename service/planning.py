@@ -1,8 +1,17 @@
 """From a plan request to a reply: resolve the grid, check the problem, choose the
-planner, hand the job to the worker pool, shape the outcome. No algorithm logic."""
+planner, run it where it may run, shape the outcome. No algorithm logic.
+
+A small plan (at most ``loop_plan_cells`` cells, a planner that declares
+``Execution.THREAD`` and was warmed at start, one run without a memory run) runs on
+the event loop: such a search takes tens of microseconds, less than the hop to a
+planning thread and back. Its time limit there is ``loop_plan_ms``; a search that
+needs more is run again on a planning thread with what is left of the request's
+limit, so the loop is never held longer than that (plus one slice of its work).
+"""
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -10,9 +19,11 @@ from starlette.concurrency import run_in_threadpool
 
 from gridpilot.benchmarks.db.grids import to_grid
 from gridpilot.benchmarks.db.owners import get_map
-from gridpilot.plugins.contract import Problem
+from gridpilot.plugins.capabilities import Execution
+from gridpilot.plugins.contract import Problem, Status
 from gridpilot.plugins.formats import grid_from_rows
 from gridpilot.plugins.grid import Grid
+from gridpilot.plugins.harness import PlanOutcome
 from gridpilot.selector import Decision, PaperSelector, Selector
 from gridpilot.selector.planning import PlanReport
 from gridpilot.service.executor import PlanTask
@@ -25,6 +36,7 @@ __all__ = [
     "load_map",
     "plan",
     "resolve_problem",
+    "run_task",
     "select",
     "selector_for",
     "time_limit",
@@ -34,28 +46,28 @@ __all__ = [
 _OFFLOAD_CELLS = 250_000
 
 
-_VALID = np.zeros(256, dtype=np.bool_)
-_BLOCKED = np.zeros(256, dtype=np.bool_)
-_VALID[[ord(c) for c in ".#@"]] = True
-_BLOCKED[[ord(c) for c in "#@"]] = True
+_ROW_CHARS = b".#@"
+_FREE = ord(".")
 
 
 def _rows_fast(rows: list[str], max_cells: int) -> Grid | None:
-    # The hot path of inline plans: one join and two table look-ups over all cells.
+    # The hot path of inline plans: one join, a check that every byte is one of
+    # ".#@" (bytes.translate deletes them all), one comparison over the cells.
     # Anything unusual (ragged rows, odd characters, too many cells) returns None and
     # the full parser reports it with its line and column.
     if not rows or not rows[0]:
         return None
     width = len(rows[0])
-    if width * len(rows) > max_cells or any(len(r) != width for r in rows):
+    if width * len(rows) > max_cells or not all(map(width.__eq__, map(len, rows))):
         return None
     try:
-        data = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8)
+        text = "".join(rows).encode("ascii")
     except UnicodeEncodeError:
         return None
-    if not _VALID[data].all():
+    if text.translate(None, _ROW_CHARS):
         return None
-    return Grid(_BLOCKED[data].reshape(len(rows), width))
+    data = np.frombuffer(text, dtype=np.uint8)
+    return Grid((data != _FREE).reshape(len(rows), width))
 
 
 def decode_grid(spec: RowsGrid | BitsGrid, *, max_cells: int) -> Grid:
@@ -145,6 +157,45 @@ def time_limit(state: ServiceState, requested: float | None) -> float:
     return requested
 
 
+def _on_loop(state: ServiceState, task: PlanTask) -> bool:
+    # Only with the kernels warmed at start: a first call that compiles (seconds)
+    # must not hold the loop.
+    return (
+        state.settings.warm
+        and task.measure == "once"
+        and not task.memory
+        and task.problem.grid.cells <= state.settings.loop_plan_cells
+        and state.executor.mode(task.planner) is Execution.THREAD
+    )
+
+
+def _limited(task: PlanTask, time_limit_ms: float) -> PlanTask:
+    # Spelled out: dataclasses.replace inspects the fields on every call.
+    return PlanTask(
+        task.planner, task.problem, task.params, time_limit_ms, task.max_expansions,
+        task.measure, task.memory, task.packed,
+    )  # fmt: skip
+
+
+async def run_task(state: ServiceState, task: PlanTask) -> PlanOutcome:
+    """Run ``task``: a small one on the event loop, any other where its planner
+    declares it may run (see the module docstring)."""
+    if not _on_loop(state, task):
+        return await state.executor.run(task)
+    started = time.perf_counter_ns()
+    slice_ms = min(task.time_limit_ms, state.settings.loop_plan_ms)
+    outcome = state.executor.run_sync(_limited(task, slice_ms))
+    if outcome.status is not Status.BUDGET_EXHAUSTED or slice_ms >= task.time_limit_ms:
+        return outcome
+    limit = task.max_expansions
+    if limit is not None and int(outcome.metrics.get("expansions") or 0) >= limit:
+        return outcome  # the expansion limit ended it, not the loop's slice
+    left_ms = task.time_limit_ms - (time.perf_counter_ns() - started) / 1e6
+    if left_ms <= 0:
+        return outcome
+    return await state.executor.run(_limited(task, left_ms))
+
+
 async def plan(state: ServiceState, request: PlanRequest) -> dict[str, Any]:
     """Run the request; returns the reply (see ``PlanResponse``), its path still an
     array: encode it with :func:`gridpilot.service.encoding.json_response`."""
@@ -163,7 +214,7 @@ async def plan(state: ServiceState, request: PlanRequest) -> dict[str, Any]:
         memory=request.measure_memory,
         packed=packed,
     )
-    outcome = await state.executor.run(task)
+    outcome = await run_task(state, task)
     state.telemetry.plans.labels(name, outcome.status).inc()
     reply = PlanReport.of(name, outcome, decision).to_json(path_as_array=True)
     reply["map"] = ref.model_dump() if ref is not None else None
