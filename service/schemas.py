@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import re
 from datetime import datetime
-from typing import Any, Literal, Self
+from typing import Annotated, Any, Literal, Self
 
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
     StrictBool,
@@ -19,6 +21,7 @@ from gridpilot.plugins.grid import Heuristic, Movement
 from gridpilot.selector import Priority
 
 __all__ = [
+    "WHOLE",
     "BatchQuery",
     "BatchRequest",
     "BatchResponse",
@@ -45,6 +48,21 @@ __all__ = [
     "Selection",
     "SolutionOut",
 ]
+
+
+_DIGITS = re.compile(r"[+-]?[0-9]+")
+
+
+def _whole(value: object) -> object:
+    # Query and path values arrive as text, and pydantic's lax int reads "0.0" as 0:
+    # a whole number must be written as one.
+    if isinstance(value, str) and not _DIGITS.fullmatch(value):
+        raise ValueError(f"{value!r} is not a whole number; write it as digits, e.g. 3")
+    return value
+
+
+#: The type of integer query and path parameters: digits only (``"0.0"`` is refused).
+WHOLE = Annotated[int, BeforeValidator(_whole)]
 
 _EXAMPLE_ROWS = ["....#", ".##.#", "....."]
 _PLAN_EXAMPLES: list[Any] = [

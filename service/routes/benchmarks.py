@@ -26,6 +26,7 @@ from gridpilot.service.auth import WriteKey
 from gridpilot.service.deps import SessionDep
 from gridpilot.service.problems import ServiceUnavailableError, UnknownQueryParameterError
 from gridpilot.service.routes.responses import problems
+from gridpilot.service.schemas import WHOLE
 
 __all__ = ["ResultPage", "SweepOut", "SweepStart", "router"]
 
@@ -111,9 +112,9 @@ class ResultPage(BaseModel):
 def sweeps(
     session: SessionDep,
     offset: Annotated[
-        int, Query(ge=0, le=_MAX_OFFSET, description="Index of the first sweep.")
+        WHOLE, Query(ge=0, le=_MAX_OFFSET, description="Index of the first sweep.")
     ] = 0,
-    limit: Annotated[int, Query(ge=1, le=1000, description="Most sweeps to return.")] = 100,
+    limit: Annotated[WHOLE, Query(ge=1, le=1000, description="Most sweeps to return.")] = 100,
 ) -> list[dict[str, Any]]:
     return list_sweeps(session, offset=offset, limit=limit)
 
@@ -126,7 +127,7 @@ def sweeps(
     responses=problems(404, 422, 503),
 )
 def sweep(
-    sweep_id: Annotated[int, Path(ge=0, le=_MAX_ID, description="Sweep id.")],
+    sweep_id: Annotated[WHOLE, Path(ge=0, le=_MAX_ID, description="Sweep id.")],
     session: SessionDep,
     request: Request,
 ) -> dict[str, Any]:
@@ -203,7 +204,7 @@ async def start_sweep(
     dependencies=[Depends(_only("metric"))],
 )
 def sweep_leaderboard(
-    sweep_id: Annotated[int, Path(ge=0, le=_MAX_ID, description="Sweep id.")],
+    sweep_id: Annotated[WHOLE, Path(ge=0, le=_MAX_ID, description="Sweep id.")],
     session: SessionDep,
     metric: Annotated[
         Literal["solving_time_ms", "memory_kb", "path_cost"],
@@ -270,7 +271,7 @@ def _csv(items: list[dict[str, Any]]) -> Response:
 def results(
     session: SessionDep,
     sweep: Annotated[
-        list[int] | None, Query(description="Sweep ids (repeatable); all if absent.")
+        list[WHOLE] | None, Query(description="Sweep ids (repeatable); all if absent.")
     ] = None,
     where: Annotated[
         list[str] | None,
@@ -281,9 +282,9 @@ def results(
     ] = None,
     metric: Annotated[str, Query(description="Metric aggregated per group.")] = "solving_time_ms",
     offset: Annotated[
-        int, Query(ge=0, le=_MAX_OFFSET, description="Index of the first item.")
+        WHOLE, Query(ge=0, le=_MAX_OFFSET, description="Index of the first item.")
     ] = 0,
-    limit: Annotated[int, Query(ge=1, le=10_000, description="Most items to return.")] = 100,
+    limit: Annotated[WHOLE, Query(ge=1, le=10_000, description="Most items to return.")] = 100,
     format: Annotated[
         Literal["json", "csv"], Query(description="json (a page) or csv (the page's items).")
     ] = "json",
@@ -326,7 +327,7 @@ def results(
 )
 def claims(
     session: SessionDep,
-    sweep: Annotated[list[int], Query(description="Sweep ids (repeatable).")],
+    sweep: Annotated[list[WHOLE], Query(description="Sweep ids (repeatable).")],
 ) -> list[dict[str, Any]]:
     bad = [s for s in sweep if not 0 <= s <= _MAX_ID]
     if bad:

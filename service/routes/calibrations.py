@@ -25,6 +25,7 @@ from gridpilot.benchmarks.calibration_store import (
 from gridpilot.service.auth import ReadKey, WriteKey
 from gridpilot.service.deps import StateDep
 from gridpilot.service.routes.responses import problems
+from gridpilot.service.schemas import WHOLE
 from gridpilot.service.selection import ActiveSelector
 from gridpilot.service.state import ServiceState
 
@@ -34,7 +35,7 @@ router = APIRouter(prefix="/v1/calibrations", tags=["calibrations"])
 
 #: Ids are database integers: anything beyond 32 bits cannot name a calibration.
 _ID_MAX = 2**31 - 1
-CalibrationId = Annotated[int, Path(ge=1, le=_ID_MAX, description="A calibration's id.")]
+CalibrationId = Annotated[WHOLE, Path(ge=1, le=_ID_MAX, description="A calibration's id.")]
 
 
 class CalibrationOut(BaseModel):
@@ -111,8 +112,8 @@ def _refresh(state: ServiceState) -> None:
 def calibrations(
     state: StateDep,
     _caller: ReadKey,
-    offset: Annotated[int, Query(ge=0, le=_ID_MAX, description="Index of the first one.")] = 0,
-    limit: Annotated[int, Query(ge=1, le=200, description="Page size.")] = 50,
+    offset: Annotated[WHOLE, Query(ge=0, le=_ID_MAX, description="Index of the first one.")] = 0,
+    limit: Annotated[WHOLE, Query(ge=1, le=200, description="Page size.")] = 50,
 ) -> dict[str, Any]:
     """A page of the stored calibrations, newest first (without the model)."""
     with state.sessions() as session:

@@ -12,6 +12,7 @@ from pydantic import BaseModel, Field
 from gridpilot.benchmarks.db.episodes import list_episodes
 from gridpilot.service.deps import SessionDep
 from gridpilot.service.routes.responses import problems
+from gridpilot.service.schemas import WHOLE
 
 __all__ = ["EpisodePage", "router"]
 
@@ -38,8 +39,8 @@ def episodes(
     session: SessionDep,
     preset: Annotated[str | None, Query(max_length=64, description="e.g. dynamic-unknown")] = None,
     planner: Annotated[str | None, Query(max_length=64, description="Planner name.")] = None,
-    offset: Annotated[int, Query(ge=0, le=2**31 - 1, description="First row.")] = 0,
-    limit: Annotated[int, Query(ge=1, le=1000, description="Most rows to return.")] = 100,
+    offset: Annotated[WHOLE, Query(ge=0, le=2**31 - 1, description="First row.")] = 0,
+    limit: Annotated[WHOLE, Query(ge=1, le=1000, description="Most rows to return.")] = 100,
 ) -> dict[str, Any]:
     rows = list_episodes(session, preset=preset, planner=planner)
     page = rows[offset : offset + limit]

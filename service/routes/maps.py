@@ -41,7 +41,7 @@ from gridpilot.service.problems import (
     UnsupportedMediaTypeError,
 )
 from gridpilot.service.routes.responses import problems
-from gridpilot.service.schemas import MapCreateBits, MapCreateRows, MapOut, MapPage
+from gridpilot.service.schemas import WHOLE, MapCreateBits, MapCreateRows, MapOut, MapPage
 from gridpilot.service.state import ServiceState
 
 __all__ = ["router"]
@@ -49,6 +49,9 @@ __all__ = ["router"]
 router = APIRouter(prefix="/v1/maps", tags=["maps"])
 
 _CREATE: TypeAdapter[MapCreateRows | MapCreateBits] = TypeAdapter(MapCreateRows | MapCreateBits)
+
+#: Longest map label (a free-text column: bounded).
+_MAX_NAME = 255
 
 _UPLOAD_BODY = {
     "required": True,
@@ -62,7 +65,8 @@ _UPLOAD_BODY = {
             "properties": {
                 "file": {"type": "string", "format": "binary",
                          "description": "A MovingAI .map file or text rows."},
-                "name": {"type": "string", "maxLength": 255, "description": "Optional label."},
+                "name": {"type": "string", "maxLength": _MAX_NAME,
+                         "description": "Optional label."},
             },
         }},
     },
@@ -127,9 +131,15 @@ async def _grid_from_request(request: Request, state: ServiceState) -> tuple[Gri
                 raise GridFormatError("multipart upload needs a 'file' part holding the map")
             text = _decode_text(await upload.read())
             filename = upload.filename
+        if isinstance(name, str) and len(name) > _MAX_NAME:
+            raise RequestValidationError(
+                [{"type": "string_too_long", "loc": ("body", "name"), "input": None,
+                  "msg": f"the 'name' part has {len(name)} characters; at most {_MAX_NAME}"}]
+            )  # fmt: skip
         grid = await run_in_threadpool(_parse_text, text, max_cells)
         label = name if isinstance(name, str) and name else filename
-        return grid, (label[:255] if label else None)  # a free-text column: bounded
+        # The file's own name is not a declared field: a long one is cut, not refused.
+        return grid, (label[:_MAX_NAME] if label else None)
     # text/plain is what a cross-site page can send without a preflight: not taken.
     raise UnsupportedMediaTypeError(
         f"content type {kind!r} is not read here; send application/json, "
@@ -178,7 +188,7 @@ async def create_map(
     request: Request,
     state: StateDep,
     caller: WriteKey,
-    name: Annotated[str | None, Query(max_length=255, description="Optional label.")] = None,
+    name: Annotated[str | None, Query(max_length=_MAX_NAME, description="Optional label.")] = None,
 ) -> JSONResponse:
     """Store a grid given as JSON (rows or bit-packed) or a multipart file upload (a
     MovingAI .map or text rows); returns its id, the SHA-256 content hash. Storing
@@ -198,8 +208,8 @@ async def create_map(
 def list_maps(
     session: SessionDep,
     _caller: ReadKey,
-    offset: Annotated[int, Query(ge=0, le=2**31 - 1, description="Index of the first map.")] = 0,
-    limit: Annotated[int, Query(ge=1, le=1000, description="Page size.")] = 50,
+    offset: Annotated[WHOLE, Query(ge=0, le=2**31 - 1, description="Index of the first map.")] = 0,
+    limit: Annotated[WHOLE, Query(ge=1, le=1000, description="Page size.")] = 50,
 ) -> dict[str, Any]:
     """A page of stored maps (metadata only), oldest first."""
     records = list_stored_maps(session, offset=offset, limit=limit)

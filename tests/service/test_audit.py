@@ -297,6 +297,23 @@ def test_free_text_is_capped(client: InProcess) -> None:
     long_name = "n" * 1000 + ".map"
     upload = client.post("/v1/maps", files={"file": (long_name, "\n".join(ROWS))})
     assert upload.status_code in (200, 201) and len(upload.json()["name"]) == 255
+    # The 'name' part is a declared field (maxLength 255): a longer one is refused, not cut.
+    named = client.post("/v1/maps", files={"file": ("m.map", "\n".join(ROWS))},
+                        data={"name": "x" * 256})  # fmt: skip
+    body = assert_problem(named, 422, "validation_error")
+    assert "256 characters; at most 255" in str(body)
+    fits = client.post("/v1/maps", files={"file": ("m.map", "\n".join(ROWS))},
+                       data={"name": "x" * 255})  # fmt: skip
+    assert fits.status_code in (200, 201)  # the same cells: the map stored above
+
+
+def test_integer_query_and_path_values_are_written_as_digits(client: InProcess) -> None:
+    # pydantic's lax int read "0.0" as 0 (schemathesis found it at random).
+    for url in ("/v1/benchmarks/results?sweep=0.0", "/v1/maps?limit=5.0",
+                "/v1/calibrations/1.0", "/v1/benchmarks/sweeps/1e0"):  # fmt: skip
+        body = assert_problem(client.get(url), 422, "validation_error")
+        assert "whole number" in str(body), url
+    assert client.get("/v1/maps?limit=5").status_code == 200
 
 
 # -- 6. contract polish ----------------------------------------------------------------------

@@ -25,7 +25,10 @@ from hypothesis import HealthCheck, settings
 from schemathesis.checks import positive_data_acceptance
 from service_helpers import InProcess, make_settings
 
+from gridpilot.benchmarks.db.base import Base
 from gridpilot.service.app import create_app
+from gridpilot.service.sessions import InProcessSessionStore
+from gridpilot.service.state import MapCache
 
 #: Cases per operation: with about 20 operations this is well over 2,000 (operations
 #: without parameters have fewer distinct cases; the count test checks the total).
@@ -76,8 +79,17 @@ def test_at_least_2000_cases_over_every_operation(full_schema: Any) -> None:
 
 @pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
-def test_stateful_scenarios_along_inferred_links(full_schema: Any) -> None:
-    class Scenarios(full_schema.as_state_machine()):  # type: ignore[misc]
+def test_stateful_scenarios_along_inferred_links(stateful_app: InProcess) -> None:
+    loaded = schemathesis.openapi.from_asgi("/openapi.json", stateful_app.app)
+
+    class Scenarios(loaded.as_state_machine()):  # type: ignore[misc]
+        def setup(self) -> None:
+            # Every scenario starts from an empty service: hypothesis replays the
+            # same choices expecting the same steps, and which links can be followed
+            # depends on earlier replies (a map stored by the last scenario makes the
+            # same upload a 200 instead of a 201, and lists differ).
+            _empty(stateful_app)
+
         def validate_response(self, response: Any, case: Any, **kwargs: Any) -> None:
             case.validate_response(response, excluded_checks=EXCLUDED)
 
@@ -89,6 +101,37 @@ def test_stateful_scenarios_along_inferred_links(full_schema: Any) -> None:
             suppress_health_check=list(HealthCheck),
         )
     )
+
+
+@pytest.fixture(scope="module")
+def stateful_app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[InProcess]:
+    # Its own service: the conformance cases above leave their uploads behind.
+    own = InProcess(
+        create_app(
+            make_settings(
+                tmp_path_factory.mktemp("schemathesis-stateful"),
+                workers=2,
+                max_time_limit_ms=2_000,
+                default_time_limit_ms=1_000,
+                max_cells=250_000,
+                rate_limit_key="",
+                rate_limit_address="",
+            )
+        )
+    )
+    yield own
+    own.close()
+
+
+def _empty(client: InProcess) -> None:
+    """Every stored row, the map cache and the replanning sessions gone."""
+    state = client.app.state.gridpilot
+    with state.engine.begin() as conn:
+        for table in reversed(Base.metadata.sorted_tables):
+            conn.execute(table.delete())
+    state.maps = MapCache(state.maps.size, fresh_s=state.maps.fresh_s)
+    settings_ = state.settings
+    state.replanning = InProcessSessionStore(settings_.max_sessions, settings_.session_ttl_s)
 
 
 def _operations(loaded: Any) -> list[Any]:
