@@ -39,12 +39,11 @@ CASES: Counter[str] = Counter()
 schema = schemathesis.pytest.from_fixture("full_schema")
 
 
-@pytest.fixture(scope="module")
-def full_schema(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
-    own = InProcess(
+def _service(tmp: Any) -> InProcess:
+    return InProcess(
         create_app(
             make_settings(
-                tmp_path_factory.mktemp("schemathesis-full"),
+                tmp,
                 workers=2,
                 max_time_limit_ms=2_000,
                 default_time_limit_ms=1_000,
@@ -55,6 +54,11 @@ def full_schema(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
             )
         )
     )
+
+
+@pytest.fixture(scope="module")
+def full_schema(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
+    own = _service(tmp_path_factory.mktemp("schemathesis-full"))
     yield schemathesis.openapi.from_asgi("/openapi.json", own.app)
     own.close()
 
@@ -106,19 +110,7 @@ def test_stateful_scenarios_along_inferred_links(stateful_app: InProcess) -> Non
 @pytest.fixture(scope="module")
 def stateful_app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[InProcess]:
     # Its own service: the conformance cases above leave their uploads behind.
-    own = InProcess(
-        create_app(
-            make_settings(
-                tmp_path_factory.mktemp("schemathesis-stateful"),
-                workers=2,
-                max_time_limit_ms=2_000,
-                default_time_limit_ms=1_000,
-                max_cells=250_000,
-                rate_limit_key="",
-                rate_limit_address="",
-            )
-        )
-    )
+    own = _service(tmp_path_factory.mktemp("schemathesis-stateful"))
     yield own
     own.close()
 
