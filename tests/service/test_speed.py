@@ -47,6 +47,7 @@ def _random_body(seed: int) -> tuple[dict[str, object], Problem]:
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_default_reply_metrics_are_the_harness_figures(client: InProcess, seed: int) -> None:
     body, problem = _random_body(seed)
+    client.post("/v1/plan", json=body)  # the first call of a process pays for its arrays
     reply = client.post("/v1/plan", json=body).json()
     astar = load_registry().get("astar")
     reference = measure(astar, problem, None, Budget(), repeats=5, memory=False)
@@ -56,8 +57,9 @@ def test_default_reply_metrics_are_the_harness_figures(client: InProcess, seed: 
     assert reply["metrics"]["generated"] == m.generated
     assert reply["metrics"]["path_cost"] == m.path_cost  # exactly: same path, same sum
     assert reply["path"] == reference.result.path.tolist()
-    # Time: one run against a median of five; "within noise" on shared cores.
-    assert 0 < reply["metrics"]["solving_time_ms"] < 10 * m.solving_time_ms_max + 5
+    # Time: one run against a median of five. Not a speed test (that is loadbench):
+    # the bound catches a figure in other units or of other work, not noise.
+    assert 0 < reply["metrics"]["solving_time_ms"] < 10 * m.solving_time_ms_max + 50
 
 
 def test_thread_planners_run_in_process(client: InProcess) -> None:

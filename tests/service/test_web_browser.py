@@ -246,7 +246,14 @@ def test_replay_an_episode_to_its_end(tab: Tab, shots: Path, movingai: Path, kin
     sc = scenarios_for(map_path, 4)[-1]
     start, goal = "{},{}".format(*sc.start), "{},{}".format(*sc.goal)
     tab.open(f"/?map_id={map_id}&start={start}&goal={goal}&planners=astar")
-    tab.idle()
+    # The link's plan first: the page is idle for a moment between loading the
+    # planners and opening the link, and a plan still running when the episode is
+    # started would write its own status line last.
+    tab.page.wait_for_function(
+        "() => document.body.dataset.busy === 'false'"
+        " && /plans? done/.test(document.getElementById('status').textContent)",
+        timeout=120_000,
+    )
     tab.page.click("#tab-navigate")
     tab.page.select_option("#nav-planner", "dstar_lite")
     tab.page.select_option("#nav-kind", kind)

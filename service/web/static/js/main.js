@@ -9,26 +9,33 @@ import { PlanView } from "./plan.js";
 const $ = (id) => document.getElementById(id);
 
 // One status line for every view: what is running, what came out, what went wrong.
+// The page is busy while any task runs: a plan that ends while an episode still
+// runs must not mark the page idle.
 const status = {
+  running: 0,
   show(text, error = false) {
     $("status").textContent = text;
     $("status").classList.toggle("error", error);
-    document.body.dataset.busy = "false";
+    document.body.dataset.busy = this.running > 0 ? "true" : "false";
   },
   ok(text) { this.show(text); },
   error(text) { this.show(text, true); },
   async run(what, task) {
+    this.running += 1;
     document.body.dataset.busy = "true";
     $("status").textContent = `${what}...`;
     $("status").classList.remove("error");
+    let done;
     try {
-      const done = await task();
-      this.ok(typeof done === "string" ? done : `${what}: done`);
-      return true;
+      done = await task();
     } catch (err) {
+      this.running -= 1;
       this.error(`${what} failed: ${err.message}`);
       return false;
     }
+    this.running -= 1;
+    this.ok(typeof done === "string" ? done : `${what}: done`);
+    return true;
   },
 };
 
