@@ -5,11 +5,11 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import ConfigDict, Field, StrictBool, StrictInt
 
 from gridpilot.plugins.dynamic import EpisodeSpec
 from gridpilot.selector.dynamic import DynamicPriority
-from gridpilot.service.schemas import MapOut, MapRef, PlanRequest, Point, Selection
+from gridpilot.service.schemas import MapOut, MapRef, PlanRequest, Point, Selection, _Model
 
 __all__ = [
     "CellChangeIn",
@@ -31,15 +31,11 @@ _STATUS = Literal["found", "no_path", "budget_exhausted"]
 _STATUS_DOC = "found; no_path (the goal is unreachable); budget_exhausted (limit hit)."
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-
 class MapPatchIn(_Model):
     """Cells pasted with their top-left corner at ``(x, y)``, each replacing the map's."""
 
-    x: int = Field(ge=0, le=2**31 - 1, description="Column of the patch's left edge.")
-    y: int = Field(ge=0, le=2**31 - 1, description="Row of the patch's top edge.")
+    x: StrictInt = Field(ge=0, le=2**31 - 1, description="Column of the patch's left edge.")
+    y: StrictInt = Field(ge=0, le=2**31 - 1, description="Row of the patch's top edge.")
     rows: list[str] = Field(
         min_length=1,
         description="Rows top to bottom, all as wide: . G S free; # @ O T W blocked.",
@@ -61,9 +57,9 @@ class MapPatchOut(_Model):
 class CellChangeIn(_Model):
     """Set a cell blocked or free."""
 
-    x: int = Field(description="Column.")
-    y: int = Field(description="Row.")
-    blocked: bool = Field(description="true: blocked; false: free.")
+    x: StrictInt = Field(description="Column.")
+    y: StrictInt = Field(description="Row.")
+    blocked: StrictBool = Field(description="true: blocked; false: free.")
 
 
 class ReplanRequest(_Model):

@@ -61,6 +61,8 @@ def test_patch_errors(client: InProcess) -> None:
                          "malformed_grid")  # fmt: skip
     assert (bad["line"], bad["column"]) == (2, 2)
     assert_problem(client.post(url, json=[]), 422, "malformed_grid")
+    stringly = client.post(url, json={"x": "0", "y": 0, "rows": ["."]})  # strict, as Point
+    assert_problem(stringly, 422, "validation_error")
     assert_problem(client.post("/v1/maps/nope/patches", json={"x": 0, "y": 0, "rows": ["."]}),
                    404, "map_not_found")  # fmt: skip
 

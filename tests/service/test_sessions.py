@@ -92,6 +92,10 @@ def test_bad_replans_change_nothing(client: InProcess) -> None:
     assert_problem(outside, 422, "out_of_bounds")
     assert_problem(client.post(url, json={"start": {"x": 1, "y": 1}}), 422, "blocked_endpoint")
     assert_problem(client.post(url, json={"time_limit_ms": 1e9}), 422, "time_limit_too_large")
+    # Cells are strict like every coordinate of the API: "0" and 1.0 are not integers.
+    for change in ({"x": "0", "y": 0, "blocked": True}, {"x": 1.0, "y": 0, "blocked": True},
+                   {"x": 1, "y": 0, "blocked": "yes"}):  # fmt: skip
+        assert_problem(client.post(url, json={"changes": [change]}), 422, "validation_error")
     assert client.get(f"/v1/sessions/{sid}").json()["replans"] == 1
     assert_problem(client.post("/v1/sessions/nope/replan", json={}), 404, "session_not_found")
     client.delete(f"/v1/sessions/{sid}")
