@@ -6,6 +6,7 @@ A planner is a :class:`Planner` subclass registered under the entry-point group
 
 from __future__ import annotations
 
+import functools
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
@@ -78,14 +79,22 @@ class Problem:
     goal: Cell
     movement: Movement = Movement.OCTILE
     heuristic: Heuristic = Heuristic.OCTILE
+    #: Set by the first :meth:`check` that passes: a problem and its grid are immutable,
+    #: so the service, the harness and the planner may each call it, and it runs once.
+    _checked: bool = field(init=False, repr=False, compare=False, default=False)
 
     def check(self) -> None:
         """Raise :class:`OutOfBoundsError` or :class:`BlockedEndpointError` if unusable."""
-        for which, cell in (("start", self.start), ("goal", self.goal)):
-            if not self.grid.in_bounds(cell):
-                raise OutOfBoundsError(which, cell, self.grid.width, self.grid.height)
-            if not self.grid.is_free(cell):
-                raise BlockedEndpointError(which, cell, nearest=self.grid.nearest_free(cell))
+        if self._checked:
+            return
+        grid = self.grid
+        width, height = grid.width, grid.height
+        for which, (x, y) in (("start", self.start), ("goal", self.goal)):
+            if not (0 <= x < width and 0 <= y < height):
+                raise OutOfBoundsError(which, (x, y), width, height)
+            if grid.blocked[y, x]:
+                raise BlockedEndpointError(which, (x, y), nearest=grid.nearest_free((x, y)))
+        object.__setattr__(self, "_checked", True)
 
 
 @dataclass(frozen=True, slots=True)
@@ -184,6 +193,13 @@ class PlannerParams(pydantic.BaseModel):
     model_config = pydantic.ConfigDict(frozen=True, extra="forbid")
 
 
+@functools.cache
+def _defaults(model: type[PlannerParams]) -> Any:
+    # A frozen Params model's defaults, made once: one instance serves every request
+    # that gives no parameters.
+    return model()
+
+
 #: A planner's Params model; unparameterized ``Planner`` means ``Planner[Any]``.
 P = TypeVar("P", bound=PlannerParams, default=Any)
 
@@ -216,6 +232,9 @@ class Planner(ABC, Generic[P]):
         ``initial_epsilon``, see :func:`~gridpilot.plugins.capabilities.by_field`).
         """
         try:
+            if not raw and self.Params.model_config.get("frozen"):
+                defaults: P = _defaults(self.Params)
+                return defaults
             return self.Params.model_validate(by_field(self.Params, raw or {}))
         except pydantic.ValidationError as exc:
             errors = exc.errors(include_url=False, include_context=False, include_input=False)
