@@ -13,8 +13,6 @@ each other here (the worker pool's queue is the shared wait).
 from __future__ import annotations
 
 import asyncio
-from collections.abc import AsyncIterator
-from contextlib import asynccontextmanager
 
 from gridpilot.service.keys import Caller
 from gridpilot.service.problems import TooManyPlansError
@@ -42,30 +40,52 @@ class Admission:
     def identity(caller: Caller) -> str:
         return caller.key_id or f"address {caller.address}"
 
-    @asynccontextmanager
-    async def admit(self, caller: Caller) -> AsyncIterator[None]:
+    def admit(self, caller: Caller) -> _Turn:
         """Hold one of the caller's plan slots for the ``async with`` body."""
-        who = self.identity(caller)
-        slot = self._slots.setdefault(who, asyncio.Semaphore(self.limit))
-        self._users[who] = self._users.get(who, 0) + 1
+        return _Turn(self, self.identity(caller))
+
+    def _leave(self, who: str) -> None:
+        self._users[who] -= 1
+        if self._users[who] == 0:  # forget idle callers: the table stays small
+            del self._users[who]
+            del self._slots[who]
+
+
+class _Turn:
+    """One plan's hold on a slot of its caller (a class rather than a generator-based
+    context manager: it runs on every plan request)."""
+
+    __slots__ = ("_admission", "_slot", "_who")
+
+    def __init__(self, admission: Admission, who: str) -> None:
+        self._admission = admission
+        self._who = who
+        self._slot: asyncio.Semaphore | None = None
+
+    async def __aenter__(self) -> None:
+        admission, who = self._admission, self._who
+        slot = admission._slots.get(who)
+        if slot is None:
+            slot = admission._slots[who] = asyncio.Semaphore(admission.limit)
+        admission._users[who] = admission._users.get(who, 0) + 1
         try:
-            try:
-                if slot.locked():  # wait_for wraps the wait in a task: only when waiting
-                    await asyncio.wait_for(slot.acquire(), self.wait_s)
-                else:
-                    await slot.acquire()  # free: returns at once
-            except TimeoutError:
-                raise TooManyPlansError(
-                    f"this client already runs {self.limit} plan(s) at once and none finished "
-                    f"within {self.wait_s:g} s; wait for a reply before sending more",
-                    max(1.0, self.wait_s),
-                ) from None
-            try:
-                yield
-            finally:
-                slot.release()
-        finally:
-            self._users[who] -= 1
-            if self._users[who] == 0:  # forget idle callers: the table stays small
-                del self._users[who]
-                del self._slots[who]
+            if slot.locked():  # wait_for wraps the wait in a task: only when waiting
+                await asyncio.wait_for(slot.acquire(), admission.wait_s)
+            else:
+                await slot.acquire()  # free: returns at once
+        except TimeoutError:
+            admission._leave(who)
+            raise TooManyPlansError(
+                f"this client already runs {admission.limit} plan(s) at once and none "
+                f"finished within {admission.wait_s:g} s; wait for a reply before sending more",
+                max(1.0, admission.wait_s),
+            ) from None
+        except BaseException:
+            admission._leave(who)
+            raise
+        self._slot = slot
+
+    async def __aexit__(self, *exc_info: object) -> None:
+        assert self._slot is not None
+        self._slot.release()
+        self._admission._leave(self._who)
