@@ -101,15 +101,18 @@ def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") 
 
 def validate_path(problem: Problem, result: PlanResult, *, planner: str = "?") -> float:
     """Check ``result`` against ``problem``; returns the recomputed path cost (NaN if none)."""
-    path = result.path
+    path = np.asarray(result.path)
+    if len(path) and (path.ndim != 2 or path.shape[1] != 2):
+        raise PlannerFault(planner, f"path must be a (k, 2) array, got shape {path.shape}")
     if result.status is Status.FOUND:
         if len(path) == 0:
             raise PlannerFault(planner, "status is found but the path is empty")
-        if tuple(path[0]) != tuple(problem.start):
+        # Plain ints (tolist): a tuple of numpy scalars compares an element at a time.
+        if tuple(path[0].tolist()) != tuple(problem.start):
             raise PlannerFault(
                 planner, f"path starts at {_cell(path[0])}, not at the start {problem.start}"
             )
-        if tuple(path[-1]) != tuple(problem.goal):
+        if tuple(path[-1].tolist()) != tuple(problem.goal):
             raise PlannerFault(
                 planner, f"path ends at {_cell(path[-1])}, not at the goal {problem.goal}"
             )
@@ -121,7 +124,7 @@ def validate_path(problem: Problem, result: PlanResult, *, planner: str = "?") -
             raise PlannerFault(planner, "claims no_path but the goal is reachable")
         return math.nan
     if len(path):  # budget exhausted: a real-time planner may return its trajectory so far
-        if tuple(path[0]) != tuple(problem.start):
+        if tuple(path[0].tolist()) != tuple(problem.start):
             raise PlannerFault(planner, "a partial trajectory must begin at the start")
         path_cost(problem, path, planner=planner)
     return math.nan
