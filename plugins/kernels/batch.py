@@ -32,7 +32,7 @@ from gridpilot.plugins.contract import EMPTY_PATH, Budget, Planner, PlanResult, 
 from gridpilot.plugins.contract import LATE as LATE_MESSAGE
 from gridpilot.plugins.errors import BudgetExceededError, GridpilotError
 from gridpilot.plugins.kernels import best_first, jps, workspace
-from gridpilot.plugins.kernels.best_first import _best_first_kernel, _unmark
+from gridpilot.plugins.kernels.best_first import _begin, _best_first_kernel, _unmark
 from gridpilot.plugins.kernels.clock import HAVE_CLOCK, now_ns
 from gridpilot.plugins.kernels.heap import heap_push
 from gridpilot.plugins.kernels.jps import count_jump_path, fill_jump_path, jps_search
@@ -94,17 +94,9 @@ def _best_first_batch(
                 codes[j] = LATE
                 path_at[j + 1] = path_at[j]
             return n_queries
-        start = starts[i]
         goal = goals[i]
-        h0 = heuristic(start, goal, wp, hkind)
-        g[start] = 0.0
-        parent[start] = -1
-        seen[0] = start
-        heap_size[0] = heap_push(k1, k2, items, pos, 0, start, weight * h0, h0, 0)
-        counters[0] = 0
-        counters[1] = 1  # generated, peak open, touched: the start
-        counters[2] = 1
-        counters[3] = 1
+        _begin(starts[i], goal, wp, hkind, weight, g, parent, k1, k2, items, pos, seen,
+               heap_size, counters)  # fmt: skip
         stop = -1 if limit_ns < 0 else t0 + limit_ns
         while True:
             this = CLOCK_EXPANSIONS

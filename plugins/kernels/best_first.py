@@ -141,6 +141,25 @@ def _best_first_kernel(
     return code
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _begin(
+    start: int, goal: int, wp: int, hkind: int, weight: float, g: F64, parent: I32,
+    k1: F64, k2: F64, items: I32, pos: I32, seen: I32, heap_size: I64, counters: I64,
+) -> None:  # fmt: skip
+    """Put the start on the open list and count it: every best-first search's first
+    step (one compiled call from ``plan()``, inlined in the batch kernel)."""
+    h0 = heuristic(start, goal, wp, hkind)
+    g[start] = 0.0
+    parent[start] = -1
+    if seen.shape[0] > 0:
+        seen[0] = start
+    heap_size[0] = heap_push(k1, k2, items, pos, 0, start, weight * h0, h0, pos[start])
+    counters[0] = 0
+    counters[1] = 1  # generated, peak open, touched: the start
+    counters[2] = 1
+    counters[3] = 1
+
+
 @njit(cache=True, nogil=True)
 def _unmark(pos: I32, seen: I32, count: int) -> None:
     # The reset of a reused set: every state the search gave a pos to is in seen.
@@ -170,9 +189,12 @@ class Arrays:
 
     def nbytes(self, n: int) -> int:
         """Bytes of the arrays a search over ``n`` cells uses."""
-        per_cell = sum(a.itemsize for a in (self.g, self.parent, self.k1, self.k2,
-                                            self.items, self.pos))  # fmt: skip
-        return n * per_cell + (n * self.seen.itemsize if len(self.seen) else 0)
+        return n * (_CELL_BYTES + (4 if len(self.seen) else 0))
+
+
+#: Bytes a cell of the search arrays takes: g and the heap keys (float64), parent,
+#: items and pos (int32); ``seen``, when recorded, 4 more.
+_CELL_BYTES = 3 * 8 + 3 * 4
 
 
 #: The workspace kind of these arrays (:mod:`~gridpilot.plugins.kernels.workspace`).
@@ -262,15 +284,9 @@ def _search(
     g, parent, k1, k2, items, pos, seen = (arrays.g, arrays.parent, arrays.k1, arrays.k2,
                                            arrays.items, arrays.pos, arrays.seen)  # fmt: skip
     hkind = space.hkind if use_heuristic else H_ZERO
-    start = space.start
-    h0 = heuristic(start, space.goal, space.wp, hkind)
-    g[start] = 0.0
-    parent[start] = -1
-    if len(seen):
-        seen[0] = start
     heap_size = np.zeros(1, dtype=np.int64)
-    heap_size[0] = heap_push(k1, k2, items, pos, 0, start, weight * h0, h0, int(pos[start]))
-    counters[1:] = 1
+    _begin(space.start, space.goal, space.wp, hkind, weight, g, parent,
+           k1, k2, items, pos, seen, heap_size, counters)  # fmt: skip
 
     def step(limit: int) -> int:
         return int(

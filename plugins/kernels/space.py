@@ -18,8 +18,9 @@ straight neighbours' freeness as bits and test a diagonal's sides from them.
 
 Padding a grid costs O(cells) (about a millisecond at 512 x 512), far more than a
 short query's search. :meth:`SearchSpace.shared` therefore takes the padded grid
-and neighbour table from a small cache keyed by the grid's content hash and the
-movement model (bounded, thread-safe; :func:`layout_cache_info`), so the queries
+and neighbour table from a small cache keyed by the grid's content hash (a small
+grid's cells themselves) and the movement model (bounded, thread-safe;
+:func:`layout_cache_info`), so the queries
 of one map pad it once. A shared space is read-only by contract: sessions, which
 change cells, build their own with :meth:`SearchSpace.from_problem`.
 """
@@ -131,6 +132,14 @@ def count_path(parent: NDArray[np.int32], goal: int) -> int:
 
 
 @njit(cache=True, nogil=True)
+def _path_array(parent: NDArray[np.int32], goal: int, wp: int) -> NDArray[np.int64]:
+    # One compiled call for SearchSpace.path (counting and filling were two).
+    out = np.empty((count_path(parent, goal), 2), dtype=np.int64)
+    fill_path(parent, goal, wp, out)
+    return out
+
+
+@njit(cache=True, nogil=True)
 def _unflatten(flat: NDArray[np.int64], wp: int, out: NDArray[np.int64]) -> None:
     for i in range(flat.shape[0]):
         y = flat[i] // wp
@@ -234,7 +243,7 @@ class SearchSpace:
 
         The first query of a grid and movement model pads it; later ones reuse it.
         """
-        key = (problem.grid.content_hash, problem.movement)
+        key = _layout_key(problem)
         layout = _LAYOUTS.get(key)
         if layout is None:
             layout = _LAYOUTS.put(key, _Layout.build(problem))
@@ -282,9 +291,7 @@ class SearchSpace:
 
     def path(self, parent: NDArray[np.int32], goal: int) -> NDArray[np.int64]:
         """The ``(k, 2)`` path along ``parent`` from its root to ``goal``."""
-        out = np.empty((count_path(parent, goal), 2), dtype=np.int64)
-        fill_path(parent, goal, self.wp, out)
-        return out
+        return _path_array(parent, goal, self.wp)
 
     def cells(self, flat: NDArray[np.int64]) -> NDArray[np.int64]:
         """The ``(k, 2)`` array of ``(x, y)`` cells of padded flat indices ``flat``."""
@@ -314,6 +321,18 @@ class SearchSpace:
             self.free.nbytes + self.offsets.nbytes + self.costs.nbytes
             + self.side_a.nbytes + self.side_b.nbytes
         )  # fmt: skip
+
+
+#: Grids up to this many cells are keyed in the layout cache by their cells
+#: themselves: a few hundred bytes hash faster than SHA-256 is set up.
+_KEYED_BY_CELLS = 4096
+
+
+def _layout_key(problem: Problem) -> tuple[object, ...]:
+    grid = problem.grid
+    if grid.cells <= _KEYED_BY_CELLS:
+        return (grid.width, grid.blocked.tobytes(), problem.movement)
+    return (grid.content_hash, problem.movement)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -347,11 +366,11 @@ class _LayoutCache:
     def __init__(self, max_layouts: int, max_bytes: int) -> None:
         self.max_layouts = max_layouts
         self.max_bytes = max_bytes
-        self._items: OrderedDict[tuple[str, Movement], _Layout] = OrderedDict()
+        self._items: OrderedDict[tuple[object, ...], _Layout] = OrderedDict()
         self._lock = threading.Lock()
         self.hits = self.misses = 0
 
-    def get(self, key: tuple[str, Movement]) -> _Layout | None:
+    def get(self, key: tuple[object, ...]) -> _Layout | None:
         with self._lock:
             layout = self._items.get(key)
             if layout is None:
@@ -361,7 +380,7 @@ class _LayoutCache:
             self.hits += 1
             return layout
 
-    def put(self, key: tuple[str, Movement], layout: _Layout) -> _Layout:
+    def put(self, key: tuple[object, ...], layout: _Layout) -> _Layout:
         """Keep ``layout`` (or the one another thread put first); returns the one kept."""
         with self._lock:
             kept = self._items.setdefault(key, layout)
