@@ -16,16 +16,24 @@ Both keep h consistent, so the learned h is admissible and never decreases; each
 update is also clamped at the old value so that floating-point rounding cannot
 lower it.
 
-Cost per iteration is O(lookahead), and a run does no per-cell work of its own
-up front. The learned h is one dense array that starts as 0.0, meaning "not yet
-seen: use the heuristic" (no other state can hold 0: learned values never drop
+Cost per iteration is O(lookahead), and a run does no per-cell work of its own,
+before or after. The learned h is one dense array that starts as 0.0, meaning "not
+yet seen: use the heuristic" (no other state can hold 0: learned values never drop
 below a heuristic that is positive away from the goal, and the goal's h stays 0),
 and is filled in lazily. ``g``, parents and heap positions are only read at states
 the current iteration has touched (a state's heap position is cleared when the
-iteration first meets it), so they start uninitialised; the open/closed flags
-start zeroed and are reset only at the states an iteration touched. The kernel
-does one iteration per call, so Python reads the clock (time limit, cancellation,
-the per-iteration planning time) between iterations.
+iteration first meets it), so they are never initialised; the open/closed flags
+start zeroed and each iteration resets those it touched. The kernel does one
+iteration per call, so Python reads the clock (time limit, cancellation, the
+per-iteration planning time) between iterations.
+
+:func:`plan_realtime` borrows its thread's per-cell arrays
+(:mod:`~gridpilot.plugins.kernels.workspace`), so its time does not depend on what
+the allocator did before, and gives them back with the h of every cell the run
+gave one zeroed again (the kernel logs each cell it gives a first h in ``seen``,
+at the ``TOUCHED`` count) and the flood marks cleared from the floods' queue,
+whose two ends hold every marked cell. The per-lookahead arrays (heap, touched
+and closed lists) are small and allocated per call.
 
 Unreachable goals: when a lookahead's open list empties without the goal, the
 agent's whole component has been expanded. For components larger than one
@@ -48,7 +56,8 @@ from numpy.typing import NDArray
 
 from gridpilot.plugins.capabilities import ParamRole, role
 from gridpilot.plugins.contract import Budget, Planner, PlannerParams, PlanResult, Problem
-from gridpilot.plugins.kernels.heap import ABSENT, heap_arrays, heap_pop, heap_push
+from gridpilot.plugins.kernels import workspace
+from gridpilot.plugins.kernels.heap import ABSENT, heap_pop, heap_push
 from gridpilot.plugins.kernels.slicing import (
     EXHAUSTED,
     EXPANSIONS,
@@ -74,8 +83,10 @@ from gridpilot.plugins.kernels.space import (
 )
 
 __all__ = [
+    "KIND",
     "LEARN_DIJKSTRA",
     "LEARN_RTAA",
+    "Arrays",
     "IterationView",
     "LookaheadParams",
     "effective_h",
@@ -107,13 +118,17 @@ F_HEAD_S, F_TAIL_S, F_HEAD_G, F_TAIL_G, F_VERDICT, F_VISITS = range(6)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _h(h: F64, q: int, goal: int, wp: int, hkind: int, counters: I64) -> float:
-    # 0.0 means "never seen" (see the module docstring): fill in the heuristic.
+def _h(h: F64, q: int, goal: int, wp: int, hkind: int, counters: I64, seen: I32) -> float:
+    # 0.0 means "never seen" (see the module docstring): fill in the heuristic, and
+    # log the cell for a reused set's reset.
     v: float = h[q]
     if v == 0.0 and q != goal:
         v = heuristic(q, goal, wp, hkind)
         h[q] = v
-        counters[TOUCHED] += 1
+        t = counters[TOUCHED]
+        if t < seen.shape[0]:
+            seen[t] = q
+        counters[TOUCHED] = t + 1
     return v
 
 
@@ -218,12 +233,14 @@ def _iterate(
     hkind: int, rule: int, limit: int, h: F64, g: F64, parent: I32, state: U8, k1: F64,
     k2: F64, items: I32, pos: I32, touched: I32, closed: I32, saved: F64, trajectory: I64,
     counters: I64, mark: U8, queue: I32, flood: I64, flood_limit: int, mode: int,
-    sides: I64, dxs: I64, dys: I64,
+    sides: I64, dxs: I64, dys: I64, seen: I32,
 ) -> int:  # fmt: skip
     """One lookahead iteration: A* of at most ``limit`` expansions, learn, move.
 
     ``mode`` is the table's :func:`~gridpilot.plugins.kernels.space.movement_mode`;
     ``sides``, ``dxs`` and ``dys`` are ``STRAIGHT_SIDES``, ``STEP_DX`` and ``STEP_DY``.
+    ``seen[counters[TOUCHED]]`` gets each cell given its first h, while there is
+    room (an empty ``seen``: no log).
     """
     s = counters[AGENT]
     g[s] = 0.0
@@ -231,7 +248,7 @@ def _iterate(
     state[s] = _OPEN
     touched[0] = s
     n_touched = 1
-    hs = _h(h, s, goal, wp, hkind, counters)
+    hs = _h(h, s, goal, wp, hkind, counters, seen)
     size = heap_push(k1, k2, items, pos, 0, s, hs, hs, ABSENT)
     n_closed = 0
     n_moves = offsets.shape[0]
@@ -239,7 +256,8 @@ def _iterate(
     gy = goal // wp
     gx = goal - gy * wp
     generated = 0
-    seen = 0
+    n_seen = counters[TOUCHED]
+    record = seen.shape[0]
     # A* lookahead. Ties on f go to the deeper state (smaller h), as in best_first.
     # Legality is read as best_first reads it, each cell once: the straight moves
     # (k < 4) leave their freeness as bits for the diagonals; a new state's
@@ -281,13 +299,15 @@ def _iterate(
             if hq == 0.0 and q != goal:  # never seen: fill in the heuristic
                 hq = heuristic_xy(px + dxs[k] - gx, py + dys[k] - gy, hkind)
                 h[q] = hq
-                seen += 1
+                if n_seen < record:
+                    seen[n_seen] = q
+                n_seen += 1
             size = heap_push(k1, k2, items, pos, size, q, gq + hq, hq, pos[q])
             generated += 1
         if size > peak:
             peak = size
     counters[GENERATED] += generated
-    counters[TOUCHED] += seen
+    counters[TOUCHED] = n_seen
     counters[EXPANSIONS] += n_closed
     counters[ITER_EXPANSIONS] = n_closed
     if peak > counters[PEAK_OPEN]:
@@ -381,6 +401,62 @@ def effective_h(space: SearchSpace, learned_h: NDArray[np.float64]) -> NDArray[n
     return np.where(padded == 0.0, base, padded)
 
 
+@njit(cache=True, nogil=True)
+def _unmark(h: F64, seen: I32, n_seen: int, mark: U8, queue: I32, flood: I64) -> None:
+    # The reset of a reused set: the cells given an h are in seen, the flood marks in
+    # the queue's two ends (state needs none: each iteration clears what it touched).
+    if n_seen > seen.shape[0]:  # more than the log holds (never, h is set once a cell)
+        h[:] = 0.0
+    else:
+        for i in range(n_seen):
+            h[seen[i]] = 0.0
+    n = queue.shape[0]
+    for i in range(flood[F_TAIL_S]):
+        mark[queue[i]] = 0
+    for i in range(flood[F_TAIL_G]):
+        mark[queue[n - 1 - i]] = 0
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Arrays:
+    """One search's per-cell arrays (:mod:`~gridpilot.plugins.kernels.workspace`).
+
+    ``h``, ``state`` and ``mark`` start zeroed; ``g``, ``parent``, ``pos`` and
+    ``queue`` are written before they are read, so they are never initialised.
+    """
+
+    h: F64
+    state: U8
+    mark: U8
+    g: F64
+    parent: I32
+    pos: I32
+    queue: I32
+    seen: I32  #: the cells given an h, in order (empty: not recorded)
+
+    @classmethod
+    def make(cls, capacity: int, kept: bool) -> Arrays:
+        return cls(
+            h=np.zeros(capacity, dtype=np.float64),
+            state=np.zeros(capacity, dtype=np.uint8),
+            mark=np.zeros(capacity, dtype=np.uint8),
+            g=np.empty(capacity, dtype=np.float64),
+            parent=np.empty(capacity, dtype=np.int32),
+            pos=np.empty(capacity, dtype=np.int32),
+            queue=np.empty(capacity, dtype=np.int32),
+            seen=np.empty(capacity if kept else 0, dtype=np.int32),
+        )
+
+    def view(self, n: int) -> Arrays:
+        """The first ``n`` cells of each array (the floods' queue ends at ``n - 1``)."""
+        return Arrays(self.h[:n], self.state[:n], self.mark[:n], self.g[:n],
+                      self.parent[:n], self.pos[:n], self.queue[:n], self.seen[:n])  # fmt: skip
+
+
+#: The workspace kind of these arrays (:mod:`~gridpilot.plugins.kernels.workspace`).
+KIND = "realtime"
+
+
 def realtime_search(
     space: SearchSpace,
     *,
@@ -416,19 +492,45 @@ def realtime_search(
         ``max_iteration_expansions``, ``max_iteration_ms`` (wall time of the
         slowest iteration, call overhead included), ``trajectory_moves`` and
         ``flood_visits`` (states popped by the unreachability floods).
+
+    The search owns its arrays; :func:`plan_realtime` instead borrows its thread's
+    reused set (:mod:`~gridpilot.plugins.kernels.workspace`).
     """
+    arrays = Arrays.make(space.size, False)
+    return _search(space, arrays, new_counters(3), np.zeros(6, dtype=np.int64), rule=rule,
+                   lookahead=lookahead, budget=budget, on_iteration=on_iteration,
+                   deadline_ns=deadline_ns)  # fmt: skip
+
+
+def _search(
+    space: SearchSpace,
+    arrays: Arrays,
+    counters: I64,
+    flood: I64,
+    *,
+    rule: int,
+    lookahead: int,
+    budget: Budget,
+    on_iteration: Callable[[IterationView], None] | None,
+    deadline_ns: int | None,
+) -> PlanResult:
+    # ``arrays`` holds exactly ``space.size`` cells; ``counters`` and ``flood`` are
+    # zeroed, and say afterwards what a reused set's reset must undo.
     if lookahead < 1:
         raise ValueError("lookahead must be at least 1")
     if deadline_ns is None:
         deadline_ns = budget.deadline_ns()
     n = space.size
+    h, state, mark, g, parent, pos, queue, seen = (
+        arrays.h, arrays.state, arrays.mark, arrays.g, arrays.parent, arrays.pos,
+        arrays.queue, arrays.seen,
+    )  # fmt: skip
+    # The per-lookahead arrays are small for usual lookaheads (48 KB at 250) and
+    # filled from the front, so they are allocated per call.
     cap = min(n, 8 * lookahead + 1)
-    h = np.zeros(n, dtype=np.float64)
-    g = np.empty(n, dtype=np.float64)
-    parent = np.empty(n, dtype=np.int32)
-    state = np.zeros(n, dtype=np.uint8)
-    # The heap holds one lookahead's states; pos is per cell.
-    k1, k2, items, pos = heap_arrays(cap, n)
+    k1 = np.empty(cap, dtype=np.float64)
+    k2 = np.empty(cap, dtype=np.float64)
+    items = np.empty(cap, dtype=np.int32)
     touched = np.empty(cap, dtype=np.int32)
     closed = np.empty(min(n, lookahead), dtype=np.int32)
     saved = np.empty(min(n, lookahead), dtype=np.float64)
@@ -436,12 +538,8 @@ def realtime_search(
     grow = min(lookahead, n) + 1
     trajectory = [np.empty(max(1024, 2 * grow), dtype=np.int64)]
     trajectory[0][0] = space.start
-    counters = new_counters(3)
     counters[AGENT] = space.start
     counters[TRAJ_LEN] = 1
-    mark = np.zeros(n, dtype=np.uint8)
-    queue = np.empty(n, dtype=np.int32)
-    flood = np.zeros(6, dtype=np.int64)
     if space.start != space.goal:
         mark[space.start] = _FROM_START
         mark[space.goal] = _FROM_GOAL
@@ -464,7 +562,7 @@ def realtime_search(
             space.wp, space.goal, space.hkind, rule, min(limit, lookahead),
             h, g, parent, state, k1, k2, items, pos, touched, closed, saved,
             traj, counters, mark, queue, flood, flood_limit, mode, STRAIGHT_SIDES,
-            STEP_DX, STEP_DY,
+            STEP_DX, STEP_DY, seen,
         )  # fmt: skip
         stats[0] += 1
         stats[1] = max(stats[1], int(counters[ITER_EXPANSIONS]))
@@ -512,10 +610,26 @@ class LookaheadParams(PlannerParams):
 def plan_realtime(
     planner: Planner, problem: Problem, budget: Budget, *, rule: int, lookahead: int
 ) -> PlanResult:
-    """The whole ``plan()`` of a real-time planner; the deadline is taken first."""
+    """The whole ``plan()`` of a real-time planner; the deadline is taken first.
+
+    The padded grid is the shared one (the search only reads it) and the per-cell
+    arrays are the thread's reused set (:mod:`~gridpilot.plugins.kernels.workspace`).
+    """
     deadline = budget.deadline_ns()
     planner.check_problem(problem)
-    space = SearchSpace.from_problem(problem)
-    return realtime_search(
-        space, rule=rule, lookahead=lookahead, budget=budget, deadline_ns=deadline
-    )
+    space = SearchSpace.for_plan(problem)
+    n = space.size
+    arrays, kept = workspace.acquire(KIND, n, Arrays.make)
+    used = arrays.view(n)
+    counters = new_counters(3)  # TOUCHED: how many of used.seen to reset, at any point
+    flood = np.zeros(6, dtype=np.int64)  # the queue's two ends: the marks to reset
+
+    def reset() -> None:
+        _unmark(used.h, used.seen, int(counters[TOUCHED]), used.mark, used.queue, flood)
+
+    try:
+        return _search(space, used, counters, flood, rule=rule, lookahead=lookahead,
+                       budget=budget, on_iteration=None, deadline_ns=deadline)  # fmt: skip
+    finally:
+        if kept:
+            workspace.release(KIND, arrays, reset)

@@ -90,6 +90,7 @@ class RealtimeAgent:
         self._mark = np.zeros(n, dtype=np.uint8)
         self._queue = np.empty(n, dtype=np.int32)
         self._flood = np.zeros(6, dtype=np.int64)
+        self._no_log = np.empty(0, dtype=np.int32)  # its h lives as long as the agent
         self._flood_from = -1  # the flood restarts from the agent after a change
         self.expansions = 0
 
@@ -137,7 +138,7 @@ class RealtimeAgent:
             self._h, self._g, self._parent, self._state, self._k1, self._k2, self._items,
             self._pos, self._touched, self._closed, self._saved, self._trajectory, c,
             self._mark, self._queue, self._flood, max(1, self._lookahead // 4),
-            self._mode, STRAIGHT_SIDES, STEP_DX, STEP_DY,
+            self._mode, STRAIGHT_SIDES, STEP_DX, STEP_DY, self._no_log,
         )  # fmt: skip
         expansions = int(c[EXPANSIONS]) - before
         self.expansions += expansions

@@ -6,7 +6,8 @@ thread keeps one set of arrays per kernel kind (:func:`acquire`), sized to the
 largest padded grid it has searched, and a search gives its set back with what it
 touched: only those entries are reset (:func:`release`), so the reset costs what
 the search did, not the map size. Kernels that mark states through a zeroed array
-record each state they touch in a list for this (``seen`` here, JPS's node table).
+record each state they touch in a list for this (best-first search's and the
+real-time kernel's ``seen``, JPS's node table, the real-time floods' queue).
 
 A set is never shared: a search that finds its thread's set in use (a planner
 calling another) gets a new one, and so does a grid above :data:`MAX_REUSED_CELLS`
@@ -14,8 +15,10 @@ cells (a thread would otherwise hold hundreds of megabytes), or a thread inside
 :func:`fresh`: the harness's memory run, where tracemalloc must see every working
 array allocated, as a first call on a new thread allocates it.
 
-Each kernel reports the bytes of the arrays it used (``PlanResult.memory_bytes``),
-whichever way it got them: the accounting does not depend on the reuse.
+A kernel that keeps an account of its memory (``PlanResult.memory_bytes``: A*,
+Dijkstra, JPS) reports the bytes of the arrays it used, whichever way it got them:
+the accounting does not depend on the reuse. The real-time kernel keeps none; the
+harness measures it in its memory run.
 """
 
 from __future__ import annotations
