@@ -24,6 +24,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
+from gridpilot.plugins.allocator import hold_steady
 from gridpilot.plugins.contract import (
     Budget,
     Planner,
@@ -244,6 +245,7 @@ def measure(
     optimal_cost
         Known optimum, for ``suboptimality``.
     """
+    hold_steady()  # the same allocator state for every planner (plugins.allocator)
     if repeats < 1:
         raise ValueError("repeats must be at least 1")
     problem.check()

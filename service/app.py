@@ -25,6 +25,7 @@ from starlette.concurrency import run_in_threadpool
 from gridpilot import plugins
 from gridpilot.benchmarks.db.base import make_engine, make_session_factory
 from gridpilot.benchmarks.db.migrate import head_revision, is_at_head, upgrade
+from gridpilot.plugins.allocator import hold_steady
 from gridpilot.service import routes
 from gridpilot.service.admission import Admission, default_limit
 from gridpilot.service.auth import read_access
@@ -175,6 +176,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         # cyclic collector's full passes, which walked some 200k objects (100-700 ms
         # pauses on 2 busy cores) every few large replies, such as a 1000-query batch.
         gc.freeze()
+        hold_steady()  # planners' times independent of what ran before (plugins.allocator)
         supervisor = asyncio.create_task(supervise(state.pool))
         try:
             yield

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from gridpilot.plugins.allocator import hold_steady
 from gridpilot.plugins.capabilities import Execution
 from gridpilot.plugins.contract import Budget, Planner, Problem
 from gridpilot.plugins.errors import GridpilotError, InputError
@@ -173,6 +174,7 @@ def worker_main(conn: Connection, extra_planners: Sequence[str], warm: bool) -> 
     """Process entry point: load, warm, say ready, then serve jobs until told to stop."""
     # Ctrl-C reaches the whole process group; the service stops its workers itself.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    hold_steady()  # planners' times independent of what ran before (plugins.allocator)
     registry = load_planners(extra_planners)
     # Threaded planners run in the service process: a worker warms only its own kind.
     report = warm_up(registry, Execution.PROCESS) if warm else {}

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from gridpilot.plugins.allocator import hold_steady
 from gridpilot.plugins.contract import Budget, CellChange, Planner, Problem, Status
 from gridpilot.plugins.dynamic.drivers import driver_for
 from gridpilot.plugins.dynamic.spec import EpisodeKind, EpisodeSpec
@@ -213,6 +214,7 @@ def run_episode(
             _run(planner, params, tiny, spec_, None, budget)
     # Collector pauses of the loop's own allocations would land in whichever
     # planning call they interrupt: the timed run goes without the cyclic collector.
+    hold_steady()  # every planner on the same allocator (plugins.allocator)
     enabled = gc.isenabled()
     gc.disable()
     try:
