@@ -426,10 +426,13 @@ def movement_mode(space: SearchSpace) -> int:
         kernel specialised on the standard order would search the wrong graph).
     """
     lay = space.layout
-    if lay is not None and all(  # the table it was built with: known, no comparison
-        a is b for a, b in zip(space.table(), (lay.offsets, lay.costs, lay.side_a, lay.side_b),
-                               strict=True)
-    ):  # fmt: skip
+    if (  # the table it was built with: known, no comparison
+        lay is not None
+        and space.offsets is lay.offsets
+        and space.costs is lay.costs
+        and space.side_a is lay.side_a
+        and space.side_b is lay.side_b
+    ):
         return lay.mode
     for movement, mode in ((Movement.FOUR, MODE_FOUR), (Movement.OCTILE, MODE_OCTILE),
                            (Movement.OCTILE_CORNER_CUTTING, MODE_CUTTING)):  # fmt: skip
