@@ -4,7 +4,9 @@ Workloads, each measured in several rounds on one server and reported as medians
 the rounds: the floor (``POST /v1/floor``, a constant body of a small plan reply's
 size), a 1x4 A* plan, 100x100 A* plans (random, density 0.25, start-goal distance
 about 70), batches of MovingAI scenarios (bucket <= 10) on a 512x512 sample map,
-and ``/healthz`` while four plans run to the server's maximum time limit.
+and ``/healthz`` while four plans run to the server's maximum time limit. The
+floor's and the 1x4 plan's rounds alternate, so a drift of the shared machine reaches
+both, and their ratio is given round by round as well.
 ``--fresh-start`` also times a start with an empty numba cache. A started server is
 measured once ready and its spare workers are up. The load client is
 a minimal asyncio HTTP/1.1 client (pre-encoded requests on keep-alive connections),
@@ -25,7 +27,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -121,22 +123,64 @@ def _pct(values: Sequence[float], q: float) -> float:
     return float(np.percentile(values, q)) if values else float("nan")
 
 
+@dataclass
+class _Rounds:
+    """One workload's figures, a round at a time."""
+
+    name: str
+    requests: Sequence[bytes]
+    concurrency: int
+    per_request: int = 1
+    unit: str = "req/s"
+    p50: list[float] = field(default_factory=list)
+    p99: list[float] = field(default_factory=list)
+    rate: list[float] = field(default_factory=list)
+    errors: int = 0
+    note: str = ""
+
+    async def warm(self, host: str, port: int) -> None:
+        n = max(self.concurrency, len(self.requests) // 10)
+        await _load(host, port, self.requests[:n], self.concurrency)
+
+    async def round(self, host: str, port: int) -> None:
+        lat, err, wall, bodies = await _load(host, port, self.requests, self.concurrency)
+        self.p50.append(_pct(lat, 50))
+        self.p99.append(_pct(lat, 99))
+        self.rate.append(len(self.requests) * self.per_request / wall)
+        self.errors += err
+        if bodies and not self.note:
+            self.note = bodies[0][:120].decode(errors="replace")
+
+    def row(self) -> Row:
+        med = statistics.median
+        return Row(self.name, len(self.requests), self.errors, med(self.p50), med(self.p99),
+                   med(self.rate), self.unit, self.note)  # fmt: skip
+
+
 async def _rounds(
     name: str, host: str, port: int, requests: Sequence[bytes], *, concurrency: int,
     rounds: int, per_request: int = 1, unit: str = "req/s",
 ) -> Row:  # fmt: skip
-    await _load(host, port, requests[: max(concurrency, len(requests) // 10)], concurrency)
-    p50, p99, rate, errors, note = [], [], [], 0, ""
+    work = _Rounds(name, requests, concurrency, per_request, unit)
+    await work.warm(host, port)
     for _ in range(rounds):
-        lat, err, wall, bodies = await _load(host, port, requests, concurrency)
-        p50.append(_pct(lat, 50))
-        p99.append(_pct(lat, 99))
-        rate.append(len(requests) * per_request / wall)
-        errors += err
-        if bodies and not note:
-            note = bodies[0][:120].decode(errors="replace")
-    med = statistics.median
-    return Row(name, len(requests), errors, med(p50), med(p99), med(rate), unit, note)
+        await work.round(host, port)
+    return work.row()
+
+
+async def _paired(
+    floor: _Rounds, work: _Rounds, host: str, port: int, rounds: int
+) -> tuple[Row, Row]:
+    # Rounds of the floor and the work alternate (f w, w f, f w, ...), so a drift of
+    # the shared machine reaches both; the work's note gives each round's p50 ratio.
+    await floor.warm(host, port)
+    await work.warm(host, port)
+    for i in range(rounds):
+        for w in (floor, work) if i % 2 == 0 else (work, floor):
+            await w.round(host, port)
+    ratios = " ".join(f"{q / p:.2f}" for p, q in zip(floor.p50, work.p50, strict=True))
+    work.note = work.note or f"p50 / floor p50 by round: {ratios}"
+    return floor.row(), work.row()
 
 
 def _random_problem(side: int, density: float, distance: float, seed: int) -> dict[str, Any]:
@@ -199,12 +243,14 @@ async def run(host: str, port: int, args: argparse.Namespace) -> list[Row]:
     tiny = {"grid": {"rows": ["...."]}, "start": {"x": 0, "y": 0}, "goal": {"x": 3, "y": 0},
             "planner": "astar"}  # fmt: skip
     mid = [_random_problem(100, 0.25, 70.0, seed) for seed in range(16)]
+    floor, plan = await _paired(
+        _Rounds("floor (POST /v1/floor)", [encode("POST", "/v1/floor", tiny)] * args.requests, 1),
+        _Rounds("1x4 astar plan", [encode("POST", "/v1/plan", tiny)] * args.requests, 1),
+        host, port, args.rounds,
+    )  # fmt: skip
     rows = [
-        await _rounds("floor (POST /v1/floor)", host, port,
-                      [encode("POST", "/v1/floor", tiny)] * args.requests, concurrency=1,
-                      rounds=args.rounds),
-        await _rounds("1x4 astar plan", host, port, [encode("POST", "/v1/plan", tiny)] *
-                      args.requests, concurrency=1, rounds=args.rounds),
+        floor,
+        plan,
         await _rounds("100x100 astar, c=4", host, port,
                       [encode("POST", "/v1/plan", mid[i % 16]) for i in range(args.requests)],
                       concurrency=4, rounds=args.rounds),
