@@ -5,8 +5,10 @@ For each MovingAI sample map (``--movingai DIR``): ``--scenarios`` scenarios spr
 over the buckets; every installed planner is timed on each through the harness
 (warm-up, ``--repeats`` timed calls, each limited to ``--limit-ms``; a run that hits
 the limit counts as the limit). Per map: the median time of what the selector
-picked on each scenario, against the median of the planner fastest on that map.
-The issue's target is a ratio of at most 1.5.
+picked on each scenario, against the median of the planner fastest on that map,
+and the worst cost of that planner's paths over the optimum (the ``.scen`` lengths;
+a real-time planner's path is its trajectory). The issue's target is a ratio of at
+most 1.5.
 
 Run: ``python scripts/check_default_selector.py --movingai DIR [--selector paper]``.
 """
@@ -17,7 +19,7 @@ import argparse
 import statistics
 from pathlib import Path
 
-from gridpilot.plugins.contract import Budget, Problem, Status
+from gridpilot.plugins.contract import Budget, Family, Problem, Status
 from gridpilot.plugins.formats import read_movingai_map, read_scenarios, spread_over_buckets
 from gridpilot.plugins.harness import measure
 from gridpilot.plugins.registry import load_registry
@@ -37,9 +39,12 @@ def main() -> None:
     selector = selector_named(args.selector)
     budget = Budget(time_limit_ms=args.limit_ms)
     print(f"selector {selector.name}, priority solving_time, {args.scenarios} scenarios a map")
-    head = f"{'map':18} {'picked':22} {'pick ms':>8} {'fastest':10} {'its ms':>8} {'ratio':>6}"
+    head = (f"{'map':18} {'picked':22} {'pick ms':>8} {'fastest':10} {'its ms':>8} "
+            f"{'ratio':>6} {'its worst cost/opt':>18}")  # fmt: skip
     print(head + "\n" + "-" * len(head))
     ratios = []
+    real_time = [i.name for i in registry if i.planner.family is Family.REAL_TIME]
+    worst: dict[str, list[str]] = {name: [] for name in real_time}
     for path in sorted(args.movingai.rglob("*.map")):
         scen = path.with_name(path.name + ".scen")
         if not scen.exists():
@@ -47,17 +52,26 @@ def main() -> None:
         grid = read_movingai_map(path)
         rows = [s for s in read_scenarios(scen, grid) if grid.is_free(s.start)]
         times: dict[str, list[float]] = {info.name: [] for info in registry}
+        costs: dict[str, list[float]] = {info.name: [] for info in registry}
         picked: list[tuple[str, float]] = []
         for sc in spread_over_buckets(rows, args.scenarios):
             problem = Problem(grid, sc.start, sc.goal)
             run: dict[str, float] = {}
             for info in registry:
                 m = measure(
-                    info.planner, problem, None, budget, repeats=args.repeats, memory=False
+                    info.planner,
+                    problem,
+                    None,
+                    budget,
+                    repeats=args.repeats,
+                    memory=False,
+                    optimal_cost=sc.optimal_length,
                 )
                 exhausted = m.metrics.status is Status.BUDGET_EXHAUSTED
                 run[info.name] = args.limit_ms if exhausted else m.metrics.solving_time_ms
                 times[info.name].append(run[info.name])
+                sub = m.metrics.suboptimality
+                costs[info.name].append(float("inf") if sub is None else sub)
             choice = selector.select(problem, Priority.SOLVING_TIME).planner
             picked.append((choice, run[choice]))
         medians = {name: statistics.median(ts) for name, ts in times.items()}
@@ -67,8 +81,13 @@ def main() -> None:
         ratio = pick_ms / medians[fastest]
         ratios.append(ratio)
         print(f"{path.stem:18} {names:22} {pick_ms:8.3f} {fastest:10} {medians[fastest]:8.3f} "
-              f"{ratio:6.2f}")  # fmt: skip
+              f"{ratio:6.2f} {max(costs[fastest]):18.2f}")  # fmt: skip
+        for name in real_time:
+            worst[name].append(f"{path.stem} {max(costs[name]):.2f}")
     print(f"worst ratio {max(ratios):.2f}, median {statistics.median(ratios):.2f} (target <= 1.5)")
+    # Why the default leaves the real-time planners out of solving_time.
+    for name, per_map in worst.items():
+        print(f"{name}: worst trajectory cost / optimum by map: " + ", ".join(per_map))
 
 
 if __name__ == "__main__":
