@@ -25,7 +25,8 @@ from gridpilot.benchmarks.db.base import make_engine, make_session_factory
 from gridpilot.plugins.contract import Family
 from gridpilot.plugins.registry import load_registry
 from gridpilot.selector import Priority
-from gridpilot.selector.calibrated import CalibrationModel, fit, fit_tree
+from gridpilot.selector.calibrated import CalibrationModel
+from gridpilot.selector.fitting import fit, fit_tree
 
 
 def main() -> None:
