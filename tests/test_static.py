@@ -209,3 +209,14 @@ def test_import_reader_sees_every_form(source: str, module: str, expected: set[s
     names = imported_modules(source, module)
     assert expected <= names
     assert _hits(names, tuple(n.split(".")[0] for n in expected))
+
+
+@pytest.mark.parametrize("script", sorted((REPO / "scripts").glob("*.py")), ids=lambda p: p.name)
+def test_script_imports(script: Path) -> None:
+    # The scripts are not packaged, so nothing else imports them: one whose imports
+    # broke (a function moved to another module) would fail only when someone runs it.
+    spec = importlib.util.spec_from_file_location(f"_script_{script.stem}", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)  # the module level only: main() runs under __main__
+    assert callable(getattr(module, "main", None)), f"{script.name} has no main()"
