@@ -20,9 +20,9 @@ Padding a grid costs O(cells) (about a millisecond at 512 x 512), far more than 
 short query's search. :meth:`SearchSpace.shared` therefore takes the padded grid
 and neighbour table from a small cache keyed by the grid's content hash (a small
 grid's cells themselves) and the movement model (bounded, thread-safe;
-:func:`layout_cache_info`), so the queries
-of one map pad it once. A shared space is read-only by contract: sessions, which
-change cells, build their own with :meth:`SearchSpace.from_problem`.
+:func:`layout_cache_info`), so the queries of one map pad it once. A shared space
+is read-only by contract: sessions, which change cells, build their own with
+:meth:`SearchSpace.from_problem`.
 """
 
 from __future__ import annotations
