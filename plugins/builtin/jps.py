@@ -9,7 +9,6 @@ from gridpilot.plugins.capabilities import Capabilities, Execution
 from gridpilot.plugins.contract import (
     Budget,
     Family,
-    Planner,
     PlannerParams,
     PlanResult,
     Problem,
@@ -17,13 +16,13 @@ from gridpilot.plugins.contract import (
 )
 from gridpilot.plugins.errors import GridpilotError
 from gridpilot.plugins.grid import Movement
-from gridpilot.plugins.kernels.batch import can_batch, plan_jps_many
+from gridpilot.plugins.kernels.batch import BatchPlanner, plan_jps_many
 from gridpilot.plugins.kernels.jps import plan_jps
 
 __all__ = ["JPSPlanner"]
 
 
-class JPSPlanner(Planner[PlannerParams]):
+class JPSPlanner(BatchPlanner):
     """Jump Point Search: A* over jump points, optimal, with a cell-by-cell path.
 
     Symmetric paths are pruned by the canonical (diagonal-first) ordering; the rules
@@ -54,15 +53,7 @@ class JPSPlanner(Planner[PlannerParams]):
     def plan(self, problem: Problem, params: PlannerParams, budget: Budget) -> PlanResult:
         return plan_jps(self, problem, budget)
 
-    def plan_many(
-        self,
-        problems: Sequence[Problem],
-        params: PlannerParams,
-        budget: Budget,
-        deadline_ns: int | None,
+    def _plan_batch(
+        self, problems: Sequence[Problem], budget: Budget, deadline_ns: int | None
     ) -> list[Timed | GridpilotError]:
-        """All queries in one compiled call when they share a grid (see
-        :mod:`~gridpilot.plugins.kernels.batch`), else one plan() each."""
-        if can_batch(problems, budget):
-            return plan_jps_many(self, problems, budget, deadline_ns)
-        return super().plan_many(problems, params, budget, deadline_ns)
+        return plan_jps_many(self, problems, budget, deadline_ns)

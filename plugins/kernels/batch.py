@@ -28,7 +28,15 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from gridpilot.plugins.contract import EMPTY_PATH, Budget, Planner, PlanResult, Problem, Timed
+from gridpilot.plugins.contract import (
+    EMPTY_PATH,
+    Budget,
+    Planner,
+    PlannerParams,
+    PlanResult,
+    Problem,
+    Timed,
+)
 from gridpilot.plugins.contract import LATE as LATE_MESSAGE
 from gridpilot.plugins.errors import BudgetExceededError, GridpilotError
 from gridpilot.plugins.kernels import best_first, jps, workspace
@@ -52,7 +60,13 @@ from gridpilot.plugins.kernels.space import (
     usable_endpoints,
 )
 
-__all__ = ["CLOCK_EXPANSIONS", "can_batch", "plan_best_first_many", "plan_jps_many"]
+__all__ = [
+    "CLOCK_EXPANSIONS",
+    "BatchPlanner",
+    "can_batch",
+    "plan_best_first_many",
+    "plan_jps_many",
+]
 
 #: Expansions between clock readings inside a query (a few microseconds of work).
 CLOCK_EXPANSIONS = 1024
@@ -224,6 +238,30 @@ def can_batch(problems: Sequence[Problem], budget: Budget) -> bool:
         p.grid is p0.grid and p.movement is p0.movement and p.heuristic is p0.heuristic
         for p in problems
     )
+
+
+class BatchPlanner(Planner[PlannerParams]):
+    """A planner with a compiled batch path: :meth:`plan_many` runs the queries in one
+    compiled call when :func:`can_batch` holds, else one ``plan()`` each."""
+
+    def _plan_batch(
+        self, problems: Sequence[Problem], budget: Budget, deadline_ns: int | None
+    ) -> list[Timed | GridpilotError]:
+        """The compiled batch (:func:`plan_best_first_many`, :func:`plan_jps_many`)."""
+        raise NotImplementedError
+
+    def plan_many(
+        self,
+        problems: Sequence[Problem],
+        params: PlannerParams,
+        budget: Budget,
+        deadline_ns: int | None,
+    ) -> list[Timed | GridpilotError]:
+        """All queries in one compiled call when they share a grid (module docstring),
+        else one plan() each."""
+        if can_batch(problems, budget):
+            return self._plan_batch(problems, budget, deadline_ns)
+        return super().plan_many(problems, params, budget, deadline_ns)
 
 
 def plan_best_first_many(
