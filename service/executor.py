@@ -141,7 +141,8 @@ class PlanExecutor:
         return (task.time_limit_ms + self.grace_ms) / 1000.0
 
     def run_sync(self, task: PlanTask) -> PlanOutcome:
-        """:meth:`run` for a caller already off the event loop (blocking)."""
+        """:meth:`run`, blocking, in the calling thread: a batch's planning thread, or the
+        event loop itself for a plan small enough to run there (``planning.run_task``)."""
         self.warmup.check(task.planner)
         if self.mode(task.planner) is Execution.THREAD:
             return self._run_here(task, time.perf_counter_ns())
