@@ -10,7 +10,7 @@ from gridpilot.selector.planning import selection_json
 from gridpilot.service import planning
 from gridpilot.service.auth import PlanKey
 from gridpilot.service.bodies import body_schema, read_model
-from gridpilot.service.deps import StateDep
+from gridpilot.service.deps import StateDep, request_state
 from gridpilot.service.replies import encode_reply
 from gridpilot.service.routes.responses import problems
 from gridpilot.service.schemas import PlanRequest, PlanResponse, SelectResponse
@@ -28,11 +28,12 @@ router = APIRouter(prefix="/v1", tags=["plan"])
     # Read by read_model: one pass of pydantic-core over the bytes (service/bodies.py).
     openapi_extra=body_schema(PlanRequest),
 )
-async def plan(request: Request, state: StateDep, caller: PlanKey) -> Response:
+async def plan(request: Request, caller: PlanKey) -> Response:
     """Plan from start to goal with the named planner, or the selector's pick for the
     priority. Unreachable goals are a normal reply with ``status: no_path``. By default
     the planner runs once; ``measured`` says how each figure was obtained. Each key (or
     keyless address) runs a bounded number of plans at once."""
+    state = request_state(request)  # resolved by the key check already
     body = await read_model(request, PlanRequest)
     limit_ms = planning.time_limit(state, body.time_limit_ms)
     async with state.admission.admit(caller):
