@@ -132,7 +132,7 @@ async def plan_batch(state: ServiceState, map_id: str, request: BatchRequest) ->
             {"status": status, "planner": name, "path": answer.path, "metrics": answer.metrics}
         )
     for (name, status), n in counts.items():
-        state.telemetry.plans.labels(name, status).inc(n)
+        state.telemetry.count_plans(name, status, n)
     return {
         "results": results,
         "measured": _measured(ran),

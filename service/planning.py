@@ -215,7 +215,7 @@ async def plan(state: ServiceState, request: PlanRequest) -> dict[str, Any]:
         packed=packed,
     )
     outcome = await run_task(state, task)
-    state.telemetry.plans.labels(name, outcome.status).inc()
+    state.telemetry.count_plans(name, outcome.status)
     reply = PlanReport.of(name, outcome, decision).to_json(path_as_array=True)
     reply["map"] = ref.model_dump() if ref is not None else None
     return reply

@@ -65,6 +65,15 @@ class Telemetry:
             "Planners whose kernels are still compiling at start.",
             registry=self.registry,
         )
+        self._plans_of: dict[tuple[str, str], Any] = {}
+
+    def count_plans(self, planner: str, status: str, n: int = 1) -> None:
+        """Count ``n`` plans of ``planner`` that ended in ``status``. The labelled child
+        is kept: ``labels()`` validated and locked on every plan request (a few µs)."""
+        child = self._plans_of.get((planner, status))
+        if child is None:
+            child = self._plans_of[planner, status] = self.plans.labels(planner, status)
+        child.inc(n)
 
 
 class BodyLimitAndMetricsMiddleware:
