@@ -346,6 +346,21 @@ def test_health_readiness_and_metrics(client: InProcess) -> None:
     assert "gridpilot_http_request_duration_seconds_bucket" in text
 
 
+def test_the_plan_counter_counts_every_plan(client: InProcess) -> None:
+    # The labelled child is cached (Telemetry.count_plans): each plan must still count.
+    line = 'gridpilot_plans_total{planner="astar",status="found"}'
+
+    def count() -> float:
+        text = client.get("/metrics").text
+        values = [float(r.split()[-1]) for r in text.splitlines() if r.startswith(line)]
+        return values[0] if values else 0.0
+
+    before = count()
+    for _ in range(3):
+        assert client.post("/v1/plan", json=plan_body()).status_code == 200
+    assert count() == before + 3
+
+
 def test_typed_error_raised_in_the_worker_keeps_its_problem(client: InProcess) -> None:
     installed = {p["name"] for p in client.get("/v1/planners").json()["planners"]}
     if "jps" not in installed:
