@@ -24,6 +24,8 @@ export class NavigateView {
     this.view.layers.push((ctx, view) => this._drawLayers(ctx, view));
     this.chart = null;
     $("nav-run").addEventListener("click", () => this.status.run("Running the episode", () => this.run()));
+    // Disabled in the page until this module has loaded: a click before it did nothing.
+    $("nav-run").disabled = false;
     $("nav-play").addEventListener("click", () => (this.timer ? this.pause() : this.play()));
     $("nav-step").addEventListener("click", () => { this.pause(); this.seek(this.index + 1); });
     $("nav-back").addEventListener("click", () => { this.pause(); this.seek(this.index - 1); });
