@@ -185,26 +185,36 @@ class WorkerPool:
         for _ in range(missing):
             threading.Thread(target=self._start_spare, name="gridpilot-spare", daemon=True).start()
 
+    def _spawn_ready(self, what: str) -> _Worker | None:
+        """A new worker that said it is ready, after at most five attempts (``None``:
+        all failed, or the pool closed meanwhile)."""
+        for attempt in range(5):
+            self._quiet()
+            if self._closed:
+                return None
+            try:
+                worker = self._spawn()
+                self._await_ready(worker)
+            except Exception:
+                if self._closed:  # shutting down: its failure is expected, not news
+                    return None
+                log.exception("%s failed (attempt %d)", what, attempt + 1)
+                time.sleep(1.0 + attempt)
+                continue
+            return worker
+        return None
+
     def _start_spare(self) -> None:
         try:
-            for attempt in range(5):
-                self._quiet()
-                if self._closed:
-                    return
-                try:
-                    spare = self._spawn()
-                    self._await_ready(spare)
-                except Exception:
-                    log.exception("starting a spare worker failed (attempt %d)", attempt + 1)
-                    time.sleep(1.0 + attempt)
-                    continue
-                with self._lock:
-                    keep = not self._closed
-                    if keep:
-                        self._spare.append(spare)
-                if not keep:
-                    self._kill(spare)
+            spare = self._spawn_ready("starting a spare worker")
+            if spare is None:
                 return
+            with self._lock:
+                keep = not self._closed
+                if keep:
+                    self._spare.append(spare)
+            if not keep:
+                self._kill(spare)
         finally:
             with self._lock:
                 self._spares_starting -= 1
@@ -221,25 +231,16 @@ class WorkerPool:
                     self.replacing -= 1
 
         def attempt_replacement() -> None:
-            for attempt in range(5):
-                self._quiet()
-                if self._closed:
-                    return
-                try:
-                    worker = self._spawn()
-                    self._await_ready(worker)
-                except Exception:
-                    log.exception("replacing a planning worker failed (attempt %d)", attempt + 1)
-                    time.sleep(1.0 + attempt)
-                    continue
-                with self._lock:
-                    if self._closed:
-                        self._kill(worker)
-                        return
-                    self._workers.add(worker)
-                    self.restarts += 1
-                self._idle.put(worker)
+            worker = self._spawn_ready("replacing a planning worker")
+            if worker is None:
                 return
+            with self._lock:
+                if self._closed:
+                    self._kill(worker)
+                    return
+                self._workers.add(worker)
+                self.restarts += 1
+            self._idle.put(worker)
 
         threading.Thread(target=replace, name="gridpilot-respawn", daemon=True).start()
 
