@@ -68,15 +68,21 @@ def _cell(row: NDArray[np.int64]) -> tuple[int, int]:
     return int(row[0]), int(row[1])
 
 
+def _as_path(path: NDArray[np.int64], planner: str) -> NDArray[np.int64]:
+    # The path as an array of (x, y) rows, or the planner's fault.
+    out: NDArray[np.int64] = np.asarray(path)
+    if out.ndim != 2 or out.shape[1] != 2:
+        raise PlannerFault(planner, f"path must be a (k, 2) array, got shape {out.shape}")
+    return out
+
+
 def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") -> float:
     """Cost of ``path`` under the problem's movement model; :class:`PlannerFault` if illegal.
 
     Only the moves are checked here; whether the path starts and ends in the right
     place is :func:`validate_path`'s job.
     """
-    path = np.asarray(path)
-    if path.ndim != 2 or path.shape[1] != 2:
-        raise PlannerFault(planner, f"path must be a (k, 2) array, got shape {path.shape}")
+    path = _as_path(path, planner)
     if len(path) == 0:
         return 0.0
     if path.dtype.kind not in "iu":
@@ -103,8 +109,8 @@ def path_cost(problem: Problem, path: NDArray[np.int64], *, planner: str = "?") 
 def validate_path(problem: Problem, result: PlanResult, *, planner: str = "?") -> float:
     """Check ``result`` against ``problem``; returns the recomputed path cost (NaN if none)."""
     path = np.asarray(result.path)
-    if len(path) and (path.ndim != 2 or path.shape[1] != 2):
-        raise PlannerFault(planner, f"path must be a (k, 2) array, got shape {path.shape}")
+    if len(path):
+        path = _as_path(path, planner)
     if result.status is Status.FOUND:
         if len(path) == 0:
             raise PlannerFault(planner, "status is found but the path is empty")
