@@ -60,6 +60,14 @@ class PlanTask:
     def budget(self) -> Budget:
         return Budget(time_limit_ms=self.time_limit_ms, max_expansions=self.max_expansions)
 
+    def limited(self, time_limit_ms: float) -> PlanTask:
+        """This task with another time limit. Spelled out here, beside the fields, so a
+        new field is not forgotten (``dataclasses.replace`` inspects them on every call)."""
+        return PlanTask(
+            self.planner, self.problem, self.params, time_limit_ms, self.max_expansions,
+            self.measure, self.memory, self.packed,
+        )  # fmt: skip
+
 
 class PlanExecutor:
     """Runs :class:`PlanTask` values on threads or worker processes (module docstring).

@@ -169,14 +169,6 @@ def _on_loop(state: ServiceState, task: PlanTask) -> bool:
     )
 
 
-def _limited(task: PlanTask, time_limit_ms: float) -> PlanTask:
-    # Spelled out: dataclasses.replace inspects the fields on every call.
-    return PlanTask(
-        task.planner, task.problem, task.params, time_limit_ms, task.max_expansions,
-        task.measure, task.memory, task.packed,
-    )  # fmt: skip
-
-
 async def run_task(state: ServiceState, task: PlanTask) -> PlanOutcome:
     """Run ``task``: a small one on the event loop, any other where its planner
     declares it may run (see the module docstring)."""
@@ -184,7 +176,7 @@ async def run_task(state: ServiceState, task: PlanTask) -> PlanOutcome:
         return await state.executor.run(task)
     started = time.perf_counter_ns()
     slice_ms = min(task.time_limit_ms, state.settings.loop_plan_ms)
-    outcome = state.executor.run_sync(_limited(task, slice_ms))
+    outcome = state.executor.run_sync(task.limited(slice_ms))
     if outcome.status is not Status.BUDGET_EXHAUSTED or slice_ms >= task.time_limit_ms:
         return outcome
     limit = task.max_expansions
@@ -193,7 +185,7 @@ async def run_task(state: ServiceState, task: PlanTask) -> PlanOutcome:
     left_ms = task.time_limit_ms - (time.perf_counter_ns() - started) / 1e6
     if left_ms <= 0:
         return outcome
-    return await state.executor.run(_limited(task, left_ms))
+    return await state.executor.run(task.limited(left_ms))
 
 
 async def plan(state: ServiceState, request: PlanRequest) -> dict[str, Any]:

@@ -4,6 +4,7 @@ refused while compiling, which selector decided, and the pool sizes in /metrics.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,7 @@ from gridpilot.plugins.grid import Grid
 from gridpilot.plugins.harness import measure
 from gridpilot.plugins.registry import load_registry
 from gridpilot.service.app import create_app
+from gridpilot.service.executor import PlanTask
 from gridpilot.service.warmup import COMPILING
 
 pytest_plugins = ["service_fixtures"]
@@ -237,3 +239,16 @@ def test_a_loop_plan_that_needs_longer_finishes_on_a_thread(short_loop: InProces
     # An expansion limit that ends the loop's run is the answer; no second run.
     reply, threaded = _threaded_runs(short_loop, _walled_in(side) | {"max_expansions": 50})
     assert reply["status"] == "budget_exhausted" and threaded == 0
+
+
+def test_a_limited_task_keeps_every_other_field() -> None:
+    # PlanTask.limited spells its fields out; a field added later must not be dropped.
+    planner = load_registry().get("astar")
+    task = PlanTask("astar", Problem(Grid.empty(4, 1), (0, 0), (3, 0)), planner.parse_params(),
+                    time_limit_ms=5.0, max_expansions=7, measure="paper", memory=True,
+                    packed=b"\x00")  # fmt: skip
+    assert {f.name for f in dataclasses.fields(PlanTask)} == {
+        "planner", "problem", "params", "time_limit_ms", "max_expansions", "measure",
+        "memory", "packed",
+    }  # fmt: skip
+    assert task.limited(2.0) == dataclasses.replace(task, time_limit_ms=2.0)
